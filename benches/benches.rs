@@ -1,0 +1,6 @@
+//! The criterion suite. Throughput is in pixels (criterion prints Melem/s = Mpix/s).
+//! Module tree:
+//! - `conv`: 3x3 zero-padded convolution (asymmetric kernel), `gaussian3`, `gaussian(2.0)`.
+mod conv;
+
+criterion::criterion_main!(conv::benches);

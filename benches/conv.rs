@@ -1,0 +1,69 @@
+//! vesta-conv: the operations that `../shared/peers/bench.sh` times in OpenCV and scipy,
+//! on the same inputs (the camera photograph at 1080p and 4K), single-threaded, plus the
+//! threaded path for reference.
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
+use std::hint::black_box;
+use vesta_benches::{SIZES, camera, resize_bilinear};
+use vesta_conv::{Border, Image, Kernel, convolve, convolve_into, kernels, par};
+
+/// `arange(1, 10).reshape(3, 3) / 45`: no symmetry, so a missing flip would show.
+fn asym3() -> Kernel {
+    Kernel::new(3, 3, (1..=9).map(|v| v as f32 / 45.0).collect()).expect("valid kernel")
+}
+
+/// A named operation writing its result into a preallocated output.
+type Case = (&'static str, Box<dyn Fn(&Image, &mut Image)>);
+
+fn conv(c: &mut Criterion) {
+    let cam = camera();
+    let cases: Vec<Case> = vec![
+        ("conv3x3_zeropad_asym", {
+            let k = asym3();
+            Box::new(move |i, o| convolve_into(i, &k, Border::Zero, o).expect("valid"))
+        }),
+        ("gauss3x3_zeropad", {
+            let k = kernels::gaussian3();
+            Box::new(move |i, o| convolve_into(i, &k, Border::Zero, o).expect("valid"))
+        }),
+        ("gauss3x3_zeropad_separable", {
+            let k = kernels::gaussian3().separate().expect("rank 1");
+            Box::new(move |i, o| convolve_into(i, &k, Border::Zero, o).expect("valid"))
+        }),
+        ("gauss_sigma2_zeropad", {
+            let k = kernels::gaussian(2.0).expect("valid sigma");
+            Box::new(move |i, o| convolve_into(i, &k, Border::Zero, o).expect("valid"))
+        }),
+        ("gauss_sigma2_zeropad_2threads", {
+            let k = kernels::gaussian(2.0).expect("valid sigma");
+            Box::new(move |i, o| par::convolve_into(i, &k, Border::Zero, o).expect("valid"))
+        }),
+    ];
+    for (label, rows, cols) in SIZES {
+        let img = resize_bilinear(&cam, rows, cols);
+        let mut out = Image::zeros(rows, cols);
+        for (name, run) in &cases {
+            let mut g = c.benchmark_group(*name);
+            g.throughput(Throughput::Elements((rows * cols) as u64));
+            g.bench_function(BenchmarkId::from_parameter(label), |b| {
+                b.iter(|| run(black_box(&img), &mut out));
+            });
+            g.finish();
+        }
+        // the allocating call, for the cost of a fresh output
+        let k = asym3();
+        let mut g = c.benchmark_group("conv3x3_zeropad_asym_alloc");
+        g.throughput(Throughput::Elements((rows * cols) as u64));
+        g.bench_function(BenchmarkId::from_parameter(label), |b| {
+            b.iter(|| convolve(black_box(&img), &k, Border::Zero).expect("valid"));
+        });
+        g.finish();
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30).warm_up_time(std::time::Duration::from_millis(500))
+        .measurement_time(std::time::Duration::from_secs(2));
+    targets = conv
+}

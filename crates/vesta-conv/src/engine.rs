@@ -1,0 +1,360 @@
+//! The filtering engine: correlation of one band of output rows, streaming the input
+//! through a ring of border-extended rows, in column strips sized so that the ring stays
+//! in the L1 cache, with SIMD row kernels chosen at run time.
+//!
+//! Every output pixel is a sum accumulated from `0.0` in one fixed order whatever the
+//! path: the vector lanes, the scalar tail, every SIMD level the CPU offers, every
+//! strip and every split of the rows across threads. Each step is a fused multiply-add
+//! (`f32::mul_add`: one rounding, the same on every platform; emulated where the CPU
+//! lacks FMA), so results are bitwise reproducible across machines and thread counts.
+//! The order is: tap rows outer, tap columns inner; and for a symmetric
+//! 1-D kernel of `2r + 1` taps, `Σ_{k<r} w[k]·(p[k] + p[2r−k])` then `+ w[r]·p[r]`.
+
+use crate::border::{Border, Source};
+use crate::image::ImageView;
+use multiversion::multiversion;
+use std::ops::Range;
+
+/// Output pixels per vector chunk: 64 `f32` is four AVX-512 or eight AVX2 registers of
+/// independent accumulators, enough to hide the latency of the add chain.
+const LANES: usize = 64;
+
+/// Budget for the ring of rows in flight, in bytes: most of a 32–48 KiB L1 data cache.
+const RING_BYTES: usize = 32 * 1024;
+
+/// Column strips `[y0, y1)` covering `0..cols`, each at most as wide as the ring budget
+/// allows for `ring_rows` rows of `strip + extra` floats (but at least `4·LANES`).
+fn strips(cols: usize, ring_rows: usize, extra: usize) -> impl Iterator<Item = Range<usize>> {
+    let fit = (RING_BYTES / 4 / ring_rows).saturating_sub(extra) / LANES * LANES;
+    let width = fit.max(4 * LANES);
+    (0..cols.div_ceil(width)).map(move |s| s * width..((s + 1) * width).min(cols))
+}
+
+/// Correlates the rows `rows` of the output with the `kh × kw` taps `w` (row-major,
+/// centre at `(kh/2, kw/2)`): `out(x, y) = Σ_a Σ_b w[a][b] · I(x + a − kh/2, y + b − kw/2)`,
+/// reading outside pixels by `border`. `out` holds the band, `rows.len() · cols` pixels.
+pub(crate) fn correlate_band(
+    src: ImageView<'_>,
+    w: &[f32],
+    kh: usize,
+    kw: usize,
+    border: Border,
+    rows: Range<usize>,
+    out: &mut [f32],
+) {
+    let cols = src.cols();
+    let rx = (kw / 2) as isize;
+    for strip in strips(cols, kh, kw - 1) {
+        let width = strip.len() + kw - 1;
+        let mut ring = Ring::new(kh, width);
+        let seg_start = strip.start as isize - rx;
+        for (k, x) in rows.clone().enumerate() {
+            ring.advance(x, |v, buf| extend_row(src, border, v, seg_start, buf));
+            let o = k * cols;
+            correlate_row(
+                &ring.buf,
+                &ring.starts,
+                width,
+                w,
+                kh,
+                kw,
+                &mut out[o + strip.start..o + strip.end],
+            );
+        }
+    }
+}
+
+/// The separable form: `out(x, y) = Σ_a c[a] · h(x + a − kh/2, y)` with the horizontal
+/// pass `h(x, y) = Σ_b r[b] · I(x, y + b − kw/2)`, both under `border`. The ring holds the
+/// `kh` horizontally filtered rows in flight, so each input row is filtered once per strip.
+pub(crate) fn separable_band(
+    src: ImageView<'_>,
+    c: &[f32],
+    r: &[f32],
+    border: Border,
+    rows: Range<usize>,
+    out: &mut [f32],
+) {
+    let cols = src.cols();
+    let (kh, kw) = (c.len(), r.len());
+    let (c_sym, r_sym) = (symmetric(c), symmetric(r));
+    let rx = (kw / 2) as isize;
+    for strip in strips(cols, kh + 1, kw - 1) {
+        let mut ring = Ring::new(kh, strip.len());
+        let mut extended = vec![0.0; strip.len() + kw - 1];
+        let seg_start = strip.start as isize - rx;
+        for (k, x) in rows.clone().enumerate() {
+            prefetch_segment(src, x + kh / 2 + 2, strip.clone());
+            ring.advance(x, |v, buf| {
+                extend_row(src, border, v, seg_start, &mut extended);
+                horizontal_1d(&extended, r, r_sym, buf);
+            });
+            let o = k * cols;
+            vertical_1d(&ring.buf, &ring.starts, c, c_sym, &mut out[o + strip.start..o + strip.end]);
+        }
+    }
+}
+
+/// Asks the CPU to start loading the columns `cols` of input row `x` (if it exists),
+/// which a strip will need two rows from now: consecutive rows of a strip lie a whole
+/// image row apart, a stride the hardware prefetchers do not follow across pages.
+#[inline(always)]
+fn prefetch_segment(src: ImageView<'_>, x: usize, cols: Range<usize>) {
+    #[cfg(target_arch = "x86_64")]
+    if x < src.rows() {
+        let row = &src.row(x)[cols];
+        for line in row.chunks(16) {
+            // SAFETY: prefetching is a hint; the pointer is in bounds and is never dereferenced
+            unsafe {
+                std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(line.as_ptr().cast());
+            };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (src, x, cols);
+}
+
+/// `true` if the taps read the same both ways, so that pairs can be added before the
+/// multiply (Gaussian and box kernels).
+fn symmetric(w: &[f32]) -> bool {
+    (3..=2 * MAX_FIXED_RADIUS + 1).contains(&w.len()) && w.iter().eq(w.iter().rev())
+}
+
+/// Fills `buf` with positions `start .. start + buf.len()` of input row `v` (any integer;
+/// outside rows and columns are read by `border`).
+fn extend_row(src: ImageView<'_>, border: Border, v: isize, start: isize, buf: &mut [f32]) {
+    match border.source(v, src.rows()) {
+        Source::Pixel(p) => border.extend(src.row(p), start, buf),
+        // a row wholly outside the image under a constant rule: every pixel is the constant
+        Source::Value(value) => buf.fill(value),
+    }
+}
+
+/// A ring of `kh` row buffers holding the virtual input rows `x − kh/2 ..= x + kh/2`
+/// needed for output row `x`; each virtual row is filled once as the window slides.
+struct Ring {
+    kh: usize,
+    width: usize,
+    buf: Vec<f32>,
+    held: Vec<Option<isize>>,
+    /// Start of the buffer of tap row `a` (virtual row `x + a − kh/2`) in `buf`.
+    starts: Vec<usize>,
+}
+
+impl Ring {
+    fn new(kh: usize, width: usize) -> Self {
+        Self { kh, width, buf: vec![0.0; kh * width], held: vec![None; kh], starts: vec![0; kh] }
+    }
+
+    fn advance(&mut self, x: usize, mut fill: impl FnMut(isize, &mut [f32])) {
+        let half = (self.kh / 2) as isize;
+        for a in 0..self.kh {
+            let v = x as isize + a as isize - half;
+            let s = v.rem_euclid(self.kh as isize) as usize;
+            if self.held[s] != Some(v) {
+                fill(v, &mut self.buf[s * self.width..(s + 1) * self.width]);
+                self.held[s] = Some(v);
+            }
+            self.starts[a] = s * self.width;
+        }
+    }
+}
+
+/// Where the vector chunks of a row of `n` pixels start, and which pixels are left to
+/// the scalar loop: full chunks of `LANES` pixels, then the tail as one more chunk ending
+/// at the last pixel (recomputing a few pixels, identically), or, on rows shorter than a
+/// chunk, every pixel by the scalar loop.
+#[inline(always)]
+fn chunk_plan(n: usize) -> (impl Iterator<Item = usize>, Range<usize>) {
+    let full = n / LANES;
+    let overlap = (n % LANES != 0 && n >= LANES).then(|| n - LANES);
+    let scalar = if n < LANES { 0..n } else { n..n };
+    ((0..full).map(|c| c * LANES).chain(overlap), scalar)
+}
+
+/// A lane-chunk of `src` starting at `at`.
+#[inline(always)]
+fn lanes(src: &[f32], at: usize) -> &[f32; LANES] {
+    src[at..at + LANES].try_into().expect("chunk in range")
+}
+
+/// One output row of a 2-D correlation:
+/// `out[y] = Σ_a Σ_b w[a·kw + b] · buf[starts[a] + y + b]`, where tap row `a` is a buffer
+/// of `width = out.len() + kw − 1` pixels.
+#[multiversion(targets = "simd")]
+fn correlate_row(
+    buf: &[f32],
+    starts: &[usize],
+    width: usize,
+    w: &[f32],
+    kh: usize,
+    kw: usize,
+    out: &mut [f32],
+) {
+    debug_assert_eq!(width, out.len() + kw - 1);
+    let tap_row = |a: usize| &buf[starts[a]..starts[a] + width];
+    match (kh, kw) {
+        (3, 3) => fixed::<3, 3>(std::array::from_fn(tap_row), w, out),
+        (5, 5) => fixed::<5, 5>(std::array::from_fn(tap_row), w, out),
+        _ => dynamic(buf, starts, width, w, kh, kw, out),
+    }
+}
+
+/// Row kernel for a kernel size known at compile time: the tap loops unroll.
+#[inline(always)]
+fn fixed<const KH: usize, const KW: usize>(rows: [&[f32]; KH], w: &[f32], out: &mut [f32]) {
+    let w: [[f32; KW]; KH] = std::array::from_fn(|a| std::array::from_fn(|b| w[a * KW + b]));
+    let (chunks, scalar) = chunk_plan(out.len());
+    for y in chunks {
+        let mut acc = [0.0f32; LANES];
+        for a in 0..KH {
+            for b in 0..KW {
+                let s = lanes(rows[a], y + b);
+                for l in 0..LANES {
+                    acc[l] = w[a][b].mul_add(s[l], acc[l]);
+                }
+            }
+        }
+        out[y..y + LANES].copy_from_slice(&acc);
+    }
+    for y in scalar {
+        let mut acc = 0.0f32;
+        for a in 0..KH {
+            for b in 0..KW {
+                acc = w[a][b].mul_add(rows[a][y + b], acc);
+            }
+        }
+        out[y] = acc;
+    }
+}
+
+/// Row kernel for any kernel size.
+#[inline(always)]
+fn dynamic(buf: &[f32], starts: &[usize], width: usize, w: &[f32], kh: usize, kw: usize, out: &mut [f32]) {
+    let tap_row = |a: usize| &buf[starts[a]..starts[a] + width];
+    let (chunks, scalar) = chunk_plan(out.len());
+    for y in chunks {
+        let mut acc = [0.0f32; LANES];
+        for a in 0..kh {
+            let row = tap_row(a);
+            for (b, &wt) in w[a * kw..(a + 1) * kw].iter().enumerate() {
+                let s = lanes(row, y + b);
+                for l in 0..LANES {
+                    acc[l] = wt.mul_add(s[l], acc[l]);
+                }
+            }
+        }
+        out[y..y + LANES].copy_from_slice(&acc);
+    }
+    for y in scalar {
+        let mut acc = 0.0f32;
+        for a in 0..kh {
+            let row = tap_row(a);
+            for b in 0..kw {
+                acc = w[a * kw + b].mul_add(row[y + b], acc);
+            }
+        }
+        out[y] = acc;
+    }
+}
+
+/// Taps per 1-D pass up to which the kernels are compiled for a fixed size (radius 12:
+/// a Gaussian up to σ = 3 with the default truncation); longer kernels take the dynamic path.
+const MAX_FIXED_RADIUS: usize = 12;
+
+/// One row of the horizontal 1-D pass: `out[y] = Σ_b w[b] · src[y + b]`, with
+/// `src.len() = out.len() + w.len() − 1`.
+#[multiversion(targets = "simd")]
+fn horizontal_1d(src: &[f32], w: &[f32], sym: bool, out: &mut [f32]) {
+    macro_rules! dispatch {
+        ($($r:literal),*) => {
+            match (sym, w.len() / 2) {
+                $((true, $r) => h_sym::<$r>(src, w, out),)*
+                (false, 1) => fixed::<1, 3>([src], w, out),
+                (false, 2) => fixed::<1, 5>([src], w, out),
+                _ => dynamic(src, &[0], src.len(), w, 1, w.len(), out),
+            }
+        };
+    }
+    dispatch!(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12);
+}
+
+/// One row of the vertical 1-D pass: `out[y] = Σ_a w[a] · buf[starts[a] + y]`.
+#[multiversion(targets = "simd")]
+fn vertical_1d(buf: &[f32], starts: &[usize], w: &[f32], sym: bool, out: &mut [f32]) {
+    let n = out.len();
+    macro_rules! dispatch {
+        ($($r:literal),*) => {
+            match (sym, w.len() / 2) {
+                $((true, $r) => v_sym::<$r>(std::array::from_fn(|a| {
+                    if a < 2 * $r + 1 { &buf[starts[a]..starts[a] + n] } else { &[][..] }
+                }), w, out),)*
+                (false, 1) => fixed::<3, 1>(std::array::from_fn(|a| &buf[starts[a]..starts[a] + n]), w, out),
+                (false, 2) => fixed::<5, 1>(std::array::from_fn(|a| &buf[starts[a]..starts[a] + n]), w, out),
+                _ => dynamic(buf, starts, n, w, w.len(), 1, out),
+            }
+        };
+    }
+    dispatch!(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12);
+}
+
+/// Horizontal pass with symmetric taps of radius `R`: mirrored pairs are added first,
+/// `out[y] = Σ_{k<R} w[k]·(src[y+k] + src[y+2R−k]) + w[R]·src[y+R]`.
+#[inline(always)]
+fn h_sym<const R: usize>(src: &[f32], w: &[f32], out: &mut [f32]) {
+    let w: [f32; MAX_FIXED_RADIUS + 1] = std::array::from_fn(|k| if k <= R { w[k] } else { 0.0 });
+    let (chunks, scalar) = chunk_plan(out.len());
+    for y in chunks {
+        let win = &src[y..y + LANES + 2 * R];
+        let mut acc = [0.0f32; LANES];
+        for k in 0..R {
+            let (p, q) = (lanes(win, k), lanes(win, 2 * R - k));
+            for l in 0..LANES {
+                acc[l] = w[k].mul_add(p[l] + q[l], acc[l]);
+            }
+        }
+        let c = lanes(win, R);
+        for l in 0..LANES {
+            acc[l] = w[R].mul_add(c[l], acc[l]);
+        }
+        out[y..y + LANES].copy_from_slice(&acc);
+    }
+    for y in scalar {
+        let mut acc = 0.0f32;
+        for k in 0..R {
+            acc = w[k].mul_add(src[y + k] + src[y + 2 * R - k], acc);
+        }
+        acc = w[R].mul_add(src[y + R], acc);
+        out[y] = acc;
+    }
+}
+
+/// Vertical pass with symmetric taps of radius `R` over the rows `rows[0..=2R]` (the
+/// array is padded with empty slices beyond), in the same order as [`h_sym`].
+#[inline(always)]
+fn v_sym<const R: usize>(rows: [&[f32]; 2 * MAX_FIXED_RADIUS + 1], w: &[f32], out: &mut [f32]) {
+    let w: [f32; MAX_FIXED_RADIUS + 1] = std::array::from_fn(|k| if k <= R { w[k] } else { 0.0 });
+    let (chunks, scalar) = chunk_plan(out.len());
+    for y in chunks {
+        let mut acc = [0.0f32; LANES];
+        for k in 0..R {
+            let (p, q) = (lanes(rows[k], y), lanes(rows[2 * R - k], y));
+            for l in 0..LANES {
+                acc[l] = w[k].mul_add(p[l] + q[l], acc[l]);
+            }
+        }
+        let c = lanes(rows[R], y);
+        for l in 0..LANES {
+            acc[l] = w[R].mul_add(c[l], acc[l]);
+        }
+        out[y..y + LANES].copy_from_slice(&acc);
+    }
+    for y in scalar {
+        let mut acc = 0.0f32;
+        for k in 0..R {
+            acc = w[k].mul_add(rows[k][y] + rows[2 * R - k][y], acc);
+        }
+        acc = w[R].mul_add(rows[R][y], acc);
+        out[y] = acc;
+    }
+}

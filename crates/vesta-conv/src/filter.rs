@@ -1,0 +1,213 @@
+//! Convolution and correlation of an image with a [`Kernel`] or a [`SeparableKernel`].
+
+use crate::engine::{correlate_band, separable_band};
+use crate::{Border, ConvError, Image, ImageView, ImageViewMut, Kernel, Result, SeparableKernel};
+use private::{Mode, Taps};
+use std::borrow::Cow;
+use std::ops::Range;
+
+/// A kernel that the filters accept: a full [`Kernel`] (one 2-D pass,
+/// `rows · cols` multiply-adds per pixel) or a [`SeparableKernel`] (two 1-D passes,
+/// `rows + cols`). Sealed: the engine knows exactly these two.
+pub trait Filter: private::Sealed {
+    /// `(rows, cols)` of the kernel matrix.
+    fn shape(&self) -> (usize, usize);
+}
+
+impl Filter for Kernel {
+    fn shape(&self) -> (usize, usize) {
+        (self.rows(), self.cols())
+    }
+}
+
+impl Filter for SeparableKernel {
+    fn shape(&self) -> (usize, usize) {
+        (self.rows(), self.cols())
+    }
+}
+
+pub(crate) mod private {
+    use std::borrow::Cow;
+
+    /// Whether the kernel is flipped (convolution) or not (correlation).
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum Mode {
+        Convolve,
+        Correlate,
+    }
+
+    /// The taps the engine correlates with, already flipped for a convolution.
+    pub enum Taps<'k> {
+        Full { w: Cow<'k, [f32]>, kh: usize, kw: usize },
+        Separable { c: Cow<'k, [f32]>, r: Cow<'k, [f32]> },
+    }
+
+    pub trait Sealed {
+        fn taps(&self, mode: Mode) -> Taps<'_>;
+    }
+}
+
+fn oriented(v: &[f32], mode: Mode) -> Cow<'_, [f32]> {
+    match mode {
+        Mode::Correlate => Cow::Borrowed(v),
+        Mode::Convolve => Cow::Owned(v.iter().rev().copied().collect()),
+    }
+}
+
+impl private::Sealed for Kernel {
+    fn taps(&self, mode: Mode) -> Taps<'_> {
+        // reversing the row-major matrix rotates it by 180°: F'(i, j) = F(−i, −j)
+        Taps::Full { w: oriented(self.data(), mode), kh: self.rows(), kw: self.cols() }
+    }
+}
+
+impl private::Sealed for SeparableKernel {
+    fn taps(&self, mode: Mode) -> Taps<'_> {
+        Taps::Separable { c: oriented(self.col(), mode), r: oriented(self.row(), mode) }
+    }
+}
+
+/// Checks the inputs of a filter call; returns `(rows, cols)`.
+pub(crate) fn validate(image: ImageView<'_>, border: Border) -> Result<(usize, usize)> {
+    border.validate()?;
+    if image.is_empty() {
+        return Err(ConvError::EmptyImage { rows: image.rows(), cols: image.cols() });
+    }
+    Ok((image.rows(), image.cols()))
+}
+
+pub(crate) fn check_out(image: ImageView<'_>, out: &ImageViewMut<'_>) -> Result<()> {
+    if (out.rows(), out.cols()) != (image.rows(), image.cols()) {
+        return Err(ConvError::ShapeMismatch {
+            rows: image.rows(),
+            cols: image.cols(),
+            got_rows: out.rows(),
+            got_cols: out.cols(),
+        });
+    }
+    Ok(())
+}
+
+/// Runs the engine on output rows `rows`, writing the band `out`.
+pub(crate) fn run_band(
+    image: ImageView<'_>,
+    taps: &Taps<'_>,
+    border: Border,
+    rows: Range<usize>,
+    out: &mut [f32],
+) {
+    match taps {
+        Taps::Full { w, kh, kw } => correlate_band(image, w, *kh, *kw, border, rows, out),
+        Taps::Separable { c, r } => separable_band(image, c, r, border, rows, out),
+    }
+}
+
+pub(crate) fn filter_into<F: Filter + ?Sized>(
+    image: ImageView<'_>,
+    kernel: &F,
+    border: Border,
+    mut out: ImageViewMut<'_>,
+    mode: Mode,
+) -> Result<()> {
+    let (rows, _) = validate(image, border)?;
+    check_out(image, &out)?;
+    run_band(image, &kernel.taps(mode), border, 0..rows, out.data_mut());
+    Ok(())
+}
+
+/// Convolves `image` with `kernel`: the homework's equation (3), a true convolution,
+///
+/// $$ (F * I)(x, y) = \sum_{i=-M}^{M} \sum_{j=-N}^{N} F(i, j)\, I(x - i,\, y - j) $$
+///
+/// with `x` the row and `y` the column, and `I` read outside the image by `border`
+/// ([`Border::Zero`] is the homework's zero padding). The kernel is flipped: an image
+/// holding a single 1 returns the kernel rotated by 180° around that pixel. The output
+/// has the shape of the input.
+///
+/// A [`Kernel`] runs as one 2-D pass and a [`SeparableKernel`] as two 1-D passes
+/// (horizontal, then vertical, with the border applied to the input of each).
+///
+/// The homework's 4x4 example at `(1, 1)` with a 3x3 kernel:
+///
+/// ```
+/// use vesta_conv::{convolve, Border, Image, Kernel};
+/// let img = Image::from_fn(4, 4, |x, y| (4 * x + y) as f32); // I(x, y) = 4x + y
+/// let f = Kernel::from_rows([[1., 2., 3.], [4., 5., 6.], [7., 8., 9.]]).unwrap();
+/// let out = convolve(&img, &f, Border::Zero).unwrap();
+/// // Σ_i Σ_j F(i, j) I(1 − i, 1 − j): F(−1, −1) = 1 meets I(2, 2) = 10, …, F(1, 1) = 9 meets I(0, 0) = 0
+/// let by_hand: f32 = [(1., 10.), (2., 9.), (3., 8.), (4., 6.), (5., 5.), (6., 4.), (7., 2.), (8., 1.), (9., 0.)]
+///     .iter().map(|(f, i)| f * i).sum();
+/// assert_eq!(out[(1, 1)], by_hand);
+/// assert_eq!(by_hand, 147.0);
+/// ```
+///
+/// # Errors
+/// [`ConvError::EmptyImage`], [`ConvError::NonFiniteBorder`]. (Kernels are validated
+/// when they are built.)
+pub fn convolve<'a, F: Filter + ?Sized>(
+    image: impl Into<ImageView<'a>>,
+    kernel: &F,
+    border: Border,
+) -> Result<Image> {
+    let image = image.into();
+    let mut out = Image::zeros(image.rows(), image.cols());
+    filter_into(image, kernel, border, out.view_mut(), Mode::Convolve)?;
+    Ok(out)
+}
+
+/// [`convolve`] into a caller's buffer of the input's shape (no allocation of the output).
+///
+/// # Errors
+/// As [`convolve`], and [`ConvError::ShapeMismatch`] if `out` is not the input's shape.
+pub fn convolve_into<'a, 'b, F: Filter + ?Sized>(
+    image: impl Into<ImageView<'a>>,
+    kernel: &F,
+    border: Border,
+    out: impl Into<ImageViewMut<'b>>,
+) -> Result<()> {
+    filter_into(image.into(), kernel, border, out.into(), Mode::Convolve)
+}
+
+/// Correlates `image` with `kernel`: the same sum as [`convolve`] without the flip,
+///
+/// $$ (F \star I)(x, y) = \sum_{i=-M}^{M} \sum_{j=-N}^{N} F(i, j)\, I(x + i,\, y + j) $$
+///
+/// This is what `cv2.filter2D` and `scipy.ndimage.correlate` compute. For a kernel
+/// symmetric under a 180° rotation (every Gaussian and box kernel) the two agree.
+///
+/// ```
+/// use vesta_conv::{convolve, correlate, Border, Image, Kernel};
+/// let img = Image::from_fn(5, 6, |x, y| ((x * 7 + y * 3) % 5) as f32);
+/// let f = Kernel::from_rows([[0., 1., 0.], [0., 0., 2.], [0., 0., 0.]]).unwrap();
+/// let a = correlate(&img, &f, Border::Reflect).unwrap();
+/// let b = convolve(&img, &f.flipped(), Border::Reflect).unwrap();
+/// assert_eq!(a, b);
+/// // at (2, 2): 1·I(1, 2) + 2·I(2, 3)
+/// assert_eq!(a[(2, 2)], img[(1, 2)] + 2.0 * img[(2, 3)]);
+/// ```
+///
+/// # Errors
+/// As [`convolve`].
+pub fn correlate<'a, F: Filter + ?Sized>(
+    image: impl Into<ImageView<'a>>,
+    kernel: &F,
+    border: Border,
+) -> Result<Image> {
+    let image = image.into();
+    let mut out = Image::zeros(image.rows(), image.cols());
+    filter_into(image, kernel, border, out.view_mut(), Mode::Correlate)?;
+    Ok(out)
+}
+
+/// [`correlate`] into a caller's buffer of the input's shape.
+///
+/// # Errors
+/// As [`convolve_into`].
+pub fn correlate_into<'a, 'b, F: Filter + ?Sized>(
+    image: impl Into<ImageView<'a>>,
+    kernel: &F,
+    border: Border,
+    out: impl Into<ImageViewMut<'b>>,
+) -> Result<()> {
+    filter_into(image.into(), kernel, border, out.into(), Mode::Correlate)
+}

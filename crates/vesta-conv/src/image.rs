@@ -1,0 +1,435 @@
+//! Grey `f32` images: an owned [`Image`] and borrowed views, with zero-copy interop with
+//! `image::ImageBuffer<Luma<f32>, _>` and conversions from and to 8- and 16-bit grey images.
+//!
+//! Convention (the homework's): a pixel is addressed `(x, y)` with `x` the **row**
+//! (0 at the top) and `y` the **column** (0 at the left). Storage is row-major and
+//! contiguous: pixel `(x, y)` is `data[x * cols + y]`. An `image::ImageBuffer` has
+//! `width = cols` and `height = rows`.
+
+use crate::{ConvError, Result};
+use image::{GrayImage, ImageBuffer, Luma};
+use std::ops::{Deref, DerefMut, Index, IndexMut};
+
+/// A 16-bit grey image as the `image` crate stores it.
+pub type Gray16Image = ImageBuffer<Luma<u16>, Vec<u16>>;
+/// A 32-bit float grey image as the `image` crate stores it.
+pub type Gray32FImage = ImageBuffer<Luma<f32>, Vec<f32>>;
+
+fn check_len(rows: usize, cols: usize, got: usize) -> Result<()> {
+    let expected =
+        rows.checked_mul(cols).ok_or(ConvError::BufferLength { rows, cols, expected: usize::MAX, got })?;
+    if expected == got { Ok(()) } else { Err(ConvError::BufferLength { rows, cols, expected, got }) }
+}
+
+/// `(row, col)` of the first non-finite value in a row-major buffer.
+fn first_non_finite(cols: usize, data: &[f32]) -> Option<(usize, usize)> {
+    data.iter().position(|v| !v.is_finite()).map(|i| (i / cols, i % cols))
+}
+
+/// An owned grey image of `f32` pixels, row-major and contiguous.
+///
+/// Values are usually intensities in `[0, 1]` (0 is black), but any finite value is
+/// allowed: gradients are signed and filters may overshoot.
+///
+/// ```
+/// use vesta_conv::Image;
+/// let img = Image::from_fn(2, 3, |x, y| (10 * x + y) as f32);
+/// assert_eq!((img.rows(), img.cols()), (2, 3));
+/// assert_eq!(img[(1, 2)], 12.0);
+/// assert_eq!(img.row(1), &[10.0, 11.0, 12.0]);
+/// ```
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Image {
+    rows: usize,
+    cols: usize,
+    data: Vec<f32>,
+}
+
+impl Image {
+    /// Wraps a row-major buffer of `rows · cols` pixels.
+    ///
+    /// # Errors
+    /// [`ConvError::BufferLength`] if `data.len() != rows · cols`.
+    pub fn new(rows: usize, cols: usize, data: Vec<f32>) -> Result<Self> {
+        check_len(rows, cols, data.len())?;
+        Ok(Self { rows, cols, data })
+    }
+
+    /// An image of zeros.
+    pub fn zeros(rows: usize, cols: usize) -> Self {
+        Self::filled(rows, cols, 0.0)
+    }
+
+    /// An image with every pixel equal to `value`.
+    pub fn filled(rows: usize, cols: usize, value: f32) -> Self {
+        Self { rows, cols, data: vec![value; rows * cols] }
+    }
+
+    /// An image whose pixel `(x, y)` is `f(x, y)` (`x` the row, `y` the column).
+    pub fn from_fn(rows: usize, cols: usize, mut f: impl FnMut(usize, usize) -> f32) -> Self {
+        let mut data = Vec::with_capacity(rows * cols);
+        for x in 0..rows {
+            for y in 0..cols {
+                data.push(f(x, y));
+            }
+        }
+        Self { rows, cols, data }
+    }
+
+    /// Number of rows (the image height).
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Number of columns (the image width).
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+
+    /// `true` if the image has no pixels.
+    pub fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+
+    /// The pixels, row-major.
+    pub fn data(&self) -> &[f32] {
+        &self.data
+    }
+
+    /// The pixels, row-major, mutable.
+    pub fn data_mut(&mut self) -> &mut [f32] {
+        &mut self.data
+    }
+
+    /// Gives up the buffer.
+    pub fn into_vec(self) -> Vec<f32> {
+        self.data
+    }
+
+    /// Pixel `(x, y)`, or `None` outside the image.
+    pub fn get(&self, x: usize, y: usize) -> Option<f32> {
+        (x < self.rows && y < self.cols).then(|| self.data[x * self.cols + y])
+    }
+
+    /// Row `x` as a slice.
+    ///
+    /// # Panics
+    /// If `x >= rows` (a programmer error, like slice indexing).
+    pub fn row(&self, x: usize) -> &[f32] {
+        &self.data[x * self.cols..(x + 1) * self.cols]
+    }
+
+    /// A borrowed view of the whole image.
+    pub fn view(&self) -> ImageView<'_> {
+        ImageView { rows: self.rows, cols: self.cols, data: &self.data }
+    }
+
+    /// A mutable borrowed view of the whole image.
+    pub fn view_mut(&mut self) -> ImageViewMut<'_> {
+        ImageViewMut { rows: self.rows, cols: self.cols, data: &mut self.data }
+    }
+
+    /// Converts an 8-bit grey image to floats in `[0, 1]`: `v / 255`, exactly invertible
+    /// by [`Image::to_luma8`].
+    pub fn from_luma8(img: &GrayImage) -> Self {
+        let (cols, rows) = img.dimensions();
+        let data = img.as_raw().iter().map(|&v| f32::from(v) / 255.0).collect();
+        Self { rows: rows as usize, cols: cols as usize, data }
+    }
+
+    /// Converts a 16-bit grey image to floats in `[0, 1]`: `v / 65535`, exactly
+    /// invertible by [`Image::to_luma16`].
+    pub fn from_luma16(img: &Gray16Image) -> Self {
+        let (cols, rows) = img.dimensions();
+        let data = img.as_raw().iter().map(|&v| f32::from(v) / 65535.0).collect();
+        Self { rows: rows as usize, cols: cols as usize, data }
+    }
+
+    /// Converts to 8 bits: each pixel is **clamped to `[0, 1]`** (NaN becomes 0), then
+    /// scaled by 255 and rounded to nearest. Signed images (gradients) should be
+    /// rescaled first, or they lose their negative half.
+    pub fn to_luma8(&self) -> GrayImage {
+        self.view().to_luma8()
+    }
+
+    /// Converts to 16 bits: clamped to `[0, 1]` (NaN becomes 0), scaled by 65535, rounded.
+    pub fn to_luma16(&self) -> Gray16Image {
+        self.view().to_luma16()
+    }
+
+    /// Moves the pixels into an `image::ImageBuffer` without copying.
+    pub fn into_buffer(self) -> Gray32FImage {
+        ImageBuffer::from_raw(self.cols as u32, self.rows as u32, self.data)
+            .expect("rows · cols pixels always fill the buffer")
+    }
+
+    /// Takes the pixels of an `image::ImageBuffer` without copying.
+    pub fn from_buffer(buf: Gray32FImage) -> Self {
+        let (cols, rows) = buf.dimensions();
+        let (rows, cols) = (rows as usize, cols as usize);
+        let mut data = buf.into_raw();
+        data.truncate(rows * cols);
+        Self { rows, cols, data }
+    }
+
+    /// Checks that every pixel is finite. Filtering does not check (a NaN or infinity
+    /// in the input spreads over the kernel's footprint in the output, as IEEE arithmetic
+    /// dictates); call this where input may be untrusted.
+    ///
+    /// # Errors
+    /// [`ConvError::NonFinitePixel`] naming the first offending pixel.
+    pub fn check_finite(&self) -> Result<()> {
+        self.view().check_finite()
+    }
+}
+
+impl Index<(usize, usize)> for Image {
+    type Output = f32;
+    /// Pixel `(x, y)`; panics outside the image, like slice indexing.
+    fn index(&self, (x, y): (usize, usize)) -> &f32 {
+        assert!(x < self.rows && y < self.cols, "pixel ({x}, {y}) outside {}x{}", self.rows, self.cols);
+        &self.data[x * self.cols + y]
+    }
+}
+
+impl IndexMut<(usize, usize)> for Image {
+    fn index_mut(&mut self, (x, y): (usize, usize)) -> &mut f32 {
+        assert!(x < self.rows && y < self.cols, "pixel ({x}, {y}) outside {}x{}", self.rows, self.cols);
+        &mut self.data[x * self.cols + y]
+    }
+}
+
+impl<'a> From<&'a Image> for ImageView<'a> {
+    fn from(img: &'a Image) -> Self {
+        img.view()
+    }
+}
+
+impl<'a> From<&'a mut Image> for ImageViewMut<'a> {
+    fn from(img: &'a mut Image) -> Self {
+        img.view_mut()
+    }
+}
+
+/// A borrowed, read-only grey image: row-major, contiguous.
+#[derive(Clone, Copy, Debug)]
+pub struct ImageView<'a> {
+    rows: usize,
+    cols: usize,
+    data: &'a [f32],
+}
+
+impl<'a> ImageView<'a> {
+    /// Views a row-major buffer of `rows · cols` pixels.
+    ///
+    /// # Errors
+    /// [`ConvError::BufferLength`] if `data.len() != rows · cols`.
+    pub fn new(rows: usize, cols: usize, data: &'a [f32]) -> Result<Self> {
+        check_len(rows, cols, data.len())?;
+        Ok(Self { rows, cols, data })
+    }
+
+    /// Views the pixels of an `image::ImageBuffer<Luma<f32>, _>` without copying.
+    ///
+    /// ```
+    /// use image::{ImageBuffer, Luma};
+    /// use vesta_conv::ImageView;
+    /// let buf: ImageBuffer<Luma<f32>, Vec<f32>> = ImageBuffer::from_fn(3, 2, |x, y| Luma([(x + 10 * y) as f32]));
+    /// let v = ImageView::from_buffer(&buf);
+    /// // the buffer's width is our column count, its height our row count
+    /// assert_eq!((v.rows(), v.cols()), (2, 3));
+    /// assert_eq!(v.get(1, 2), Some(12.0));
+    /// assert!(std::ptr::eq(v.data().as_ptr(), buf.as_raw().as_ptr()));
+    /// ```
+    pub fn from_buffer<C: Deref<Target = [f32]>>(buf: &'a ImageBuffer<Luma<f32>, C>) -> Self {
+        let (cols, rows) = buf.dimensions();
+        let (rows, cols) = (rows as usize, cols as usize);
+        let raw: &'a [f32] = buf.as_raw();
+        Self { rows, cols, data: &raw[..rows * cols] }
+    }
+
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Number of columns.
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+
+    /// `true` if the view has no pixels.
+    pub fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+
+    /// The pixels, row-major.
+    pub fn data(&self) -> &'a [f32] {
+        self.data
+    }
+
+    /// Pixel `(x, y)`, or `None` outside the image.
+    pub fn get(&self, x: usize, y: usize) -> Option<f32> {
+        (x < self.rows && y < self.cols).then(|| self.data[x * self.cols + y])
+    }
+
+    /// Row `x`.
+    ///
+    /// # Panics
+    /// If `x >= rows`.
+    pub fn row(&self, x: usize) -> &'a [f32] {
+        &self.data[x * self.cols..(x + 1) * self.cols]
+    }
+
+    /// Copies into an owned image.
+    pub fn to_image(&self) -> Image {
+        Image { rows: self.rows, cols: self.cols, data: self.data.to_vec() }
+    }
+
+    /// See [`Image::to_luma8`].
+    pub fn to_luma8(&self) -> GrayImage {
+        let data = self.data.iter().map(|&v| quantise(v, 255.0) as u8).collect();
+        ImageBuffer::from_raw(self.cols as u32, self.rows as u32, data).expect("buffer fits")
+    }
+
+    /// See [`Image::to_luma16`].
+    pub fn to_luma16(&self) -> Gray16Image {
+        let data = self.data.iter().map(|&v| quantise(v, 65535.0) as u16).collect();
+        ImageBuffer::from_raw(self.cols as u32, self.rows as u32, data).expect("buffer fits")
+    }
+
+    /// See [`Image::check_finite`].
+    ///
+    /// # Errors
+    /// [`ConvError::NonFinitePixel`] naming the first offending pixel.
+    pub fn check_finite(&self) -> Result<()> {
+        match first_non_finite(self.cols, self.data) {
+            None => Ok(()),
+            Some((row, col)) => Err(ConvError::NonFinitePixel { row, col }),
+        }
+    }
+}
+
+/// Clamp to [0, 1] (NaN to 0), scale, round to nearest.
+fn quantise(v: f32, scale: f32) -> f32 {
+    let c = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+    (c * scale).round()
+}
+
+/// A borrowed, writable grey image: row-major, contiguous. The target of the `_into`
+/// functions, which reuse its buffer instead of allocating.
+#[derive(Debug)]
+pub struct ImageViewMut<'a> {
+    rows: usize,
+    cols: usize,
+    data: &'a mut [f32],
+}
+
+impl<'a> ImageViewMut<'a> {
+    /// Views a mutable row-major buffer of `rows · cols` pixels.
+    ///
+    /// # Errors
+    /// [`ConvError::BufferLength`] if `data.len() != rows · cols`.
+    pub fn new(rows: usize, cols: usize, data: &'a mut [f32]) -> Result<Self> {
+        check_len(rows, cols, data.len())?;
+        Ok(Self { rows, cols, data })
+    }
+
+    /// Views the pixels of a mutable `image::ImageBuffer<Luma<f32>, _>` without copying.
+    pub fn from_buffer<C: DerefMut<Target = [f32]>>(buf: &'a mut ImageBuffer<Luma<f32>, C>) -> Self {
+        let (cols, rows) = buf.dimensions();
+        let (rows, cols) = (rows as usize, cols as usize);
+        let raw: &'a mut [f32] = buf;
+        Self { rows, cols, data: &mut raw[..rows * cols] }
+    }
+
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Number of columns.
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+
+    /// The pixels, row-major.
+    pub fn data(&self) -> &[f32] {
+        self.data
+    }
+
+    /// The pixels, row-major, mutable.
+    pub fn data_mut(&mut self) -> &mut [f32] {
+        self.data
+    }
+
+    /// Reborrows as a read-only view.
+    pub fn as_view(&self) -> ImageView<'_> {
+        ImageView { rows: self.rows, cols: self.cols, data: self.data }
+    }
+
+    /// Reborrows mutably for a shorter lifetime.
+    pub fn reborrow(&mut self) -> ImageViewMut<'_> {
+        ImageViewMut { rows: self.rows, cols: self.cols, data: self.data }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn luma8_round_trip_is_exact() {
+        let g = GrayImage::from_fn(256, 1, |x, _| Luma([x as u8]));
+        let f = Image::from_luma8(&g);
+        assert_eq!(f[(0, 255)], 1.0);
+        assert_eq!(f[(0, 0)], 0.0);
+        assert_eq!(f.to_luma8(), g);
+    }
+
+    #[test]
+    fn luma16_round_trip_is_exact() {
+        let g = Gray16Image::from_fn(1024, 1, |x, _| Luma([(x * 64 + x / 16) as u16]));
+        assert_eq!(Image::from_luma16(&g).to_luma16(), g);
+    }
+
+    #[test]
+    fn quantise_clamps() {
+        let img = Image::new(1, 4, vec![-0.5, 1.5, f32::NAN, 0.5]).unwrap();
+        assert_eq!(img.to_luma8().as_raw(), &[0, 255, 0, 128]);
+    }
+
+    #[test]
+    fn bad_lengths_are_typed() {
+        assert_eq!(
+            Image::new(2, 3, vec![0.0; 5]).unwrap_err(),
+            ConvError::BufferLength { rows: 2, cols: 3, expected: 6, got: 5 }
+        );
+        assert!(ImageView::new(usize::MAX, 2, &[]).is_err());
+        let mut buf = [0.0; 3];
+        assert!(ImageViewMut::new(2, 2, &mut buf).is_err());
+    }
+
+    #[test]
+    fn buffer_moves_without_copy() {
+        let img = Image::from_fn(2, 3, |x, y| (x * 3 + y) as f32);
+        let ptr = img.data().as_ptr();
+        let buf = img.into_buffer();
+        assert_eq!(buf.dimensions(), (3, 2));
+        assert_eq!(buf.get_pixel(2, 1).0[0], 5.0);
+        let back = Image::from_buffer(buf);
+        assert_eq!(back.data().as_ptr(), ptr);
+        let mut buf = back.into_buffer();
+        let mut v = ImageViewMut::from_buffer(&mut buf);
+        v.data_mut()[0] = 7.0;
+        assert_eq!(buf.get_pixel(0, 0).0[0], 7.0);
+    }
+
+    #[test]
+    fn finite_check_names_pixel() {
+        let mut img = Image::zeros(3, 4);
+        assert!(img.check_finite().is_ok());
+        img[(2, 1)] = f32::INFINITY;
+        assert_eq!(img.check_finite().unwrap_err(), ConvError::NonFinitePixel { row: 2, col: 1 });
+    }
+}

@@ -1,0 +1,84 @@
+//! Input validation shared by every routine: squareness, finiteness, symmetry.
+
+use crate::{LinalgError, Result};
+use faer::MatRef;
+
+/// Default relative tolerance for [`check_symmetric`] as used by [`crate::Cholesky::new`]:
+/// `|a_ij − a_ji| ≤ SYMMETRY_TOL · max_kl |a_kl|`. Default: `1e-9`.
+///
+/// Covariances computed as `A Σ Aᵀ + Q` in floating point are symmetric only up to
+/// rounding, about `n·ε·‖A‖²‖Σ‖`; `1e-9` admits that for any sensible size while
+/// still catching a transposed or mistyped entry.
+pub const SYMMETRY_TOL: f64 = 1e-9;
+
+/// Checks that `a` is square.
+///
+/// # Errors
+/// [`LinalgError::NotSquare`] otherwise.
+pub fn check_square(a: MatRef<'_, f64>) -> Result<usize> {
+    if a.nrows() == a.ncols() {
+        Ok(a.nrows())
+    } else {
+        Err(LinalgError::NotSquare { rows: a.nrows(), cols: a.ncols() })
+    }
+}
+
+/// Checks that every entry of `a` is finite, scanning row by row.
+///
+/// # Errors
+/// [`LinalgError::NonFinite`] naming the first offending entry.
+pub fn check_finite(a: MatRef<'_, f64>) -> Result<()> {
+    for row in 0..a.nrows() {
+        for col in 0..a.ncols() {
+            if !a[(row, col)].is_finite() {
+                return Err(LinalgError::NonFinite { row, col });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Largest absolute entry, `max_ij |a_ij|` (0 for an empty matrix).
+pub fn max_abs(a: MatRef<'_, f64>) -> f64 {
+    let mut m = 0.0_f64;
+    for col in 0..a.ncols() {
+        for row in 0..a.nrows() {
+            m = m.max(a[(row, col)].abs());
+        }
+    }
+    m
+}
+
+/// Checks that `a` is square, finite and symmetric within a relative tolerance:
+///
+/// $$ |a_{ij} - a_{ji}| \le \mathrm{rel\_tol} \cdot \max_{kl} |a_{kl}| $$
+///
+/// # Errors
+/// [`LinalgError::NotSquare`], [`LinalgError::NonFinite`], or
+/// [`LinalgError::NotSymmetric`] naming the worst pair.
+pub fn check_symmetric(a: MatRef<'_, f64>, rel_tol: f64) -> Result<()> {
+    let n = check_square(a)?;
+    check_finite(a)?;
+    let tolerance = rel_tol * max_abs(a);
+    let mut worst = (0, 0, 0.0_f64);
+    for col in 0..n {
+        for row in col + 1..n {
+            let d = (a[(row, col)] - a[(col, row)]).abs();
+            if d > worst.2 {
+                worst = (row, col, d);
+            }
+        }
+    }
+    if worst.2 > tolerance {
+        return Err(LinalgError::NotSymmetric { row: worst.0, col: worst.1, asymmetry: worst.2, tolerance });
+    }
+    Ok(())
+}
+
+/// Checks that a length matches what a routine needs.
+///
+/// # Errors
+/// [`LinalgError::DimensionMismatch`] carrying `what`.
+pub fn check_dim(what: &'static str, expected: usize, got: usize) -> Result<()> {
+    if expected == got { Ok(()) } else { Err(LinalgError::DimensionMismatch { what, expected, got }) }
+}

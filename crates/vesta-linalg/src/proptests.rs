@@ -1,0 +1,82 @@
+//! Property tests: SPD matrices built by construction (`A Aᵀ + I`) solve back to their
+//! right-hand side within the bound that the arithmetic gives.
+
+use crate::{Cholesky, congruence, quad_form, sample_covariance, symmetrize};
+use faer::{Col, Mat, Side};
+use proptest::prelude::*;
+
+/// `n`, then `n²` entries of `A`, then `n` entries of `x`, all in [-3, 3].
+fn spd_case() -> impl Strategy<Value = (Mat<f64>, Col<f64>)> {
+    (1usize..=10).prop_flat_map(|n| {
+        (proptest::collection::vec(-3.0f64..3.0, n * n), proptest::collection::vec(-3.0f64..3.0, n)).prop_map(
+            move |(a, x)| {
+                let a = Mat::from_fn(n, n, |i, j| a[i * n + j]);
+                let mut s = &a * a.transpose() + Mat::<f64>::identity(n, n);
+                symmetrize(s.as_mut()).unwrap();
+                (s, Col::from_fn(n, |i| x[i]))
+            },
+        )
+    })
+}
+
+fn cond(s: &Mat<f64>) -> f64 {
+    let ev = s.self_adjoint_eigenvalues(Side::Lower).unwrap();
+    ev[ev.len() - 1] / ev[0]
+}
+
+proptest! {
+    #[test]
+    fn solve_recovers_x((s, x) in spd_case()) {
+        let n = s.nrows();
+        let b = &s * &x;
+        let chol = Cholesky::new(s.as_ref()).unwrap();
+        let got = chol.solve_vec(b.as_ref()).unwrap();
+        let err = (&got - &x).norm_l2();
+        // forward error of a backward-stable solve: ‖x̂ − x‖ ≤ c·n·ε·κ(S)·‖x‖,
+        // with c = 4 covering the two triangular solves and the factorisation
+        let bound = 4.0 * n as f64 * f64::EPSILON * cond(&s) * x.norm_l2().max(1e-300);
+        prop_assert!(err <= bound, "err {err:e} > bound {bound:e}");
+    }
+
+    #[test]
+    fn reconstruct_and_quad_forms((s, x) in spd_case()) {
+        let n = s.nrows() as f64;
+        let chol = Cholesky::new(s.as_ref()).unwrap();
+        let r = chol.reconstruct();
+        let scale = s.norm_max();
+        prop_assert!((&r - &s).norm_max() <= 4.0 * n * f64::EPSILON * scale);
+        // xᵀ S x > 0 and xᵀ S⁻¹ x · xᵀ S x ≥ ‖x‖⁴ (Cauchy–Schwarz)
+        let q = quad_form(s.as_ref(), x.as_ref()).unwrap();
+        let qi = chol.inv_quad_form(x.as_ref()).unwrap();
+        let x2 = x.squared_norm_l2();
+        prop_assert!(q >= 0.0 && qi >= 0.0);
+        prop_assert!(q * qi >= x2 * x2 * (1.0 - 8.0 * n * f64::EPSILON * cond(&s)));
+    }
+
+    #[test]
+    fn congruence_is_symmetric_psd((s, _x) in spd_case(), seed in any::<u64>()) {
+        let n = s.nrows();
+        let a = Mat::from_fn(2, n, |i, j| ((seed >> ((i * n + j) % 60)) & 7) as f64 - 3.5);
+        let c = congruence(a.as_ref(), s.as_ref()).unwrap();
+        prop_assert_eq!(c[(0, 1)], c[(1, 0)]);
+        prop_assert!(c[(0, 0)] >= 0.0 && c[(1, 1)] >= 0.0);
+    }
+
+    #[test]
+    fn sample_covariance_is_symmetric_and_shift_invariant(
+        data in proptest::collection::vec(-5.0f64..5.0, 3 * 8),
+        shift in -100.0f64..100.0,
+    ) {
+        let x = Mat::from_fn(8, 3, |i, j| data[i * 3 + j]);
+        let y = Mat::from_fn(8, 3, |i, j| data[i * 3 + j] + shift);
+        let sx = sample_covariance(x.as_ref()).unwrap();
+        let sy = sample_covariance(y.as_ref()).unwrap();
+        for i in 0..3 {
+            for j in 0..3 {
+                prop_assert_eq!(sx[(i, j)], sx[(j, i)]);
+                // centring removes the shift up to the rounding of x + shift: |shift|·ε per entry
+                prop_assert!((sx[(i, j)] - sy[(i, j)]).abs() <= 64.0 * (shift.abs() + 5.0) * 5.0 * f64::EPSILON);
+            }
+        }
+    }
+}
