@@ -7,17 +7,24 @@
 //! strip and every split of the rows across threads. Each step is a fused multiply-add
 //! (`f32::mul_add`: one rounding, the same on every platform; emulated where the CPU
 //! lacks FMA), so results are bitwise reproducible across machines and thread counts.
-//! The order is: tap rows outer, tap columns inner; and for a symmetric
-//! 1-D kernel of `2r + 1` taps, `Σ_{k<r} w[k]·(p[k] + p[2r−k])` then `+ w[r]·p[r]`.
+//! The order is: for a 2-D kernel, one partial sum per tap row over its columns (fused,
+//! from 0), the rows then added top to bottom; for a 1-D kernel, the taps in order; and
+//! for a symmetric 1-D kernel of `2r + 1` taps, `Σ_{k<r} w[k]·(p[k] + p[2r−k])` then
+//! `+ w[r]·p[r]`.
 
 use crate::border::{Border, Source};
 use crate::image::ImageView;
 use multiversion::multiversion;
 use std::ops::Range;
 
-/// Output pixels per vector chunk: 64 `f32` is four AVX-512 or eight AVX2 registers of
-/// independent accumulators, enough to hide the latency of the add chain.
+/// Output pixels per vector chunk of the 1-D passes: 64 `f32` is four AVX-512 or eight
+/// AVX2 registers of independent accumulators, enough to hide the latency of the chain
+/// of fused multiply-adds.
 const LANES: usize = 64;
+
+/// Output pixels per vector chunk of the 2-D kernels, which keep one accumulator per
+/// tap row (up to 5 rows × 2 AVX-512 registers) and add the rows at the end.
+const LANES_2D: usize = 32;
 
 /// Budget for the ring of rows in flight, in bytes: most of a 32–48 KiB L1 data cache.
 const RING_BYTES: usize = 32 * 1024;
@@ -135,6 +142,11 @@ fn extend_row(src: ImageView<'_>, border: Border, v: isize, start: isize, buf: &
 struct Ring {
     kh: usize,
     width: usize,
+    /// Distance between slots: `width` rounded up to a cache line (16 floats).
+    stride: usize,
+    /// Offset of slot 0 in `buf`, so that every slot starts on a 64-byte boundary and
+    /// the vertical pass never splits a vector load across two cache lines.
+    base: usize,
     buf: Vec<f32>,
     held: Vec<Option<isize>>,
     /// Start of the buffer of tap row `a` (virtual row `x + a − kh/2`) in `buf`.
@@ -143,7 +155,10 @@ struct Ring {
 
 impl Ring {
     fn new(kh: usize, width: usize) -> Self {
-        Self { kh, width, buf: vec![0.0; kh * width], held: vec![None; kh], starts: vec![0; kh] }
+        let stride = width.next_multiple_of(16);
+        let buf = vec![0.0f32; kh * stride + 16];
+        let base = buf.as_ptr().align_offset(64).min(15);
+        Self { kh, width, stride, base, buf, held: vec![None; kh], starts: vec![0; kh] }
     }
 
     fn advance(&mut self, x: usize, mut fill: impl FnMut(isize, &mut [f32])) {
@@ -151,11 +166,12 @@ impl Ring {
         for a in 0..self.kh {
             let v = x as isize + a as isize - half;
             let s = v.rem_euclid(self.kh as isize) as usize;
+            let start = self.base + s * self.stride;
             if self.held[s] != Some(v) {
-                fill(v, &mut self.buf[s * self.width..(s + 1) * self.width]);
+                fill(v, &mut self.buf[start..start + self.width]);
                 self.held[s] = Some(v);
             }
-            self.starts[a] = s * self.width;
+            self.starts[a] = start;
         }
     }
 }
@@ -165,17 +181,17 @@ impl Ring {
 /// at the last pixel (recomputing a few pixels, identically), or, on rows shorter than a
 /// chunk, every pixel by the scalar loop.
 #[inline(always)]
-fn chunk_plan(n: usize) -> (impl Iterator<Item = usize>, Range<usize>) {
-    let full = n / LANES;
-    let overlap = (n % LANES != 0 && n >= LANES).then(|| n - LANES);
-    let scalar = if n < LANES { 0..n } else { n..n };
-    ((0..full).map(|c| c * LANES).chain(overlap), scalar)
+fn chunk_plan<const L: usize>(n: usize) -> (impl Iterator<Item = usize>, Range<usize>) {
+    let full = n / L;
+    let overlap = (n % L != 0 && n >= L).then(|| n - L);
+    let scalar = if n < L { 0..n } else { n..n };
+    ((0..full).map(|c| c * L).chain(overlap), scalar)
 }
 
 /// A lane-chunk of `src` starting at `at`.
 #[inline(always)]
-fn lanes(src: &[f32], at: usize) -> &[f32; LANES] {
-    src[at..at + LANES].try_into().expect("chunk in range")
+fn lanes<const L: usize>(src: &[f32], at: usize) -> &[f32; L] {
+    src[at..at + L].try_into().expect("chunk in range")
 }
 
 /// One output row of a 2-D correlation:
@@ -200,61 +216,85 @@ fn correlate_row(
     }
 }
 
-/// Row kernel for a kernel size known at compile time: the tap loops unroll.
+/// Row kernel for a kernel size known at compile time: the tap loops unroll, and each
+/// tap row has its own accumulator, `s_a = Σ_b w[a][b]·p[a][b]` (fused, from 0), so that
+/// the chains run in parallel; the rows are then added in order, `((s_0 + s_1) + s_2)…`.
 #[inline(always)]
 fn fixed<const KH: usize, const KW: usize>(rows: [&[f32]; KH], w: &[f32], out: &mut [f32]) {
     let w: [[f32; KW]; KH] = std::array::from_fn(|a| std::array::from_fn(|b| w[a * KW + b]));
-    let (chunks, scalar) = chunk_plan(out.len());
+    let (chunks, scalar) = chunk_plan::<LANES_2D>(out.len());
     for y in chunks {
-        let mut acc = [0.0f32; LANES];
-        for a in 0..KH {
-            for b in 0..KW {
-                let s = lanes(rows[a], y + b);
-                for l in 0..LANES {
-                    acc[l] = w[a][b].mul_add(s[l], acc[l]);
-                }
+        let mut total = row_partial::<KW>(rows[0], &w[0], y);
+        for a in 1..KH {
+            let part = row_partial::<KW>(rows[a], &w[a], y);
+            for l in 0..LANES_2D {
+                total[l] += part[l];
             }
         }
-        out[y..y + LANES].copy_from_slice(&acc);
+        out[y..y + LANES_2D].copy_from_slice(&total);
     }
     for y in scalar {
-        let mut acc = 0.0f32;
+        let mut acc = [0.0f32; KH];
         for a in 0..KH {
             for b in 0..KW {
-                acc = w[a][b].mul_add(rows[a][y + b], acc);
+                acc[a] = w[a][b].mul_add(rows[a][y + b], acc[a]);
             }
         }
-        out[y] = acc;
+        out[y] = acc[1..].iter().fold(acc[0], |t, s| t + s);
     }
 }
 
-/// Row kernel for any kernel size.
+/// The partial sum of one tap row over a chunk: `Σ_b w[b]·row[y + b + l]`, fused, from 0.
+#[inline(always)]
+fn row_partial<const KW: usize>(row: &[f32], w: &[f32; KW], y: usize) -> [f32; LANES_2D] {
+    let mut acc = [0.0f32; LANES_2D];
+    for b in 0..KW {
+        let s = lanes::<LANES_2D>(row, y + b);
+        for l in 0..LANES_2D {
+            acc[l] = w[b].mul_add(s[l], acc[l]);
+        }
+    }
+    acc
+}
+
+/// Row kernel for any kernel size, in the order of [`fixed`]: per tap row a partial
+/// sum from 0, the rows added in order.
 #[inline(always)]
 fn dynamic(buf: &[f32], starts: &[usize], width: usize, w: &[f32], kh: usize, kw: usize, out: &mut [f32]) {
     let tap_row = |a: usize| &buf[starts[a]..starts[a] + width];
-    let (chunks, scalar) = chunk_plan(out.len());
+    let (chunks, scalar) = chunk_plan::<LANES_2D>(out.len());
     for y in chunks {
-        let mut acc = [0.0f32; LANES];
+        let mut total = [0.0f32; LANES_2D];
         for a in 0..kh {
             let row = tap_row(a);
+            let mut acc = [0.0f32; LANES_2D];
             for (b, &wt) in w[a * kw..(a + 1) * kw].iter().enumerate() {
-                let s = lanes(row, y + b);
-                for l in 0..LANES {
+                let s = lanes::<LANES_2D>(row, y + b);
+                for l in 0..LANES_2D {
                     acc[l] = wt.mul_add(s[l], acc[l]);
                 }
             }
+            if a == 0 {
+                total = acc;
+            } else {
+                for l in 0..LANES_2D {
+                    total[l] += acc[l];
+                }
+            }
         }
-        out[y..y + LANES].copy_from_slice(&acc);
+        out[y..y + LANES_2D].copy_from_slice(&total);
     }
     for y in scalar {
-        let mut acc = 0.0f32;
+        let mut total = 0.0f32;
         for a in 0..kh {
             let row = tap_row(a);
+            let mut acc = 0.0f32;
             for b in 0..kw {
                 acc = w[a * kw + b].mul_add(row[y + b], acc);
             }
+            total = if a == 0 { acc } else { total + acc };
         }
-        out[y] = acc;
+        out[y] = total;
     }
 }
 
@@ -303,17 +343,17 @@ fn vertical_1d(buf: &[f32], starts: &[usize], w: &[f32], sym: bool, out: &mut [f
 #[inline(always)]
 fn h_sym<const R: usize>(src: &[f32], w: &[f32], out: &mut [f32]) {
     let w: [f32; MAX_FIXED_RADIUS + 1] = std::array::from_fn(|k| if k <= R { w[k] } else { 0.0 });
-    let (chunks, scalar) = chunk_plan(out.len());
+    let (chunks, scalar) = chunk_plan::<LANES>(out.len());
     for y in chunks {
         let win = &src[y..y + LANES + 2 * R];
         let mut acc = [0.0f32; LANES];
         for k in 0..R {
-            let (p, q) = (lanes(win, k), lanes(win, 2 * R - k));
+            let (p, q) = (lanes::<LANES>(win, k), lanes::<LANES>(win, 2 * R - k));
             for l in 0..LANES {
                 acc[l] = w[k].mul_add(p[l] + q[l], acc[l]);
             }
         }
-        let c = lanes(win, R);
+        let c = lanes::<LANES>(win, R);
         for l in 0..LANES {
             acc[l] = w[R].mul_add(c[l], acc[l]);
         }
@@ -334,16 +374,16 @@ fn h_sym<const R: usize>(src: &[f32], w: &[f32], out: &mut [f32]) {
 #[inline(always)]
 fn v_sym<const R: usize>(rows: [&[f32]; 2 * MAX_FIXED_RADIUS + 1], w: &[f32], out: &mut [f32]) {
     let w: [f32; MAX_FIXED_RADIUS + 1] = std::array::from_fn(|k| if k <= R { w[k] } else { 0.0 });
-    let (chunks, scalar) = chunk_plan(out.len());
+    let (chunks, scalar) = chunk_plan::<LANES>(out.len());
     for y in chunks {
         let mut acc = [0.0f32; LANES];
         for k in 0..R {
-            let (p, q) = (lanes(rows[k], y), lanes(rows[2 * R - k], y));
+            let (p, q) = (lanes::<LANES>(rows[k], y), lanes::<LANES>(rows[2 * R - k], y));
             for l in 0..LANES {
                 acc[l] = w[k].mul_add(p[l] + q[l], acc[l]);
             }
         }
-        let c = lanes(rows[R], y);
+        let c = lanes::<LANES>(rows[R], y);
         for l in 0..LANES {
             acc[l] = w[R].mul_add(c[l], acc[l]);
         }

@@ -1,0 +1,44 @@
+//! The threaded filters (`vesta_conv::par`, feature `rayon`) give the same bits as the
+//! single-threaded ones, for every border and both kernel kinds, on images tall enough to
+//! be split into several bands.
+
+use proptest::prelude::*;
+use vesta_conv::{Border, Image, Kernel, SeparableKernel, convolve, correlate, kernels, par};
+
+const BORDERS: [Border; 6] = [
+    Border::Zero,
+    Border::Constant(-0.5),
+    Border::Replicate,
+    Border::Reflect,
+    Border::Reflect101,
+    Border::Wrap,
+];
+
+fn image() -> impl Strategy<Value = Image> {
+    (1usize..300, 1usize..160, any::<u64>()).prop_map(|(r, c, seed)| {
+        // a cheap deterministic fill: proptest shrinks the seed and the shape
+        let mut s = seed | 1;
+        Image::from_fn(r, c, |_, _| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 40) as f32 / (1u64 << 24) as f32 - 0.5
+        })
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    #[test]
+    fn threads_change_no_bit(img in image(), b in 0usize..6, m in 0usize..3, n in 0usize..4) {
+        let border = BORDERS[b];
+        let k = Kernel::new(2 * m + 1, 2 * n + 1, (0..(2 * m + 1) * (2 * n + 1)).map(|v| (v as f32 * 0.7).cos()).collect()).unwrap();
+        prop_assert_eq!(par::convolve(&img, &k, border).unwrap(), convolve(&img, &k, border).unwrap());
+        prop_assert_eq!(par::correlate(&img, &k, border).unwrap(), correlate(&img, &k, border).unwrap());
+        let s = SeparableKernel::new(vec![0.2; 2 * m + 1], (0..2 * n + 1).map(|v| v as f32 - 1.0).collect()).unwrap();
+        prop_assert_eq!(par::convolve(&img, &s, border).unwrap(), convolve(&img, &s, border).unwrap());
+        let g = kernels::gaussian(1.0 + m as f64).unwrap();
+        prop_assert_eq!(par::convolve(&img, &g, border).unwrap(), convolve(&img, &g, border).unwrap());
+    }
+}
