@@ -14,6 +14,7 @@
 
 use crate::border::{Border, Source};
 use crate::image::ImageView;
+use crate::rows::{RowRing, RowsView};
 use multiversion::multiversion;
 use std::ops::Range;
 
@@ -53,20 +54,13 @@ pub(crate) fn correlate_band(
     let rx = (kw / 2) as isize;
     for strip in strips(cols, kh, kw - 1) {
         let width = strip.len() + kw - 1;
-        let mut ring = Ring::new(kh, width);
+        let mut ring = RowRing::new(kh, width);
         let seg_start = strip.start as isize - rx;
         for (k, x) in rows.clone().enumerate() {
-            ring.advance(x, |v, buf| extend_row(src, border, v, seg_start, buf));
+            let rows = ring
+                .advance(x as isize - (kh / 2) as isize, |v, buf| extend_row(src, border, v, seg_start, buf));
             let o = k * cols;
-            correlate_row(
-                &ring.buf,
-                &ring.starts,
-                width,
-                w,
-                kh,
-                kw,
-                &mut out[o + strip.start..o + strip.end],
-            );
+            correlate_row(rows, w, kh, kw, &mut out[o + strip.start..o + strip.end]);
         }
     }
 }
@@ -87,17 +81,17 @@ pub(crate) fn separable_band(
     let (c_sym, r_sym) = (symmetric(c), symmetric(r));
     let rx = (kw / 2) as isize;
     for strip in strips(cols, kh + 1, kw - 1) {
-        let mut ring = Ring::new(kh, strip.len());
+        let mut ring = RowRing::new(kh, strip.len());
         let mut extended = vec![0.0; strip.len() + kw - 1];
         let seg_start = strip.start as isize - rx;
         for (k, x) in rows.clone().enumerate() {
             prefetch_segment(src, x + kh / 2 + 2, strip.clone());
-            ring.advance(x, |v, buf| {
+            let rows = ring.advance(x as isize - (kh / 2) as isize, |v, buf| {
                 extend_row(src, border, v, seg_start, &mut extended);
                 horizontal_1d(&extended, r, r_sym, buf);
             });
             let o = k * cols;
-            vertical_1d(&ring.buf, &ring.starts, c, c_sym, &mut out[o + strip.start..o + strip.end]);
+            vertical_1d(rows, c, c_sym, &mut out[o + strip.start..o + strip.end]);
         }
     }
 }
@@ -123,56 +117,17 @@ fn prefetch_segment(src: ImageView<'_>, x: usize, cols: Range<usize>) {
 
 /// `true` if the taps read the same both ways, so that pairs can be added before the
 /// multiply (Gaussian and box kernels).
-fn symmetric(w: &[f32]) -> bool {
+pub(crate) fn symmetric(w: &[f32]) -> bool {
     (3..=2 * MAX_FIXED_RADIUS + 1).contains(&w.len()) && w.iter().eq(w.iter().rev())
 }
 
 /// Fills `buf` with positions `start .. start + buf.len()` of input row `v` (any integer;
 /// outside rows and columns are read by `border`).
-fn extend_row(src: ImageView<'_>, border: Border, v: isize, start: isize, buf: &mut [f32]) {
+pub(crate) fn extend_row(src: ImageView<'_>, border: Border, v: isize, start: isize, buf: &mut [f32]) {
     match border.source(v, src.rows()) {
         Source::Pixel(p) => border.extend(src.row(p), start, buf),
         // a row wholly outside the image under a constant rule: every pixel is the constant
         Source::Value(value) => buf.fill(value),
-    }
-}
-
-/// A ring of `kh` row buffers holding the virtual input rows `x − kh/2 ..= x + kh/2`
-/// needed for output row `x`; each virtual row is filled once as the window slides.
-struct Ring {
-    kh: usize,
-    width: usize,
-    /// Distance between slots: `width` rounded up to a cache line (16 floats).
-    stride: usize,
-    /// Offset of slot 0 in `buf`, so that every slot starts on a 64-byte boundary and
-    /// the vertical pass never splits a vector load across two cache lines.
-    base: usize,
-    buf: Vec<f32>,
-    held: Vec<Option<isize>>,
-    /// Start of the buffer of tap row `a` (virtual row `x + a − kh/2`) in `buf`.
-    starts: Vec<usize>,
-}
-
-impl Ring {
-    fn new(kh: usize, width: usize) -> Self {
-        let stride = width.next_multiple_of(16);
-        let buf = vec![0.0f32; kh * stride + 16];
-        let base = buf.as_ptr().align_offset(64).min(15);
-        Self { kh, width, stride, base, buf, held: vec![None; kh], starts: vec![0; kh] }
-    }
-
-    fn advance(&mut self, x: usize, mut fill: impl FnMut(isize, &mut [f32])) {
-        let half = (self.kh / 2) as isize;
-        for a in 0..self.kh {
-            let v = x as isize + a as isize - half;
-            let s = v.rem_euclid(self.kh as isize) as usize;
-            let start = self.base + s * self.stride;
-            if self.held[s] != Some(v) {
-                fill(v, &mut self.buf[start..start + self.width]);
-                self.held[s] = Some(v);
-            }
-            self.starts[a] = start;
-        }
     }
 }
 
@@ -198,21 +153,13 @@ fn lanes<const L: usize>(src: &[f32], at: usize) -> &[f32; L] {
 /// `out[y] = Σ_a Σ_b w[a·kw + b] · buf[starts[a] + y + b]`, where tap row `a` is a buffer
 /// of `width = out.len() + kw − 1` pixels.
 #[multiversion(targets = "simd")]
-fn correlate_row(
-    buf: &[f32],
-    starts: &[usize],
-    width: usize,
-    w: &[f32],
-    kh: usize,
-    kw: usize,
-    out: &mut [f32],
-) {
-    debug_assert_eq!(width, out.len() + kw - 1);
-    let tap_row = |a: usize| &buf[starts[a]..starts[a] + width];
+fn correlate_row(rows: RowsView<'_>, w: &[f32], kh: usize, kw: usize, out: &mut [f32]) {
+    debug_assert_eq!(rows.width(), out.len() + kw - 1);
+    let tap_row = |a: usize| rows.row(a);
     match (kh, kw) {
         (3, 3) => fixed::<3, 3>(std::array::from_fn(tap_row), w, out),
         (5, 5) => fixed::<5, 5>(std::array::from_fn(tap_row), w, out),
-        _ => dynamic(buf, starts, width, w, kh, kw, out),
+        _ => dynamic(rows, w, kh, kw, out),
     }
 }
 
@@ -260,8 +207,8 @@ fn row_partial<const KW: usize>(row: &[f32], w: &[f32; KW], y: usize) -> [f32; L
 /// Row kernel for any kernel size, in the order of [`fixed`]: per tap row a partial
 /// sum from 0, the rows added in order.
 #[inline(always)]
-fn dynamic(buf: &[f32], starts: &[usize], width: usize, w: &[f32], kh: usize, kw: usize, out: &mut [f32]) {
-    let tap_row = |a: usize| &buf[starts[a]..starts[a] + width];
+fn dynamic(rows: RowsView<'_>, w: &[f32], kh: usize, kw: usize, out: &mut [f32]) {
+    let tap_row = |a: usize| rows.row(a);
     let (chunks, scalar) = chunk_plan::<LANES_2D>(out.len());
     for y in chunks {
         let mut total = [0.0f32; LANES_2D];
@@ -305,14 +252,14 @@ const MAX_FIXED_RADIUS: usize = 12;
 /// One row of the horizontal 1-D pass: `out[y] = Σ_b w[b] · src[y + b]`, with
 /// `src.len() = out.len() + w.len() − 1`.
 #[multiversion(targets = "simd")]
-fn horizontal_1d(src: &[f32], w: &[f32], sym: bool, out: &mut [f32]) {
+pub(crate) fn horizontal_1d(src: &[f32], w: &[f32], sym: bool, out: &mut [f32]) {
     macro_rules! dispatch {
         ($($r:literal),*) => {
             match (sym, w.len() / 2) {
                 $((true, $r) => h_sym::<$r>(src, w, out),)*
                 (false, 1) => fixed::<1, 3>([src], w, out),
                 (false, 2) => fixed::<1, 5>([src], w, out),
-                _ => dynamic(src, &[0], src.len(), w, 1, w.len(), out),
+                _ => dynamic(RowsView::single(src), w, 1, w.len(), out),
             }
         };
     }
@@ -321,17 +268,18 @@ fn horizontal_1d(src: &[f32], w: &[f32], sym: bool, out: &mut [f32]) {
 
 /// One row of the vertical 1-D pass: `out[y] = Σ_a w[a] · buf[starts[a] + y]`.
 #[multiversion(targets = "simd")]
-fn vertical_1d(buf: &[f32], starts: &[usize], w: &[f32], sym: bool, out: &mut [f32]) {
+pub(crate) fn vertical_1d(rows: RowsView<'_>, w: &[f32], sym: bool, out: &mut [f32]) {
     let n = out.len();
+    let row = |a: usize| &rows.row(a)[..n];
     macro_rules! dispatch {
         ($($r:literal),*) => {
             match (sym, w.len() / 2) {
                 $((true, $r) => v_sym::<$r>(std::array::from_fn(|a| {
-                    if a < 2 * $r + 1 { &buf[starts[a]..starts[a] + n] } else { &[][..] }
+                    if a < 2 * $r + 1 { row(a) } else { &[][..] }
                 }), w, out),)*
-                (false, 1) => fixed::<3, 1>(std::array::from_fn(|a| &buf[starts[a]..starts[a] + n]), w, out),
-                (false, 2) => fixed::<5, 1>(std::array::from_fn(|a| &buf[starts[a]..starts[a] + n]), w, out),
-                _ => dynamic(buf, starts, n, w, w.len(), 1, out),
+                (false, 1) => fixed::<3, 1>(std::array::from_fn(row), w, out),
+                (false, 2) => fixed::<5, 1>(std::array::from_fn(row), w, out),
+                _ => dynamic(rows, w, w.len(), 1, out),
             }
         };
     }

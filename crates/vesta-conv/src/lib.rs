@@ -45,12 +45,14 @@ mod kernel;
 pub mod kernels;
 #[cfg(feature = "rayon")]
 pub mod par;
+mod rows;
 
 pub use border::Border;
 pub use error::{ConvError, Result};
 pub use filter::{Filter, convolve, convolve_into, correlate, correlate_into};
 pub use image::{Gray16Image, Gray32FImage, Image, ImageView, ImageViewMut};
 pub use kernel::{Kernel, SEPARABLE_TOL, SeparableKernel};
+pub use rows::{BorderedRows, RowRing, RowsView, combine_rows, filter_row};
 
 #[cfg(test)]
 mod tests;

@@ -1,0 +1,226 @@
+//! Streaming access to rows, for pipelines that fuse several stages in one pass over an
+//! image (gradients, structure tensors) and so cannot be written as one convolution:
+//! a [`RowRing`] of computed rows, [`BorderedRows`] of border-extended input rows, and
+//! the engine's SIMD 1-D passes over them, [`filter_row`] and [`combine_rows`].
+
+use crate::engine::{extend_row, horizontal_1d, symmetric, vertical_1d};
+use crate::filter::validate;
+use crate::{Border, ConvError, ImageView, Result};
+
+/// A ring of `slots` row buffers, each `width` floats and 64-byte aligned, holding the
+/// rows with virtual indices `first .. first + slots` of some row sequence. As the window
+/// slides down, each row is computed once (by the caller's fill function) and reused by
+/// the next `slots − 1` positions.
+///
+/// ```
+/// use vesta_conv::RowRing;
+/// let mut ring = RowRing::new(3, 2);
+/// let mut filled = Vec::new();
+/// for first in 0..3 {
+///     let rows = ring.advance(first, |v, buf| { filled.push(v); buf.fill(v as f32) });
+///     assert_eq!(rows.row(2), &[(first + 2) as f32; 2]);
+/// }
+/// assert_eq!(filled, [0, 1, 2, 3, 4]); // each row once
+/// ```
+#[derive(Debug)]
+pub struct RowRing {
+    slots: usize,
+    width: usize,
+    /// Distance between slots: `width` rounded up to a cache line (16 floats).
+    stride: usize,
+    /// Offset of slot 0 in `buf`, so that every slot starts on a 64-byte boundary and
+    /// vector loads across rows never split a cache line.
+    base: usize,
+    buf: Vec<f32>,
+    held: Vec<Option<isize>>,
+    /// Start in `buf` of window row `a` (virtual row `first + a`).
+    starts: Vec<usize>,
+}
+
+impl RowRing {
+    /// A ring of `slots` rows of `width` floats (at least one slot).
+    pub fn new(slots: usize, width: usize) -> Self {
+        let slots = slots.max(1);
+        let stride = width.next_multiple_of(16);
+        let buf = vec![0.0f32; slots * stride + 16];
+        let base = buf.as_ptr().align_offset(64).min(15);
+        Self { slots, width, stride, base, buf, held: vec![None; slots], starts: vec![0; slots] }
+    }
+
+    /// Width of each row.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Makes the ring hold virtual rows `first .. first + slots`, calling `fill(v, buf)`
+    /// for each row `v` not already held, and returns them.
+    pub fn advance(&mut self, first: isize, mut fill: impl FnMut(isize, &mut [f32])) -> RowsView<'_> {
+        for a in 0..self.slots {
+            let v = first + a as isize;
+            let s = v.rem_euclid(self.slots as isize) as usize;
+            let start = self.base + s * self.stride;
+            if self.held[s] != Some(v) {
+                fill(v, &mut self.buf[start..start + self.width]);
+                self.held[s] = Some(v);
+            }
+            self.starts[a] = start;
+        }
+        RowsView { buf: &self.buf, starts: &self.starts, offset: 0, width: self.width }
+    }
+}
+
+/// The rows of a window (a [`RowRing`] or [`BorderedRows`]), borrowed until it moves.
+#[derive(Clone, Copy, Debug)]
+pub struct RowsView<'r> {
+    buf: &'r [f32],
+    starts: &'r [usize],
+    offset: usize,
+    width: usize,
+}
+
+impl<'r> RowsView<'r> {
+    /// A window of one row.
+    pub(crate) fn single(row: &'r [f32]) -> Self {
+        RowsView { buf: row, starts: &[0], offset: 0, width: row.len() }
+    }
+
+    /// Row `a` of the window.
+    ///
+    /// # Panics
+    /// If `a` is not less than the window size.
+    pub fn row(&self, a: usize) -> &'r [f32] {
+        let s = self.starts[a] + self.offset;
+        &self.buf[s..s + self.width]
+    }
+
+    /// Number of rows in the window.
+    pub fn len(&self) -> usize {
+        self.starts.len()
+    }
+
+    /// `false`: a window always holds at least one row.
+    pub fn is_empty(&self) -> bool {
+        self.starts.is_empty()
+    }
+
+    /// Width of each row.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// The same rows restricted to the columns `start .. start + width` (for rings that
+    /// pack several channels side by side in one row).
+    ///
+    /// # Panics
+    /// If the columns are not within the rows.
+    pub fn columns(&self, start: usize, width: usize) -> RowsView<'r> {
+        assert!(
+            start + width <= self.width,
+            "columns {start}..{} outside rows of {}",
+            start + width,
+            self.width
+        );
+        RowsView { buf: self.buf, starts: self.starts, offset: self.offset + start, width }
+    }
+}
+
+/// A sliding window over the rows of an image extended by a [`Border`] rule, to any
+/// virtual row index and to `pad` columns on each side.
+///
+/// Row `v` of the window is input row `v` (any integer; outside rows are read by the
+/// rule), extended to columns `−pad .. cols + pad`: element `k` of the slice is column
+/// `k − pad`. Each row is extended once and kept in a [`RowRing`] of `window` slots as the
+/// window slides down; this is the machinery of [`crate::convolve`], exposed.
+///
+/// ```
+/// use vesta_conv::{Border, BorderedRows, Image};
+/// let img = Image::from_fn(3, 4, |x, y| (10 * x + y) as f32);
+/// let mut rows = BorderedRows::new(img.view(), Border::Reflect101, 1, 3).unwrap();
+/// let w = rows.window(-1); // virtual rows -1, 0, 1
+/// assert_eq!(w.row(0), &[11.0, 10.0, 11.0, 12.0, 13.0, 12.0]); // row -1 reads row 1
+/// assert_eq!(w.row(1), &[1.0, 0.0, 1.0, 2.0, 3.0, 2.0]);
+/// ```
+#[derive(Debug)]
+pub struct BorderedRows<'a> {
+    src: ImageView<'a>,
+    border: Border,
+    pad: usize,
+    ring: RowRing,
+}
+
+impl<'a> BorderedRows<'a> {
+    /// A window of `window` rows over `image` extended by `border`, `pad` columns each side.
+    ///
+    /// # Errors
+    /// [`ConvError::EmptyImage`], [`ConvError::NonFiniteBorder`], and
+    /// [`ConvError::EmptyKernel`] for a zero-row window.
+    pub fn new(image: ImageView<'a>, border: Border, pad: usize, window: usize) -> Result<Self> {
+        validate(image, border)?;
+        if window == 0 {
+            return Err(ConvError::EmptyKernel { rows: 0, cols: 2 * pad + 1 });
+        }
+        Ok(Self { src: image, border, pad, ring: RowRing::new(window, image.cols() + 2 * pad) })
+    }
+
+    /// Length of each extended row, `cols + 2·pad`.
+    pub fn width(&self) -> usize {
+        self.ring.width()
+    }
+
+    /// Slides the window to virtual rows `first .. first + window` and returns them.
+    pub fn window(&mut self, first: isize) -> RowsView<'_> {
+        let (src, border, start) = (self.src, self.border, -(self.pad as isize));
+        self.ring.advance(first, |v, buf| extend_row(src, border, v, start, buf))
+    }
+}
+
+fn check_taps(taps: &[f32]) -> Result<()> {
+    if taps.is_empty() {
+        return Err(ConvError::EmptyKernel { rows: 1, cols: 0 });
+    }
+    if let Some(j) = taps.iter().position(|v| !v.is_finite()) {
+        return Err(ConvError::NonFiniteKernel { row: 0, col: j });
+    }
+    Ok(())
+}
+
+/// One row of a 1-D correlation along a row, with the engine's SIMD kernels:
+///
+/// $$ \mathrm{out}[y] = \sum_{b=0}^{n-1} \mathrm{taps}[b] \cdot \mathrm{src}[y + b] $$
+///
+/// `src` must hold `out.len() + taps.len() − 1` values (the row with its margins).
+///
+/// # Errors
+/// [`ConvError::EmptyKernel`], [`ConvError::NonFiniteKernel`], [`ConvError::BufferLength`].
+pub fn filter_row(src: &[f32], taps: &[f32], out: &mut [f32]) -> Result<()> {
+    check_taps(taps)?;
+    let need = out.len() + taps.len() - 1;
+    if src.len() != need {
+        return Err(ConvError::BufferLength { rows: 1, cols: need, expected: need, got: src.len() });
+    }
+    horizontal_1d(src, taps, symmetric(taps), out);
+    Ok(())
+}
+
+/// One row of a 1-D correlation across the rows of a window, with the engine's SIMD
+/// kernels:
+///
+/// $$ \mathrm{out}[y] = \sum_{a=0}^{n-1} \mathrm{taps}[a] \cdot \mathrm{rows}_a[y] $$
+///
+/// # Errors
+/// [`ConvError::EmptyKernel`], [`ConvError::NonFiniteKernel`], and
+/// [`ConvError::BufferLength`] if the window does not have `taps.len()` rows or its rows
+/// are shorter than `out`.
+pub fn combine_rows(rows: RowsView<'_>, taps: &[f32], out: &mut [f32]) -> Result<()> {
+    check_taps(taps)?;
+    if rows.len() != taps.len() || rows.width() < out.len() {
+        return Err(ConvError::BufferLength {
+            rows: taps.len(),
+            cols: out.len(),
+            expected: taps.len() * out.len(),
+            got: rows.len() * rows.width(),
+        });
+    }
+    vertical_1d(rows, taps, symmetric(taps), out);
+    Ok(())
+}

@@ -1,0 +1,44 @@
+//! The error type of `vesta-features`.
+
+use vesta_conv::ConvError;
+
+/// What can go wrong when smoothing, differentiating or detecting corners.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FeaturesError {
+    /// An error of the filtering layer (empty image, bad border constant, …).
+    #[error(transparent)]
+    Conv(#[from] ConvError),
+    /// A Gaussian's standard deviation must be finite and positive.
+    #[error("sigma must be finite and positive, got {sigma}")]
+    InvalidSigma {
+        /// The value given.
+        sigma: f64,
+    },
+    /// A window must have at least one pixel and an odd side.
+    #[error("window side must be odd and at least 1, got {side}")]
+    InvalidWindow {
+        /// The side given.
+        side: usize,
+    },
+    /// Harris' `k` must lie in `(0, 0.25)`: at 0.25 and beyond even an ideal corner
+    /// (`λ₁ = λ₂`) scores `det − k·trace² ≤ 0`.
+    #[error("harris k must be in (0, 0.25), got {k}")]
+    InvalidK {
+        /// The value given.
+        k: f32,
+    },
+    /// A parameter outside its documented range.
+    #[error("parameter `{name}` must be {expected}, got {value}")]
+    InvalidParameter {
+        /// The field name.
+        name: &'static str,
+        /// The range it must lie in, in words.
+        expected: &'static str,
+        /// The value given.
+        value: f64,
+    },
+}
+
+/// `Result` with [`FeaturesError`].
+pub type Result<T, E = FeaturesError> = core::result::Result<T, E>;

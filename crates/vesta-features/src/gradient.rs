@@ -1,0 +1,200 @@
+//! Sobel gradients (homework equation 5) as true convolutions, and the gradient
+//! magnitude (equation 6) and orientation in one fused pass.
+//!
+//! # Sign convention
+//! With `x` the row and `y` the column and the kernel flipped, as equation (3) demands,
+//!
+//! $$ \nabla_h(x, y) = (G_h * I)(x, y) = \sum_{i=-1}^{1} s_i \,\big[ I(x - i, y - 1) - I(x - i, y + 1) \big], \qquad s = (1, 2, 1), $$
+//!
+//! which is **positive where the intensity decreases** along `y` (to the right), and
+//! likewise `∇v = G_v * I` is positive where it decreases along `x` (downwards).
+//! `cv2.Sobel(dx=1)` correlates instead and returns `−∇h` (and `dy=1` returns `−∇v`);
+//! `skimage.filters.sobel_h/v` also correlate and divide by 4, and `skimage.filters.sobel`
+//! returns the magnitude divided by `4√2`. The magnitude, equation (6), is the same for all.
+
+use crate::Result;
+use multiversion::multiversion;
+use vesta_conv::{Border, BorderedRows, ConvError, Image, ImageView, ImageViewMut};
+
+/// The two Sobel gradient images of equation (5).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Gradients {
+    /// `∇h = G_h * I`: positive where the intensity decreases to the right.
+    pub h: Image,
+    /// `∇v = G_v * I`: positive where the intensity decreases downwards.
+    pub v: Image,
+}
+
+const L: usize = 32;
+
+fn lanes(src: &[f32], at: usize) -> &[f32; L] {
+    src[at..at + L].try_into().expect("chunk in range")
+}
+
+/// What a fused pass writes.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Output {
+    Both,
+    Magnitude,
+    Orientation,
+}
+
+/// Sobel at every column of a row from the three rows `a = I(x−1)`, `b = I(x)`,
+/// `c = I(x+1)`, each extended by one column per side (`len = n + 2`).
+#[inline(always)]
+fn sobel_at(a: &[f32], b: &[f32], c: &[f32], k: usize) -> (f32, f32) {
+    let vs = |k: usize| b[k].mul_add(2.0, a[k]) + c[k];
+    let vd = |k: usize| a[k] - c[k];
+    (vs(k) - vs(k + 2), vd(k + 1).mul_add(2.0, vd(k)) + vd(k + 2))
+}
+
+/// One output row of the fused pass: the gradients of `n = out0.len()` pixels, then the
+/// chosen output (`out1` is used for `Both` only). The vector chunks perform the same
+/// operations as [`sobel_at`], lane by lane.
+#[multiversion(targets = "simd")]
+fn sobel_row(a: &[f32], b: &[f32], c: &[f32], output: Output, out0: &mut [f32], out1: &mut [f32]) {
+    let n = out0.len();
+    let finish = |h: f32, v: f32| match output {
+        Output::Magnitude => h.mul_add(h, v * v).sqrt(),
+        Output::Orientation => v.atan2(h),
+        Output::Both => h,
+    };
+    let mut y = 0;
+    if output != Output::Orientation {
+        while y + L <= n {
+            let (a0, a1, a2) = (lanes(a, y), lanes(a, y + 1), lanes(a, y + 2));
+            let (b0, b2) = (lanes(b, y), lanes(b, y + 2));
+            let (c0, c1, c2) = (lanes(c, y), lanes(c, y + 1), lanes(c, y + 2));
+            let mut h = [0.0f32; L];
+            let mut v = [0.0f32; L];
+            for l in 0..L {
+                let vs0 = b0[l].mul_add(2.0, a0[l]) + c0[l];
+                let vs2 = b2[l].mul_add(2.0, a2[l]) + c2[l];
+                h[l] = vs0 - vs2;
+                let (d0, d1, d2) = (a0[l] - c0[l], a1[l] - c1[l], a2[l] - c2[l]);
+                v[l] = d1.mul_add(2.0, d0) + d2;
+            }
+            let dst = &mut out0[y..y + L];
+            if output == Output::Both {
+                dst.copy_from_slice(&h);
+                out1[y..y + L].copy_from_slice(&v);
+            } else {
+                for l in 0..L {
+                    dst[l] = h[l].mul_add(h[l], v[l] * v[l]).sqrt();
+                }
+            }
+            y += L;
+        }
+    }
+    for k in y..n {
+        let (h, v) = sobel_at(a, b, c, k);
+        out0[k] = finish(h, v);
+        if output == Output::Both {
+            out1[k] = v;
+        }
+    }
+}
+
+fn fused(
+    image: ImageView<'_>,
+    border: Border,
+    output: Output,
+    out0: &mut [f32],
+    out1: &mut [f32],
+) -> Result<()> {
+    let (rows, cols) = (image.rows(), image.cols());
+    let mut window = BorderedRows::new(image, border, 1, 3)?;
+    for x in 0..rows {
+        let w = window.window(x as isize - 1);
+        let r = x * cols..(x + 1) * cols;
+        let o1 = if output == Output::Both { &mut out1[r.clone()] } else { &mut out1[..0] };
+        sobel_row(w.row(0), w.row(1), w.row(2), output, &mut out0[r], o1);
+    }
+    Ok(())
+}
+
+fn check_shape(image: ImageView<'_>, out: &ImageViewMut<'_>) -> Result<()> {
+    if (out.rows(), out.cols()) != (image.rows(), image.cols()) {
+        return Err(ConvError::ShapeMismatch {
+            rows: image.rows(),
+            cols: image.cols(),
+            got_rows: out.rows(),
+            got_cols: out.cols(),
+        }
+        .into());
+    }
+    Ok(())
+}
+
+/// Both Sobel gradients `∇h = G_h * I` and `∇v = G_v * I` (equation 5), true
+/// convolutions with `I` read outside the image by `border`, in one pass.
+///
+/// They equal [`vesta_conv::convolve`] with [`vesta_conv::kernels::sobel_h`] and
+/// [`vesta_conv::kernels::sobel_v`] up to rounding (exactly, for images whose values and
+/// sums are representable, such as integers).
+///
+/// ```
+/// use vesta_conv::{Border, Image};
+/// // intensity rising to the right by 1 per column: ∇h = −(1 + 2 + 1)·2 = −8, ∇v = 0
+/// let ramp = Image::from_fn(5, 6, |_, y| y as f32);
+/// let g = vesta_features::gradients(&ramp, Border::Replicate).unwrap();
+/// assert_eq!((g.h[(2, 2)], g.v[(2, 2)]), (-8.0, 0.0));
+/// ```
+///
+/// # Errors
+/// Empty image or non-finite border constant ([`crate::FeaturesError::Conv`]).
+pub fn gradients<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Gradients> {
+    let image = image.into();
+    let mut h = Image::zeros(image.rows(), image.cols());
+    let mut v = Image::zeros(image.rows(), image.cols());
+    fused(image, border, Output::Both, h.data_mut(), v.data_mut())?;
+    Ok(Gradients { h, v })
+}
+
+/// The gradient magnitude of equation (6),
+///
+/// $$ \lVert \nabla I(x, y) \rVert = \sqrt{\nabla_h(x, y)^2 + \nabla_v(x, y)^2} , $$
+///
+/// in one fused pass: the two gradients live only in registers, never as images.
+///
+/// # Errors
+/// As [`gradients`].
+pub fn gradient_magnitude<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Image> {
+    let image = image.into();
+    let mut out = Image::zeros(image.rows(), image.cols());
+    fused(image, border, Output::Magnitude, out.data_mut(), &mut [])?;
+    Ok(out)
+}
+
+/// [`gradient_magnitude`] into a caller's buffer of the input's shape.
+///
+/// # Errors
+/// As [`gradients`], and a shape mismatch of `out`.
+pub fn gradient_magnitude_into<'a, 'b>(
+    image: impl Into<ImageView<'a>>,
+    border: Border,
+    out: impl Into<ImageViewMut<'b>>,
+) -> Result<()> {
+    let (image, mut out) = (image.into(), out.into());
+    check_shape(image, &out)?;
+    fused(image, border, Output::Magnitude, out.data_mut(), &mut [])
+}
+
+/// The gradient orientation `atan2(∇v, ∇h)` in radians, in `(−π, π]`, in one fused pass.
+/// With the signs above, `0` points to decreasing `y` (intensity falling to the right
+/// gives `∇h > 0`) and `π/2` to intensity falling downwards. A zero gradient gives `0`.
+///
+/// # Errors
+/// As [`gradients`].
+pub fn gradient_orientation<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Image> {
+    let image = image.into();
+    let mut out = Image::zeros(image.rows(), image.cols());
+    fused(image, border, Output::Orientation, out.data_mut(), &mut [])?;
+    Ok(out)
+}
+
+/// The Sobel gradients of one extended row triple, for the structure tensor pipeline:
+/// writes `h, v` for `n = h.len()` columns from rows of `n + 2` values.
+pub(crate) fn sobel_pair_row(a: &[f32], b: &[f32], c: &[f32], h: &mut [f32], v: &mut [f32]) {
+    sobel_row(a, b, c, Output::Both, h, v);
+}

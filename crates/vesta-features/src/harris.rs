@@ -1,0 +1,269 @@
+//! The structure tensor and the Harris and Shi–Tomasi corner responses, in one fused
+//! streaming pass: Sobel gradients, their products, the window sum and the response are
+//! computed row by row in buffers that stay in cache; no intermediate image is written.
+//!
+//! # Definitions
+//! With `∇h, ∇v` the Sobel gradients of [`crate::gradients`] and `w` a window of weights
+//! summing to 1,
+//!
+//! $$ M(x, y) = \sum_{u, v} w(u, v) \begin{bmatrix} \nabla_h^2 & \nabla_h \nabla_v \\ \nabla_h \nabla_v & \nabla_v^2 \end{bmatrix}(x + u, y + v) = \begin{bmatrix} A & C \\ C & B \end{bmatrix}, $$
+//!
+//! $$ R_{\text{Harris}} = \det M - k\,(\operatorname{tr} M)^2 = AB - C^2 - k (A + B)^2, \qquad R_{\text{Shi–Tomasi}} = \lambda_{\min}(M) = \tfrac{A + B}{2} - \sqrt{\big(\tfrac{A - B}{2}\big)^2 + C^2}. $$
+//!
+//! `R` is positive at corners (both eigenvalues large), negative on edges (one large), and
+//! near zero in flat regions.
+//!
+//! # Borders
+//! The border rule is honoured all the way through: the pipeline computes exactly what it
+//! would on the image extended to the whole plane by `border`, cropped to the image. (So
+//! with [`Border::Zero`] the image's own frame is an edge, as it is for every later stage.)
+//!
+//! # Scale
+//! Gradients are the raw Sobel sums and the window weights sum to 1, so `R` scales as the
+//! fourth power of the intensity. OpenCV's `cornerHarris` sums the window unnormalised and
+//! scales the derivatives by its own factor; its `R` differs from this one by a constant
+//! factor, which moves no corner and no relative threshold.
+
+use crate::gradient::sobel_pair_row;
+use crate::{FeaturesError, Result};
+use multiversion::multiversion;
+use vesta_conv::{Border, BorderedRows, Image, ImageView, RowRing, combine_rows, filter_row, kernels};
+
+/// The window `w` of the structure tensor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Window {
+    /// A `side × side` box of equal weights `1/side²` (`side` odd). `Box { side: 3 }` is
+    /// the window of OpenCV's `cornerHarris(blockSize = 3)`.
+    Box {
+        /// Side in pixels, odd, at least 1.
+        side: usize,
+    },
+    /// A Gaussian of standard deviation `sigma`, truncated at `⌊4σ + ½⌋` and normalised
+    /// (scikit-image's `corner_harris` uses σ = 1).
+    Gaussian {
+        /// Standard deviation in pixels, finite and positive.
+        sigma: f64,
+    },
+}
+
+impl Default for Window {
+    /// `Gaussian { sigma: 1.0 }`.
+    fn default() -> Self {
+        Window::Gaussian { sigma: 1.0 }
+    }
+}
+
+impl Window {
+    /// The 1-D taps of the window (it is separable), summing to 1.
+    ///
+    /// # Errors
+    /// [`FeaturesError::InvalidWindow`] for an even or zero side,
+    /// [`FeaturesError::InvalidSigma`] for a σ that is not finite and positive.
+    pub fn taps(self) -> Result<Vec<f32>> {
+        match self {
+            Window::Box { side } => {
+                if side == 0 || side % 2 == 0 {
+                    return Err(FeaturesError::InvalidWindow { side });
+                }
+                Ok(vec![1.0 / side as f32; side])
+            }
+            Window::Gaussian { sigma } => {
+                if !(sigma.is_finite() && sigma > 0.0) {
+                    return Err(FeaturesError::InvalidSigma { sigma });
+                }
+                let g = kernels::gaussian(sigma)?;
+                Ok(g.row().to_vec())
+            }
+        }
+    }
+}
+
+/// Parameters of the Harris response.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HarrisParams {
+    /// The window of the structure tensor. Default: `Window::Gaussian { sigma: 1.0 }`.
+    pub window: Window,
+    /// The Harris constant `k` in `det M − k (tr M)²`, in `(0, 0.25)`. Default: `0.04`.
+    pub k: f32,
+}
+
+impl Default for HarrisParams {
+    fn default() -> Self {
+        Self { window: Window::default(), k: 0.04 }
+    }
+}
+
+impl HarrisParams {
+    /// Checks `k` and the window.
+    ///
+    /// # Errors
+    /// [`FeaturesError::InvalidK`], and the errors of [`Window::taps`].
+    pub fn validate(&self) -> Result<Vec<f32>> {
+        if !(self.k > 0.0 && self.k < 0.25) {
+            return Err(FeaturesError::InvalidK { k: self.k });
+        }
+        self.window.taps()
+    }
+}
+
+/// The three distinct entries of the structure tensor at every pixel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StructureTensor {
+    /// `A = Σ w ∇h²`.
+    pub a: Image,
+    /// `B = Σ w ∇v²`.
+    pub b: Image,
+    /// `C = Σ w ∇h ∇v`.
+    pub c: Image,
+}
+
+/// What the pipeline writes at the end of each row.
+#[derive(Clone, Copy, PartialEq)]
+enum Finish {
+    Harris(f32),
+    ShiTomasi,
+}
+
+/// The products `∇h², ∇v², ∇h∇v` of one row of gradients, side by side.
+#[multiversion(targets = "simd")]
+fn products_row(h: &[f32], v: &[f32], out: &mut [f32]) {
+    let n = h.len();
+    let (hh, rest) = out.split_at_mut(n);
+    let (vv, hv) = rest.split_at_mut(n);
+    for ((((hh, vv), hv), &h), &v) in hh.iter_mut().zip(vv.iter_mut()).zip(hv.iter_mut()).zip(h).zip(v) {
+        *hh = h * h;
+        *vv = v * v;
+        *hv = h * v;
+    }
+}
+
+/// The response of one row from the tensor entries.
+#[multiversion(targets = "simd")]
+fn response_row(a: &[f32], b: &[f32], c: &[f32], finish: Finish, out: &mut [f32]) {
+    match finish {
+        Finish::Harris(k) => {
+            for (((o, &a), &b), &c) in out.iter_mut().zip(a).zip(b).zip(c) {
+                let t = a + b;
+                *o = a.mul_add(b, -(c * c)) - k * t * t;
+            }
+        }
+        Finish::ShiTomasi => {
+            for (((o, &a), &b), &c) in out.iter_mut().zip(a).zip(b).zip(c) {
+                let d = 0.5 * (a - b);
+                *o = 0.5 * (a + b) - d.mul_add(d, c * c).sqrt();
+            }
+        }
+    }
+}
+
+/// Streams the structure tensor of `image` row by row and hands each row's `(A, B, C)`
+/// to `emit(x, a, b, c)`.
+fn tensor_rows(
+    image: ImageView<'_>,
+    taps: &[f32],
+    border: Border,
+    mut emit: impl FnMut(usize, &[f32], &[f32], &[f32]),
+) -> Result<()> {
+    let (rows, cols) = (image.rows(), image.cols());
+    let r = taps.len() / 2;
+    // input rows extended by r + 1 columns: Sobel needs one, the window r more
+    let mut input = BorderedRows::new(image, border, r + 1, 3)?;
+    let ext = cols + 2 * r;
+    let (mut h, mut v) = (vec![0.0f32; ext], vec![0.0f32; ext]);
+    let mut prod = vec![0.0f32; 3 * ext];
+    // ring of window-filtered product rows, the three channels side by side
+    let mut ring = RowRing::new(taps.len(), 3 * cols);
+    let mut tensor = vec![0.0f32; 3 * cols];
+    for x in 0..rows {
+        let window = ring.advance(x as isize - r as isize, |p, slot| {
+            let w = input.window(p - 1);
+            sobel_pair_row(w.row(0), w.row(1), w.row(2), &mut h, &mut v);
+            products_row(&h, &v, &mut prod);
+            for ch in 0..3 {
+                filter_row(&prod[ch * ext..(ch + 1) * ext], taps, &mut slot[ch * cols..(ch + 1) * cols])
+                    .expect("taps validated, lengths by construction");
+            }
+        });
+        for ch in 0..3 {
+            combine_rows(window.columns(ch * cols, cols), taps, &mut tensor[ch * cols..(ch + 1) * cols])
+                .expect("taps validated, lengths by construction");
+        }
+        let (a, rest) = tensor.split_at(cols);
+        let (b, c) = rest.split_at(cols);
+        emit(x, a, b, c);
+    }
+    Ok(())
+}
+
+/// The structure tensor `M` at every pixel (its three distinct entries), with the
+/// window and border described in the module docs.
+///
+/// # Errors
+/// The errors of [`Window::taps`]; empty image or non-finite border constant.
+pub fn structure_tensor<'a>(
+    image: impl Into<ImageView<'a>>,
+    window: Window,
+    border: Border,
+) -> Result<StructureTensor> {
+    let image = image.into();
+    let taps = window.taps()?;
+    let cols = image.cols();
+    let mut t = StructureTensor {
+        a: Image::zeros(image.rows(), cols),
+        b: Image::zeros(image.rows(), cols),
+        c: Image::zeros(image.rows(), cols),
+    };
+    tensor_rows(image, &taps, border, |x, a, b, c| {
+        t.a.data_mut()[x * cols..(x + 1) * cols].copy_from_slice(a);
+        t.b.data_mut()[x * cols..(x + 1) * cols].copy_from_slice(b);
+        t.c.data_mut()[x * cols..(x + 1) * cols].copy_from_slice(c);
+    })?;
+    Ok(t)
+}
+
+fn response(image: ImageView<'_>, taps: &[f32], border: Border, finish: Finish) -> Result<Image> {
+    let cols = image.cols();
+    let mut out = Image::zeros(image.rows(), cols);
+    tensor_rows(image, taps, border, |x, a, b, c| {
+        response_row(a, b, c, finish, &mut out.data_mut()[x * cols..(x + 1) * cols]);
+    })?;
+    Ok(out)
+}
+
+/// The Harris response `R = det M − k (tr M)²` at every pixel, in one fused pass.
+///
+/// ```
+/// use vesta_conv::{Border, Image};
+/// use vesta_features::{harris_response, HarrisParams};
+/// // a bright square on black: positive at its corners, negative along its edges
+/// let img = Image::from_fn(40, 40, |x, y| if (10..30).contains(&x) && (10..30).contains(&y) { 1.0 } else { 0.0 });
+/// let r = harris_response(&img, &HarrisParams::default(), Border::Replicate).unwrap();
+/// assert!(r[(10, 10)] > 0.0); // corner
+/// assert!(r[(10, 20)] < 0.0); // edge
+/// assert!(r[(2, 2)].abs() < 1e-6); // flat
+/// ```
+///
+/// # Errors
+/// [`FeaturesError::InvalidK`], [`FeaturesError::InvalidWindow`],
+/// [`FeaturesError::InvalidSigma`]; empty image or non-finite border constant.
+pub fn harris_response<'a>(
+    image: impl Into<ImageView<'a>>,
+    params: &HarrisParams,
+    border: Border,
+) -> Result<Image> {
+    let taps = params.validate()?;
+    response(image.into(), &taps, border, Finish::Harris(params.k))
+}
+
+/// The Shi–Tomasi response `λ_min(M)` at every pixel, in one fused pass.
+///
+/// # Errors
+/// As [`structure_tensor`].
+pub fn shi_tomasi_response<'a>(
+    image: impl Into<ImageView<'a>>,
+    window: Window,
+    border: Border,
+) -> Result<Image> {
+    let taps = window.taps()?;
+    response(image.into(), &taps, border, Finish::ShiTomasi)
+}
