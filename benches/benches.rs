@@ -1,6 +1,8 @@
 //! The criterion suite. Throughput is in pixels (criterion prints Melem/s = Mpix/s).
 //! Module tree:
 //! - `conv`: 3x3 zero-padded convolution (asymmetric kernel), `gaussian3`, `gaussian(2.0)`.
+//! - `features`: smoothing, fused gradient magnitude, Harris response, corner detection.
 mod conv;
+mod features;
 
-criterion::criterion_main!(conv::benches);
+criterion::criterion_main!(conv::benches, features::benches);

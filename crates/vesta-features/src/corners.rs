@@ -138,21 +138,20 @@ pub fn select_corners(response: ImageView<'_>, params: &CornerParams) -> Result<
     }
     let (rows, cols) = (response.rows(), response.cols());
     let r = response.data();
-    let max = r.iter().copied().filter(|v| v.is_finite()).fold(0.0f32, f32::max);
+    let max = max_response(r);
     if max <= 0.0 || rows == 0 || cols == 0 {
         return Ok(Vec::new());
     }
+    // quality_level ≥ 0, so anything above the threshold is also positive
     let threshold = params.quality_level * max;
     let m = params.margin;
     let nr = params.nms_radius;
     let mut candidates = Vec::new();
     for x in m..rows.saturating_sub(m) {
+        let row = &r[x * cols..(x + 1) * cols];
         for y in m..cols.saturating_sub(m) {
-            let v = r[x * cols + y];
-            if !(v > threshold && v > 0.0) {
-                continue;
-            }
-            if is_peak(r, rows, cols, x, y, nr) {
+            let v = row[y];
+            if v > threshold && is_peak(r, rows, cols, x, y, nr) {
                 candidates.push((v, x, y));
             }
         }
@@ -174,15 +173,44 @@ pub fn select_corners(response: ImageView<'_>, params: &CornerParams) -> Result<
         .collect())
 }
 
+/// The largest finite response (0 if none is positive), sixteen lanes at a time; a NaN
+/// never wins a comparison and so is ignored.
+fn max_response(r: &[f32]) -> f32 {
+    let mut lanes = [0.0f32; 16];
+    let chunks = r.chunks_exact(16);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for l in 0..16 {
+            lanes[l] = if c[l] > lanes[l] && c[l].is_finite() { c[l] } else { lanes[l] };
+        }
+    }
+    let m = tail.iter().fold(0.0f32, |m, &v| if v > m && v.is_finite() { v } else { m });
+    lanes.iter().fold(m, |m, &v| m.max(v))
+}
+
 /// `true` if `(x, y)` beats every neighbour within Chebyshev radius `nr`: strictly, or
 /// by coming first in raster order on a tie.
 fn is_peak(r: &[f32], rows: usize, cols: usize, x: usize, y: usize, nr: usize) -> bool {
     let v = r[x * cols + y];
+    if nr == 1 && x > 0 && y > 0 && x + 1 < rows && y + 1 < cols {
+        // the common 3x3 case, unrolled: earlier neighbours must be strictly smaller,
+        // later ones no larger
+        let (up, mid, down) = ((x - 1) * cols + y, x * cols + y, (x + 1) * cols + y);
+        return r[up - 1] < v
+            && r[up] < v
+            && r[up + 1] < v
+            && r[mid - 1] < v
+            && r[mid + 1] <= v
+            && r[down - 1] <= v
+            && r[down] <= v
+            && r[down + 1] <= v;
+    }
     for i in x.saturating_sub(nr)..(x + nr + 1).min(rows) {
         for j in y.saturating_sub(nr)..(y + nr + 1).min(cols) {
             let q = r[i * cols + j];
             let before = (i, j) < (x, y);
-            if q > v || (q == v && before) {
+            // a NaN neighbour is no evidence of a peak: it fails both comparisons
+            if !(q < v || (q == v && !before)) {
                 return false;
             }
         }

@@ -193,8 +193,37 @@ pub fn gradient_orientation<'a>(image: impl Into<ImageView<'a>>, border: Border)
     Ok(out)
 }
 
-/// The Sobel gradients of one extended row triple, for the structure tensor pipeline:
-/// writes `h, v` for `n = h.len()` columns from rows of `n + 2` values.
-pub(crate) fn sobel_pair_row(a: &[f32], b: &[f32], c: &[f32], h: &mut [f32], v: &mut [f32]) {
-    sobel_row(a, b, c, Output::Both, h, v);
+/// The gradient products `∇h², ∇v², ∇h∇v` of one extended row triple, for the
+/// structure tensor: `n` columns from rows of `n + 2` values, written side by side into
+/// `out` (`3n` values). The gradients exist only in registers.
+#[multiversion(targets = "simd")]
+pub(crate) fn sobel_products_row(a: &[f32], b: &[f32], c: &[f32], out: &mut [f32]) {
+    let n = out.len() / 3;
+    let (hh, rest) = out.split_at_mut(n);
+    let (vv, hv) = rest.split_at_mut(n);
+    let mut y = 0;
+    while y + L <= n {
+        let (a0, a1, a2) = (lanes(a, y), lanes(a, y + 1), lanes(a, y + 2));
+        let (b0, b2) = (lanes(b, y), lanes(b, y + 2));
+        let (c0, c1, c2) = (lanes(c, y), lanes(c, y + 1), lanes(c, y + 2));
+        let (mut ph, mut pv, mut phv) = ([0.0f32; L], [0.0f32; L], [0.0f32; L]);
+        for l in 0..L {
+            let h = (b0[l].mul_add(2.0, a0[l]) + c0[l]) - (b2[l].mul_add(2.0, a2[l]) + c2[l]);
+            let (d0, d1, d2) = (a0[l] - c0[l], a1[l] - c1[l], a2[l] - c2[l]);
+            let v = d1.mul_add(2.0, d0) + d2;
+            ph[l] = h * h;
+            pv[l] = v * v;
+            phv[l] = h * v;
+        }
+        hh[y..y + L].copy_from_slice(&ph);
+        vv[y..y + L].copy_from_slice(&pv);
+        hv[y..y + L].copy_from_slice(&phv);
+        y += L;
+    }
+    for k in y..n {
+        let (h, v) = sobel_at(a, b, c, k);
+        hh[k] = h * h;
+        vv[k] = v * v;
+        hv[k] = h * v;
+    }
 }

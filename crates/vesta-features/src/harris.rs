@@ -24,7 +24,7 @@
 //! scales the derivatives by its own factor; its `R` differs from this one by a constant
 //! factor, which moves no corner and no relative threshold.
 
-use crate::gradient::sobel_pair_row;
+use crate::gradient::sobel_products_row;
 use crate::{FeaturesError, Result};
 use multiversion::multiversion;
 use vesta_conv::{Border, BorderedRows, Image, ImageView, RowRing, combine_rows, filter_row, kernels};
@@ -124,19 +124,6 @@ enum Finish {
     ShiTomasi,
 }
 
-/// The products `∇h², ∇v², ∇h∇v` of one row of gradients, side by side.
-#[multiversion(targets = "simd")]
-fn products_row(h: &[f32], v: &[f32], out: &mut [f32]) {
-    let n = h.len();
-    let (hh, rest) = out.split_at_mut(n);
-    let (vv, hv) = rest.split_at_mut(n);
-    for ((((hh, vv), hv), &h), &v) in hh.iter_mut().zip(vv.iter_mut()).zip(hv.iter_mut()).zip(h).zip(v) {
-        *hh = h * h;
-        *vv = v * v;
-        *hv = h * v;
-    }
-}
-
 /// The response of one row from the tensor entries.
 #[multiversion(targets = "simd")]
 fn response_row(a: &[f32], b: &[f32], c: &[f32], finish: Finish, out: &mut [f32]) {
@@ -169,7 +156,6 @@ fn tensor_rows(
     // input rows extended by r + 1 columns: Sobel needs one, the window r more
     let mut input = BorderedRows::new(image, border, r + 1, 3)?;
     let ext = cols + 2 * r;
-    let (mut h, mut v) = (vec![0.0f32; ext], vec![0.0f32; ext]);
     let mut prod = vec![0.0f32; 3 * ext];
     // ring of window-filtered product rows, the three channels side by side
     let mut ring = RowRing::new(taps.len(), 3 * cols);
@@ -177,8 +163,7 @@ fn tensor_rows(
     for x in 0..rows {
         let window = ring.advance(x as isize - r as isize, |p, slot| {
             let w = input.window(p - 1);
-            sobel_pair_row(w.row(0), w.row(1), w.row(2), &mut h, &mut v);
-            products_row(&h, &v, &mut prod);
+            sobel_products_row(w.row(0), w.row(1), w.row(2), &mut prod);
             for ch in 0..3 {
                 filter_row(&prod[ch * ext..(ch + 1) * ext], taps, &mut slot[ch * cols..(ch + 1) * cols])
                     .expect("taps validated, lengths by construction");

@@ -1,14 +1,16 @@
 //! Smoothing with the homework's 3x3 kernels (its equation 4) or a Gaussian of any σ.
 
 use crate::{FeaturesError, Result};
-use vesta_conv::{Border, Image, ImageView, ImageViewMut, SeparableKernel, convolve, convolve_into, kernels};
+use vesta_conv::{
+    Border, Image, ImageView, ImageViewMut, Kernel, SeparableKernel, convolve, convolve_into, kernels,
+};
 
 /// A smoothing kernel.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Smoothing {
-    /// The homework's `[1 2 1; 2 4 2; 1 2 1] / 16` (equation 4), as two passes `[1 2 1]/4`.
+    /// The homework's `[1 2 1; 2 4 2; 1 2 1] / 16` (equation 4).
     Gaussian3,
-    /// The homework's `ones(3, 3) / 9` (equation 4), as two passes `[1 1 1]/3`.
+    /// The homework's `ones(3, 3) / 9` (equation 4).
     Average3,
     /// A sampled Gaussian of standard deviation `sigma` pixels, truncated at
     /// `⌊4σ + ½⌋` (see [`vesta_conv::kernels::gaussian`]), normalised to sum 1.
@@ -19,24 +21,35 @@ pub enum Smoothing {
 }
 
 impl Smoothing {
-    /// The separable kernel this smoothing applies.
+    /// Radius of the kernel: 1 for the 3x3 kernels, `⌊4σ + ½⌋` for a Gaussian.
     ///
     /// # Errors
     /// [`FeaturesError::InvalidSigma`] for a σ that is not finite and positive.
-    pub fn kernel(self) -> Result<SeparableKernel> {
-        Ok(match self {
-            // [1 2 1]/4 ⊗ [1 2 1]/4 is exactly the homework's matrix (all products are
-            // dyadic), so the two passes compute the same smoothing
-            Smoothing::Gaussian3 => SeparableKernel::symmetric(vec![0.25, 0.5, 0.25])?,
-            Smoothing::Average3 => kernels::box_filter(3)?,
-            Smoothing::Gaussian { sigma } => {
-                if !(sigma.is_finite() && sigma > 0.0) {
-                    return Err(FeaturesError::InvalidSigma { sigma });
-                }
-                kernels::gaussian(sigma)?
-            }
-        })
+    pub fn radius(self) -> Result<usize> {
+        match self {
+            Smoothing::Gaussian3 | Smoothing::Average3 => Ok(1),
+            Smoothing::Gaussian { sigma } => Ok(kernels::gaussian_radius(check_sigma(sigma)?)?),
+        }
     }
+}
+
+fn check_sigma(sigma: f64) -> Result<f64> {
+    if sigma.is_finite() && sigma > 0.0 { Ok(sigma) } else { Err(FeaturesError::InvalidSigma { sigma }) }
+}
+
+/// The filter a smoothing applies: the homework's 3x3 matrices as they are (one 2-D
+/// pass of 9 taps beats two 1-D passes at this size), a Gaussian as two 1-D passes.
+enum Taps {
+    Full(Kernel),
+    Separable(SeparableKernel),
+}
+
+fn taps(smoothing: Smoothing) -> Result<Taps> {
+    Ok(match smoothing {
+        Smoothing::Gaussian3 => Taps::Full(kernels::gaussian3()),
+        Smoothing::Average3 => Taps::Full(kernels::average3()),
+        Smoothing::Gaussian { sigma } => Taps::Separable(kernels::gaussian(check_sigma(sigma)?)?),
+    })
 }
 
 /// Smooths `image`: a true convolution (homework equation 3) with the chosen kernel,
@@ -55,7 +68,10 @@ impl Smoothing {
 /// [`FeaturesError::InvalidSigma`], and the filtering errors (empty image, non-finite
 /// border constant) as [`FeaturesError::Conv`].
 pub fn smooth<'a>(image: impl Into<ImageView<'a>>, smoothing: Smoothing, border: Border) -> Result<Image> {
-    Ok(convolve(image, &smoothing.kernel()?, border)?)
+    Ok(match taps(smoothing)? {
+        Taps::Full(k) => convolve(image, &k, border)?,
+        Taps::Separable(k) => convolve(image, &k, border)?,
+    })
 }
 
 /// [`smooth`] into a caller's buffer of the input's shape.
@@ -68,5 +84,9 @@ pub fn smooth_into<'a, 'b>(
     border: Border,
     out: impl Into<ImageViewMut<'b>>,
 ) -> Result<()> {
-    Ok(convolve_into(image, &smoothing.kernel()?, border, out)?)
+    match taps(smoothing)? {
+        Taps::Full(k) => convolve_into(image, &k, border, out)?,
+        Taps::Separable(k) => convolve_into(image, &k, border, out)?,
+    }
+    Ok(())
 }

@@ -55,7 +55,7 @@ fn flat_image_is_unchanged_away_from_the_border() {
     let flat = Image::filled(12, 15, 0.7);
     for s in [Smoothing::Gaussian3, Smoothing::Average3, Smoothing::Gaussian { sigma: 1.3 }] {
         let out = smooth(&flat, s, Border::Zero).unwrap();
-        let r = s.kernel().unwrap().rows() / 2;
+        let r = s.radius().unwrap();
         for x in r..12 - r {
             for y in r..15 - r {
                 assert!((out[(x, y)] - 0.7).abs() < 2e-7, "{s:?} at ({x}, {y})");
