@@ -54,6 +54,7 @@ impl RowRing {
 
     /// Makes the ring hold virtual rows `first .. first + slots`, calling `fill(v, buf)`
     /// for each row `v` not already held, and returns them.
+    #[inline]
     pub fn advance(&mut self, first: isize, mut fill: impl FnMut(isize, &mut [f32])) -> RowsView<'_> {
         for a in 0..self.slots {
             let v = first + a as isize;
@@ -88,12 +89,14 @@ impl<'r> RowsView<'r> {
     ///
     /// # Panics
     /// If `a` is not less than the window size.
+    #[inline]
     pub fn row(&self, a: usize) -> &'r [f32] {
         let s = self.starts[a] + self.offset;
         &self.buf[s..s + self.width]
     }
 
     /// Number of rows in the window.
+    #[inline]
     pub fn len(&self) -> usize {
         self.starts.len()
     }
@@ -104,6 +107,7 @@ impl<'r> RowsView<'r> {
     }
 
     /// Width of each row.
+    #[inline]
     pub fn width(&self) -> usize {
         self.width
     }
@@ -113,6 +117,7 @@ impl<'r> RowsView<'r> {
     ///
     /// # Panics
     /// If the columns are not within the rows.
+    #[inline]
     pub fn columns(&self, start: usize, width: usize) -> RowsView<'r> {
         assert!(
             start + width <= self.width,
@@ -168,6 +173,7 @@ impl<'a> BorderedRows<'a> {
     }
 
     /// Slides the window to virtual rows `first .. first + window` and returns them.
+    #[inline]
     pub fn window(&mut self, first: isize) -> RowsView<'_> {
         let (src, border, start) = (self.src, self.border, -(self.pad as isize));
         self.ring.advance(first, |v, buf| extend_row(src, border, v, start, buf))

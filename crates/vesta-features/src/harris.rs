@@ -27,7 +27,7 @@
 use crate::gradient::sobel_products_row;
 use crate::{FeaturesError, Result};
 use multiversion::multiversion;
-use vesta_conv::{Border, BorderedRows, Image, ImageView, RowRing, combine_rows, filter_row, kernels};
+use vesta_conv::{Border, BorderedRows, Image, ImageView, RowRing, RowsView, filter_row, kernels};
 
 /// The window `w` of the structure tensor.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -120,36 +120,90 @@ pub struct StructureTensor {
 /// What the pipeline writes at the end of each row.
 #[derive(Clone, Copy, PartialEq)]
 enum Finish {
+    /// `A, B, C` into three rows.
+    Tensor,
+    /// `AB − C² − k(A + B)²` into one row.
     Harris(f32),
+    /// `λ_min` into one row.
     ShiTomasi,
 }
 
-/// The response of one row from the tensor entries.
-#[multiversion(targets = "simd")]
-fn response_row(a: &[f32], b: &[f32], c: &[f32], finish: Finish, out: &mut [f32]) {
+const L: usize = 32;
+
+/// The tensor entries at one pixel from their window sums, finished.
+#[inline(always)]
+fn finish_px(a: f32, b: f32, c: f32, finish: Finish) -> f32 {
     match finish {
         Finish::Harris(k) => {
-            for (((o, &a), &b), &c) in out.iter_mut().zip(a).zip(b).zip(c) {
-                let t = a + b;
-                *o = a.mul_add(b, -(c * c)) - k * t * t;
-            }
+            let t = a + b;
+            a.mul_add(b, -(c * c)) - k * t * t
         }
         Finish::ShiTomasi => {
-            for (((o, &a), &b), &c) in out.iter_mut().zip(a).zip(b).zip(c) {
-                let d = 0.5 * (a - b);
-                *o = 0.5 * (a + b) - d.mul_add(d, c * c).sqrt();
+            let d = 0.5 * (a - b);
+            0.5 * (a + b) - d.mul_add(d, c * c).sqrt()
+        }
+        Finish::Tensor => a,
+    }
+}
+
+/// The vertical window pass over the product ring and the response, fused: for each
+/// pixel `A = Σ_a w[a]·∇h²[a]` (fused multiply-adds from 0, taps in order), likewise
+/// `B` and `C`, then the response; the tensor never leaves registers unless asked for.
+#[multiversion(targets = "simd")]
+fn tensor_finish_row(rows: RowsView<'_>, taps: &[f32], finish: Finish, out: &mut [f32], bc: &mut [f32]) {
+    let cols = out.len();
+    let (chunks, tail) = (cols / L, cols % L);
+    for ch in 0..chunks {
+        let y = ch * L;
+        let (mut a, mut b, mut c) = ([0.0f32; L], [0.0f32; L], [0.0f32; L]);
+        for (t, &w) in taps.iter().enumerate() {
+            let row = rows.row(t);
+            let (pa, pb, pc) =
+                (&row[y..y + L], &row[cols + y..cols + y + L], &row[2 * cols + y..2 * cols + y + L]);
+            for l in 0..L {
+                a[l] = w.mul_add(pa[l], a[l]);
+                b[l] = w.mul_add(pb[l], b[l]);
+                c[l] = w.mul_add(pc[l], c[l]);
             }
+        }
+        let mut r = [0.0f32; L];
+        match finish {
+            Finish::Tensor => {
+                out[y..y + L].copy_from_slice(&a);
+                bc[y..y + L].copy_from_slice(&b);
+                bc[cols + y..cols + y + L].copy_from_slice(&c);
+                continue;
+            }
+            Finish::Harris(_) => (0..L).for_each(|l| r[l] = finish_px(a[l], b[l], c[l], finish)),
+            Finish::ShiTomasi => (0..L).for_each(|l| r[l] = finish_px(a[l], b[l], c[l], Finish::ShiTomasi)),
+        }
+        out[y..y + L].copy_from_slice(&r);
+    }
+    for y in cols - tail..cols {
+        let (mut a, mut b, mut c) = (0.0f32, 0.0f32, 0.0f32);
+        for (t, &w) in taps.iter().enumerate() {
+            let row = rows.row(t);
+            a = w.mul_add(row[y], a);
+            b = w.mul_add(row[cols + y], b);
+            c = w.mul_add(row[2 * cols + y], c);
+        }
+        out[y] = finish_px(a, b, c, finish);
+        if finish == Finish::Tensor {
+            bc[y] = b;
+            bc[cols + y] = c;
         }
     }
 }
 
-/// Streams the structure tensor of `image` row by row and hands each row's `(A, B, C)`
-/// to `emit(x, a, b, c)`.
+/// Streams the structure tensor of `image` row by row, finishes each row with `finish`
+/// into a row buffer, and hands it to `emit(row, bc)` (`bc` holds `B` and `C` side by
+/// side for [`Finish::Tensor`], and is empty otherwise).
 fn tensor_rows(
     image: ImageView<'_>,
     taps: &[f32],
     border: Border,
-    mut emit: impl FnMut(usize, &[f32], &[f32], &[f32]),
+    finish: Finish,
+    mut emit: impl FnMut(&[f32], &[f32]),
 ) -> Result<()> {
     let (rows, cols) = (image.rows(), image.cols());
     let r = taps.len() / 2;
@@ -157,9 +211,10 @@ fn tensor_rows(
     let mut input = BorderedRows::new(image, border, r + 1, 3)?;
     let ext = cols + 2 * r;
     let mut prod = vec![0.0f32; 3 * ext];
-    // ring of window-filtered product rows, the three channels side by side
+    // ring of horizontally window-filtered product rows, the three channels side by side
     let mut ring = RowRing::new(taps.len(), 3 * cols);
-    let mut tensor = vec![0.0f32; 3 * cols];
+    let mut out = vec![0.0f32; cols];
+    let mut bc = vec![0.0f32; if finish == Finish::Tensor { 2 * cols } else { 0 }];
     for x in 0..rows {
         let window = ring.advance(x as isize - r as isize, |p, slot| {
             let w = input.window(p - 1);
@@ -169,13 +224,8 @@ fn tensor_rows(
                     .expect("taps validated, lengths by construction");
             }
         });
-        for ch in 0..3 {
-            combine_rows(window.columns(ch * cols, cols), taps, &mut tensor[ch * cols..(ch + 1) * cols])
-                .expect("taps validated, lengths by construction");
-        }
-        let (a, rest) = tensor.split_at(cols);
-        let (b, c) = rest.split_at(cols);
-        emit(x, a, b, c);
+        tensor_finish_row(window, taps, finish, &mut out, &mut bc);
+        emit(&out, &bc);
     }
     Ok(())
 }
@@ -192,27 +242,25 @@ pub fn structure_tensor<'a>(
 ) -> Result<StructureTensor> {
     let image = image.into();
     let taps = window.taps()?;
-    let cols = image.cols();
-    let mut t = StructureTensor {
-        a: Image::zeros(image.rows(), cols),
-        b: Image::zeros(image.rows(), cols),
-        c: Image::zeros(image.rows(), cols),
-    };
-    tensor_rows(image, &taps, border, |x, a, b, c| {
-        t.a.data_mut()[x * cols..(x + 1) * cols].copy_from_slice(a);
-        t.b.data_mut()[x * cols..(x + 1) * cols].copy_from_slice(b);
-        t.c.data_mut()[x * cols..(x + 1) * cols].copy_from_slice(c);
+    let (rows, cols) = (image.rows(), image.cols());
+    let (mut a, mut b, mut c) =
+        (Vec::with_capacity(rows * cols), Vec::with_capacity(rows * cols), Vec::with_capacity(rows * cols));
+    tensor_rows(image, &taps, border, Finish::Tensor, |ra, bc| {
+        a.extend_from_slice(ra);
+        b.extend_from_slice(&bc[..cols]);
+        c.extend_from_slice(&bc[cols..]);
     })?;
-    Ok(t)
+    let img = |d| Image::new(rows, cols, d).expect("rows · cols values by construction");
+    Ok(StructureTensor { a: img(a), b: img(b), c: img(c) })
 }
 
+/// Runs the pipeline to a one-channel response; the output is written row by row once
+/// (no zero-filling first).
 fn response(image: ImageView<'_>, taps: &[f32], border: Border, finish: Finish) -> Result<Image> {
-    let cols = image.cols();
-    let mut out = Image::zeros(image.rows(), cols);
-    tensor_rows(image, taps, border, |x, a, b, c| {
-        response_row(a, b, c, finish, &mut out.data_mut()[x * cols..(x + 1) * cols]);
-    })?;
-    Ok(out)
+    let (rows, cols) = (image.rows(), image.cols());
+    let mut out = Vec::with_capacity(rows * cols);
+    tensor_rows(image, taps, border, finish, |r, _| out.extend_from_slice(r))?;
+    Ok(Image::new(rows, cols, out).expect("rows · cols values by construction"))
 }
 
 /// The Harris response `R = det M − k (tr M)²` at every pixel, in one fused pass.
