@@ -76,16 +76,13 @@ pub(crate) fn validate(image: ImageView<'_>, border: Border) -> Result<(usize, u
     Ok((image.rows(), image.cols()))
 }
 
-pub(crate) fn check_out(image: ImageView<'_>, out: &ImageViewMut<'_>) -> Result<()> {
-    if (out.rows(), out.cols()) != (image.rows(), image.cols()) {
-        return Err(ConvError::ShapeMismatch {
-            rows: image.rows(),
-            cols: image.cols(),
-            got_rows: out.rows(),
-            got_cols: out.cols(),
-        });
-    }
-    Ok(())
+/// How the engine runs: on this thread, or over bands of rows on rayon's threads (the
+/// same bits either way).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Exec {
+    Seq,
+    #[cfg(feature = "rayon")]
+    Par,
 }
 
 /// Runs the engine on output rows `rows`, writing the band `out`.
@@ -108,11 +105,30 @@ pub(crate) fn filter_into<F: Filter + ?Sized>(
     border: Border,
     mut out: ImageViewMut<'_>,
     mode: Mode,
+    exec: Exec,
 ) -> Result<()> {
     let (rows, _) = validate(image, border)?;
-    check_out(image, &out)?;
-    run_band(image, &kernel.taps(mode), border, 0..rows, out.data_mut());
+    out.check_shape(image.rows(), image.cols())?;
+    let taps = kernel.taps(mode);
+    match exec {
+        Exec::Seq => run_band(image, &taps, border, 0..rows, out.data_mut()),
+        #[cfg(feature = "rayon")]
+        Exec::Par => crate::par::run_bands(image, &taps, border, kernel.shape().0, out.data_mut()),
+    }
     Ok(())
+}
+
+/// [`filter_into`] into a new image of the input's shape.
+pub(crate) fn filter_alloc<F: Filter + ?Sized>(
+    image: ImageView<'_>,
+    kernel: &F,
+    border: Border,
+    mode: Mode,
+    exec: Exec,
+) -> Result<Image> {
+    let mut out = Image::zeros(image.rows(), image.cols());
+    filter_into(image, kernel, border, out.view_mut(), mode, exec)?;
+    Ok(out)
 }
 
 /// Convolves `image` with `kernel`: the homework's equation (3), a true convolution,
@@ -120,9 +136,10 @@ pub(crate) fn filter_into<F: Filter + ?Sized>(
 /// $$ (F * I)(x, y) = \sum_{i=-M}^{M} \sum_{j=-N}^{N} F(i, j)\, I(x - i,\, y - j) $$
 ///
 /// with `x` the row and `y` the column, and `I` read outside the image by `border`
-/// ([`Border::Zero`] is the homework's zero padding). The kernel is flipped: an image
-/// holding a single 1 returns the kernel rotated by 180° around that pixel. The output
-/// has the shape of the input.
+/// ([`Border::Zero`] is the homework's zero padding). The kernel is flipped, which is
+/// what makes the impulse response the kernel itself: an image holding a single 1 at
+/// `(x₀, y₀)` returns `out(x₀ + i, y₀ + j) = F(i, j)`, the matrix laid down as written (a
+/// correlation lays it down rotated by 180°). The output has the shape of the input.
 ///
 /// A [`Kernel`] runs as one 2-D pass and a [`SeparableKernel`] as two 1-D passes
 /// (horizontal, then vertical, with the border applied to the input of each).
@@ -149,10 +166,7 @@ pub fn convolve<'a, F: Filter + ?Sized>(
     kernel: &F,
     border: Border,
 ) -> Result<Image> {
-    let image = image.into();
-    let mut out = Image::zeros(image.rows(), image.cols());
-    filter_into(image, kernel, border, out.view_mut(), Mode::Convolve)?;
-    Ok(out)
+    filter_alloc(image.into(), kernel, border, Mode::Convolve, Exec::Seq)
 }
 
 /// [`convolve`] into a caller's buffer of the input's shape (no allocation of the output).
@@ -165,7 +179,7 @@ pub fn convolve_into<'a, 'b, F: Filter + ?Sized>(
     border: Border,
     out: impl Into<ImageViewMut<'b>>,
 ) -> Result<()> {
-    filter_into(image.into(), kernel, border, out.into(), Mode::Convolve)
+    filter_into(image.into(), kernel, border, out.into(), Mode::Convolve, Exec::Seq)
 }
 
 /// Correlates `image` with `kernel`: the same sum as [`convolve`] without the flip,
@@ -193,10 +207,7 @@ pub fn correlate<'a, F: Filter + ?Sized>(
     kernel: &F,
     border: Border,
 ) -> Result<Image> {
-    let image = image.into();
-    let mut out = Image::zeros(image.rows(), image.cols());
-    filter_into(image, kernel, border, out.view_mut(), Mode::Correlate)?;
-    Ok(out)
+    filter_alloc(image.into(), kernel, border, Mode::Correlate, Exec::Seq)
 }
 
 /// [`correlate`] into a caller's buffer of the input's shape.
@@ -209,5 +220,5 @@ pub fn correlate_into<'a, 'b, F: Filter + ?Sized>(
     border: Border,
     out: impl Into<ImageViewMut<'b>>,
 ) -> Result<()> {
-    filter_into(image.into(), kernel, border, out.into(), Mode::Correlate)
+    filter_into(image.into(), kernel, border, out.into(), Mode::Correlate, Exec::Seq)
 }

@@ -108,7 +108,7 @@ impl Image {
 
     /// Pixel `(x, y)`, or `None` outside the image.
     pub fn get(&self, x: usize, y: usize) -> Option<f32> {
-        (x < self.rows && y < self.cols).then(|| self.data[x * self.cols + y])
+        self.view().get(x, y)
     }
 
     /// Row `x` as a slice.
@@ -116,7 +116,7 @@ impl Image {
     /// # Panics
     /// If `x >= rows` (a programmer error, like slice indexing).
     pub fn row(&self, x: usize) -> &[f32] {
-        &self.data[x * self.cols..(x + 1) * self.cols]
+        self.view().row(x)
     }
 
     /// A borrowed view of the whole image.
@@ -361,6 +361,18 @@ impl<'a> ImageViewMut<'a> {
     /// The pixels, row-major, mutable.
     pub fn data_mut(&mut self) -> &mut [f32] {
         self.data
+    }
+
+    /// Checks that this output has the shape `rows × cols` of an input.
+    ///
+    /// # Errors
+    /// [`ConvError::ShapeMismatch`].
+    pub fn check_shape(&self, rows: usize, cols: usize) -> Result<()> {
+        if (self.rows, self.cols) == (rows, cols) {
+            Ok(())
+        } else {
+            Err(ConvError::ShapeMismatch { rows, cols, got_rows: self.rows, got_cols: self.cols })
+        }
     }
 
     /// Reborrows as a read-only view.

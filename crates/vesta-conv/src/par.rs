@@ -5,8 +5,8 @@
 //! [`crate::convolve`], so the results are **bitwise identical** whatever the number of
 //! threads.
 
-use crate::filter::private::Mode;
-use crate::filter::{check_out, run_band, validate};
+use crate::filter::private::{Mode, Taps};
+use crate::filter::{Exec, filter_alloc, filter_into, run_band};
 use crate::{Border, Filter, Image, ImageView, ImageViewMut, Result};
 use rayon::prelude::*;
 
@@ -16,22 +16,14 @@ fn band_rows(rows: usize, kh: usize) -> usize {
     (rows.div_ceil(4 * threads)).max(4 * kh).max(16)
 }
 
-fn filter_into<F: Filter + ?Sized>(
-    image: ImageView<'_>,
-    kernel: &F,
-    border: Border,
-    mut out: ImageViewMut<'_>,
-    mode: Mode,
-) -> Result<()> {
-    let (rows, cols) = validate(image, border)?;
-    check_out(image, &out)?;
-    let taps = kernel.taps(mode);
-    let band = band_rows(rows, kernel.shape().0);
-    out.data_mut().par_chunks_mut(band * cols).enumerate().for_each(|(b, chunk)| {
+/// Runs the engine over bands of output rows on rayon's threads.
+pub(crate) fn run_bands(image: ImageView<'_>, taps: &Taps<'_>, border: Border, kh: usize, out: &mut [f32]) {
+    let cols = image.cols();
+    let band = band_rows(image.rows(), kh);
+    out.par_chunks_mut(band * cols).enumerate().for_each(|(b, chunk)| {
         let start = b * band;
-        run_band(image, &taps, border, start..start + chunk.len() / cols, chunk);
+        run_band(image, taps, border, start..start + chunk.len() / cols, chunk);
     });
-    Ok(())
 }
 
 /// [`crate::convolve`] on all of rayon's threads; bitwise identical results.
@@ -43,10 +35,7 @@ pub fn convolve<'a, F: Filter + ?Sized>(
     kernel: &F,
     border: Border,
 ) -> Result<Image> {
-    let image = image.into();
-    let mut out = Image::zeros(image.rows(), image.cols());
-    filter_into(image, kernel, border, out.view_mut(), Mode::Convolve)?;
-    Ok(out)
+    filter_alloc(image.into(), kernel, border, Mode::Convolve, Exec::Par)
 }
 
 /// [`crate::convolve_into`] on all of rayon's threads; bitwise identical results.
@@ -59,7 +48,7 @@ pub fn convolve_into<'a, 'b, F: Filter + ?Sized>(
     border: Border,
     out: impl Into<ImageViewMut<'b>>,
 ) -> Result<()> {
-    filter_into(image.into(), kernel, border, out.into(), Mode::Convolve)
+    filter_into(image.into(), kernel, border, out.into(), Mode::Convolve, Exec::Par)
 }
 
 /// [`crate::correlate`] on all of rayon's threads; bitwise identical results.
@@ -71,10 +60,7 @@ pub fn correlate<'a, F: Filter + ?Sized>(
     kernel: &F,
     border: Border,
 ) -> Result<Image> {
-    let image = image.into();
-    let mut out = Image::zeros(image.rows(), image.cols());
-    filter_into(image, kernel, border, out.view_mut(), Mode::Correlate)?;
-    Ok(out)
+    filter_alloc(image.into(), kernel, border, Mode::Correlate, Exec::Par)
 }
 
 /// [`crate::correlate_into`] on all of rayon's threads; bitwise identical results.
@@ -87,5 +73,5 @@ pub fn correlate_into<'a, 'b, F: Filter + ?Sized>(
     border: Border,
     out: impl Into<ImageViewMut<'b>>,
 ) -> Result<()> {
-    filter_into(image.into(), kernel, border, out.into(), Mode::Correlate)
+    filter_into(image.into(), kernel, border, out.into(), Mode::Correlate, Exec::Par)
 }

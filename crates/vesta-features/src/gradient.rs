@@ -14,7 +14,7 @@
 
 use crate::Result;
 use multiversion::multiversion;
-use vesta_conv::{Border, BorderedRows, ConvError, Image, ImageView, ImageViewMut};
+use vesta_conv::{Border, BorderedRows, Image, ImageView, ImageViewMut};
 
 /// The two Sobel gradient images of equation (5).
 #[derive(Clone, Debug, PartialEq)]
@@ -113,19 +113,6 @@ fn fused(
     Ok(())
 }
 
-fn check_shape(image: ImageView<'_>, out: &ImageViewMut<'_>) -> Result<()> {
-    if (out.rows(), out.cols()) != (image.rows(), image.cols()) {
-        return Err(ConvError::ShapeMismatch {
-            rows: image.rows(),
-            cols: image.cols(),
-            got_rows: out.rows(),
-            got_cols: out.cols(),
-        }
-        .into());
-    }
-    Ok(())
-}
-
 /// Both Sobel gradients `∇h = G_h * I` and `∇v = G_v * I` (equation 5), true
 /// convolutions with `I` read outside the image by `border`, in one pass.
 ///
@@ -176,7 +163,7 @@ pub fn gradient_magnitude_into<'a, 'b>(
     out: impl Into<ImageViewMut<'b>>,
 ) -> Result<()> {
     let (image, mut out) = (image.into(), out.into());
-    check_shape(image, &out)?;
+    out.check_shape(image.rows(), image.cols())?;
     fused(image, border, Output::Magnitude, out.data_mut(), &mut [])
 }
 
