@@ -2,7 +2,9 @@
 //! Module tree:
 //! - `conv`: 3x3 zero-padded convolution (asymmetric kernel), `gaussian3`, `gaussian(2.0)`.
 //! - `features`: smoothing, fused gradient magnitude, Harris response, corner detection.
+//! - `estimate`: conditioning on 1000 stacked measurements, dense and information form.
 mod conv;
+mod estimate;
 mod features;
 
-criterion::criterion_main!(conv::benches, features::benches);
+criterion::criterion_main!(conv::benches, features::benches, estimate::benches);

@@ -1,0 +1,51 @@
+//! The error type of `vesta-estimate`.
+
+use vesta_linalg::LinalgError;
+
+/// What can go wrong when building, transforming or conditioning Gaussians.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum EstimateError {
+    /// A linear-algebra failure: a covariance that is not positive definite (naming the
+    /// failing pivot), not symmetric, not square, or not finite.
+    #[error(transparent)]
+    Linalg(#[from] LinalgError),
+    /// Operands disagree in size.
+    #[error("dimension mismatch in {what}: expected {expected}, got {got}")]
+    DimensionMismatch {
+        /// Which operand.
+        what: &'static str,
+        /// The size needed.
+        expected: usize,
+        /// The size given.
+        got: usize,
+    },
+    /// A covariance has a clearly negative eigenvalue.
+    #[error("covariance is not positive semi-definite: smallest eigenvalue {min_eigenvalue:e}")]
+    NotPositiveSemiDefinite {
+        /// The smallest eigenvalue found.
+        min_eigenvalue: f64,
+    },
+    /// The density (or Mahalanobis distance) of a Gaussian with a singular covariance
+    /// does not exist.
+    #[error("covariance is singular: no density")]
+    Singular,
+    /// A marginal asked for a component that does not exist, or twice.
+    #[error("invalid component index {index} for a {dim}-dimensional Gaussian (or repeated)")]
+    InvalidIndex {
+        /// The index given.
+        index: usize,
+        /// The dimension.
+        dim: usize,
+    },
+    /// An estimate from no data.
+    #[error("no measurements")]
+    Empty,
+}
+
+/// `Result` with [`EstimateError`].
+pub type Result<T, E = EstimateError> = core::result::Result<T, E>;
+
+pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
+    if expected == got { Ok(()) } else { Err(EstimateError::DimensionMismatch { what, expected, got }) }
+}

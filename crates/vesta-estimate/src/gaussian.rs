@@ -1,0 +1,162 @@
+//! Gaussian random vectors `X ~ N(μ, Σ)`: validation, sampling, density, Mahalanobis
+//! distance, marginals and affine maps.
+
+use crate::error::check_len;
+use crate::{EstimateError, Result};
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+use vesta_linalg::faer::{Col, ColRef, Mat, MatRef, Side};
+use vesta_linalg::{
+    Cholesky, SYMMETRY_TOL, check_finite, check_square, check_symmetric, congruence, symmetrize,
+};
+
+/// A Gaussian random vector `X ~ N(μ, Σ)` of dimension `n`.
+///
+/// The covariance is checked once, at construction: finite, symmetric within
+/// [`SYMMETRY_TOL`] (then symmetrised exactly), and positive semi-definite. A positive
+/// definite `Σ` is kept with its Cholesky factor `L`; a singular one (allowed: a
+/// component may be known exactly) with a square root from its eigendecomposition, and
+/// then has no density.
+///
+/// ```
+/// use vesta_estimate::Gaussian;
+/// use vesta_linalg::faer::{col, mat};
+/// let g = Gaussian::new(col![1.0, 2.0], mat![[4.0, 0.0], [0.0, 1.0]]).unwrap();
+/// // Mahalanobis distance of (3, 2): (3 − 1)/2 = 1 standard deviation
+/// assert!((g.mahalanobis(col![3.0, 2.0].as_ref()).unwrap() - 1.0).abs() < 1e-15);
+/// ```
+#[derive(Clone, Debug)]
+pub struct Gaussian {
+    mean: Col<f64>,
+    cov: Mat<f64>,
+    /// `S` with `S Sᵀ = Σ`: the Cholesky factor when `Σ` is positive definite.
+    sqrt: Mat<f64>,
+    chol: Option<Cholesky>,
+}
+
+impl Gaussian {
+    /// `N(mean, cov)`, validated as described above.
+    ///
+    /// # Errors
+    /// [`EstimateError::DimensionMismatch`]; [`EstimateError::Linalg`] for a covariance
+    /// that is not square, finite or symmetric (or a non-finite mean);
+    /// [`EstimateError::NotPositiveSemiDefinite`] for an eigenvalue below
+    /// `−n·10⁻¹²·max|λ|`.
+    pub fn new(mean: Col<f64>, cov: Mat<f64>) -> Result<Self> {
+        let n = check_square(cov.as_ref())?;
+        check_len("mean", n, mean.nrows())?;
+        check_finite(mean.as_ref().as_mat())?;
+        check_symmetric(cov.as_ref(), SYMMETRY_TOL)?;
+        let mut cov = cov;
+        symmetrize(cov.as_mut())?;
+        if let Ok(chol) = Cholesky::new(cov.as_ref()) {
+            let sqrt = chol.l().to_owned();
+            return Ok(Self { mean, cov, sqrt, chol: Some(chol) });
+        }
+        let evd = cov.self_adjoint_eigen(Side::Lower).map_err(|_| EstimateError::Singular)?;
+        let s = evd.S().column_vector();
+        let max = (0..n).map(|i| s[i].abs()).fold(0.0, f64::max);
+        let min = (0..n).map(|i| s[i]).fold(f64::INFINITY, f64::min);
+        if min < -(n as f64) * 1e-12 * max {
+            return Err(EstimateError::NotPositiveSemiDefinite { min_eigenvalue: min });
+        }
+        let u = evd.U();
+        let sqrt = Mat::from_fn(n, n, |i, j| u[(i, j)] * s[j].max(0.0).sqrt());
+        Ok(Self { mean, cov, sqrt, chol: None })
+    }
+
+    /// The standard normal `N(0, I)` of dimension `n`.
+    pub fn standard(n: usize) -> Self {
+        Self::new(Col::zeros(n), Mat::identity(n, n)).expect("the identity is a covariance")
+    }
+
+    /// Dimension `n`.
+    pub fn dim(&self) -> usize {
+        self.mean.nrows()
+    }
+
+    /// The mean `μ = E[X]`.
+    pub fn mean(&self) -> ColRef<'_, f64> {
+        self.mean.as_ref()
+    }
+
+    /// The covariance `Σ = E[(X − μ)(X − μ)ᵀ]` (homework equation 10), exactly symmetric.
+    pub fn cov(&self) -> MatRef<'_, f64> {
+        self.cov.as_ref()
+    }
+
+    /// The Cholesky factor of `Σ`, if `Σ` is positive definite.
+    pub fn cholesky(&self) -> Option<&Cholesky> {
+        self.chol.as_ref()
+    }
+
+    /// One draw `μ + S z` with `z ~ N(0, I)` drawn from `rng` and `S Sᵀ = Σ`.
+    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Col<f64> {
+        let n = self.dim();
+        let z = Col::<f64>::from_fn(n, |_| StandardNormal.sample(rng));
+        Col::from_fn(n, |i| self.mean[i] + (0..n).map(|j| self.sqrt[(i, j)] * z[j]).sum::<f64>())
+    }
+
+    /// The squared Mahalanobis distance `(x − μ)ᵀ Σ⁻¹ (x − μ)`, through one triangular
+    /// solve.
+    ///
+    /// # Errors
+    /// [`EstimateError::Singular`], [`EstimateError::DimensionMismatch`].
+    pub fn mahalanobis_squared(&self, x: ColRef<'_, f64>) -> Result<f64> {
+        let chol = self.chol.as_ref().ok_or(EstimateError::Singular)?;
+        check_len("point", self.dim(), x.nrows())?;
+        let d = Col::from_fn(self.dim(), |i| x[i] - self.mean[i]);
+        Ok(chol.inv_quad_form(d.as_ref())?)
+    }
+
+    /// The Mahalanobis distance `√((x − μ)ᵀ Σ⁻¹ (x − μ))`.
+    ///
+    /// # Errors
+    /// As [`Gaussian::mahalanobis_squared`].
+    pub fn mahalanobis(&self, x: ColRef<'_, f64>) -> Result<f64> {
+        Ok(self.mahalanobis_squared(x)?.sqrt())
+    }
+
+    /// The log-density
+    ///
+    /// $$ \log p(x) = -\tfrac12 \big( n \log 2\pi + \log\det\Sigma + (x - \mu)^\top \Sigma^{-1} (x - \mu) \big) $$
+    ///
+    /// # Errors
+    /// As [`Gaussian::mahalanobis_squared`].
+    pub fn log_pdf(&self, x: ColRef<'_, f64>) -> Result<f64> {
+        let q = self.mahalanobis_squared(x)?;
+        let log_det = self.chol.as_ref().map_or(0.0, Cholesky::log_det);
+        Ok(-0.5 * (self.dim() as f64 * (2.0 * std::f64::consts::PI).ln() + log_det + q))
+    }
+
+    /// The marginal of the components `idx` (in that order): `N(μ[idx], Σ[idx, idx])`.
+    ///
+    /// # Errors
+    /// [`EstimateError::InvalidIndex`] for an index out of range or repeated.
+    pub fn marginal(&self, idx: &[usize]) -> Result<Gaussian> {
+        let n = self.dim();
+        for (k, &i) in idx.iter().enumerate() {
+            if i >= n || idx[..k].contains(&i) {
+                return Err(EstimateError::InvalidIndex { index: i, dim: n });
+            }
+        }
+        let k = idx.len();
+        Gaussian::new(
+            Col::from_fn(k, |a| self.mean[idx[a]]),
+            Mat::from_fn(k, k, |a, b| self.cov[(idx[a], idx[b])]),
+        )
+    }
+
+    /// The affine image `A X + b ~ N(Aμ + b, A Σ Aᵀ)`.
+    ///
+    /// # Errors
+    /// [`EstimateError::DimensionMismatch`] unless `A` is `m × n` and `b` has length `m`.
+    pub fn affine(&self, a: MatRef<'_, f64>, b: ColRef<'_, f64>) -> Result<Gaussian> {
+        check_len("columns of A", self.dim(), a.ncols())?;
+        check_len("offset b", a.nrows(), b.nrows())?;
+        let mean = Col::from_fn(a.nrows(), |i| {
+            b[i] + (0..self.dim()).map(|j| a[(i, j)] * self.mean[j]).sum::<f64>()
+        });
+        Gaussian::new(mean, congruence(a, self.cov.as_ref())?)
+    }
+}

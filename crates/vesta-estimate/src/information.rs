@@ -1,0 +1,168 @@
+//! The information form of linear-Gaussian estimation: `k` stacked measurements in
+//! `O(k·n²)` instead of the `O((k·m)³)` of conditioning on all of them at once.
+
+use crate::error::check_len;
+use crate::{EstimateError, Gaussian, Result};
+use vesta_linalg::faer::{Col, ColRef, Mat, MatRef};
+use vesta_linalg::{Cholesky, check_finite, symmetrize};
+
+/// Accumulates the information matrix and vector of a state `X ~ N(μ₀, Σ₀)` observed
+/// through independent linear-Gaussian measurements `y_k = H_k X + v_k`,
+/// `v_k ~ N(0, R_k)`:
+///
+/// $$ \Lambda = \Sigma_0^{-1} + \sum_k H_k^\top R_k^{-1} H_k, \qquad \eta = \Sigma_0^{-1}\mu_0 + \sum_k H_k^\top R_k^{-1} y_k, $$
+///
+/// and the posterior is `N(Λ⁻¹η, Λ⁻¹)`: the same as [`crate::JointGaussian::condition`]
+/// on the stacked measurements (the two routes are cross-checked in the tests), at a
+/// cost linear in the number of measurements. Each `R_k` is applied through its Cholesky
+/// factor (`H_k` and `y_k` are whitened), never inverted.
+///
+/// ```
+/// use vesta_estimate::{Gaussian, InformationEstimator};
+/// use vesta_linalg::faer::{col, mat};
+/// // prior N(0, 4), two measurements of x with variance 1: precision 1/4 + 2
+/// let mut est = InformationEstimator::new(&Gaussian::new(col![0.0], mat![[4.0]]).unwrap()).unwrap();
+/// est.add_independent(mat![[1.0], [1.0]].as_ref(), &[1.0, 1.0], col![1.0, 2.0].as_ref()).unwrap();
+/// let post = est.estimate().unwrap();
+/// assert!((post.cov()[(0, 0)] - 1.0 / 2.25).abs() < 1e-15);
+/// assert!((post.mean()[0] - 3.0 / 2.25).abs() < 1e-15);
+/// ```
+#[derive(Clone, Debug)]
+pub struct InformationEstimator {
+    info: Mat<f64>,
+    eta: Col<f64>,
+    count: usize,
+}
+
+impl InformationEstimator {
+    /// Starts from the prior: `Λ = Σ₀⁻¹`, `η = Σ₀⁻¹ μ₀` (by Cholesky solves).
+    ///
+    /// # Errors
+    /// [`EstimateError::Singular`] for a prior without a density (a singular `Σ₀`).
+    pub fn new(prior: &Gaussian) -> Result<Self> {
+        let chol = prior.cholesky().ok_or(EstimateError::Singular)?;
+        let n = prior.dim();
+        let mut info = chol.solve(Mat::<f64>::identity(n, n).as_ref())?;
+        symmetrize(info.as_mut())?;
+        let eta = chol.solve_vec(prior.mean())?;
+        Ok(Self { info, eta, count: 0 })
+    }
+
+    /// Dimension `n` of the state.
+    pub fn dim(&self) -> usize {
+        self.eta.nrows()
+    }
+
+    /// Number of measurement rows added so far.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Adds `y = H X + v`, `v ~ N(0, R)` with a full `m × m` covariance `R`.
+    ///
+    /// # Errors
+    /// [`EstimateError::DimensionMismatch`]; [`EstimateError::Linalg`] for an `R` that is
+    /// not symmetric positive definite (naming the pivot) or non-finite input.
+    pub fn add(&mut self, h: MatRef<'_, f64>, r: MatRef<'_, f64>, y: ColRef<'_, f64>) -> Result<()> {
+        self.check(h, y)?;
+        check_len("rows of R", h.nrows(), r.nrows())?;
+        let chol = Cholesky::new(r)?;
+        let mut hw = h.to_owned();
+        chol.solve_lower_in_place(hw.as_mut())?;
+        let mut yw = y.to_owned();
+        chol.solve_lower_in_place(yw.as_mat_mut())?;
+        self.accumulate(hw.as_ref(), yw.as_ref(), |_| 1.0);
+        Ok(())
+    }
+
+    /// Adds `m` independent scalar measurements `y_i = h_iᵀ X + v_i`, `v_i ~ N(0, r_i)`
+    /// (a diagonal `R`), in `O(m·n²)`.
+    ///
+    /// # Errors
+    /// [`EstimateError::DimensionMismatch`]; [`EstimateError::NotPositiveSemiDefinite`]
+    /// for a variance that is not finite and positive; non-finite input.
+    pub fn add_independent(
+        &mut self,
+        h: MatRef<'_, f64>,
+        variances: &[f64],
+        y: ColRef<'_, f64>,
+    ) -> Result<()> {
+        self.check(h, y)?;
+        check_len("variances", h.nrows(), variances.len())?;
+        if let Some(&v) = variances.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+            return Err(EstimateError::NotPositiveSemiDefinite { min_eigenvalue: v });
+        }
+        self.accumulate(h, y, |i| 1.0 / variances[i]);
+        Ok(())
+    }
+
+    fn check(&self, h: MatRef<'_, f64>, y: ColRef<'_, f64>) -> Result<()> {
+        check_len("columns of H", self.dim(), h.ncols())?;
+        check_len("measurement y", h.nrows(), y.nrows())?;
+        check_finite(h)?;
+        check_finite(y.as_mat())?;
+        Ok(())
+    }
+
+    /// `Λ += Σ_i w_i h_i h_iᵀ`, `η += Σ_i w_i h_i y_i` over the rows `h_i` of `H`.
+    fn accumulate(&mut self, h: MatRef<'_, f64>, y: ColRef<'_, f64>, weight: impl Fn(usize) -> f64) {
+        let n = self.dim();
+        for i in 0..h.nrows() {
+            let w = weight(i);
+            for a in 0..n {
+                let wa = w * h[(i, a)];
+                self.eta[a] += wa * y[i];
+                for b in 0..=a {
+                    self.info[(a, b)] += wa * h[(i, b)];
+                }
+            }
+        }
+        for a in 0..n {
+            for b in 0..a {
+                self.info[(b, a)] = self.info[(a, b)];
+            }
+        }
+        self.count += h.nrows();
+    }
+
+    /// The posterior `N(Λ⁻¹η, Λ⁻¹)`, by a Cholesky factorisation of `Λ` (the covariance
+    /// is the one inverse the result needs, computed as the solve `Λ Σ = I`).
+    ///
+    /// # Errors
+    /// [`EstimateError::Linalg`] if `Λ` has lost positive definiteness to rounding.
+    pub fn estimate(&self) -> Result<Gaussian> {
+        let chol = Cholesky::new(self.info.as_ref())?;
+        let n = self.dim();
+        let mean = chol.solve_vec(self.eta.as_ref())?;
+        let mut cov = chol.solve(Mat::<f64>::identity(n, n).as_ref())?;
+        symmetrize(cov.as_mut())?;
+        Gaussian::new(mean, cov)
+    }
+}
+
+/// The stationary car of the homework's Problem 3: a position `x ∈ ℝⁿ` with prior
+/// `N(μ₀, Σ₀)` measured `k` times as `y_i = H x + v_i`, `v_i ~ N(0, R)` independent.
+/// Returns the posterior after each measurement, `E[X | y₁..y_i]` and its covariance, for
+/// `i = 1..k`, each in `O(n³ + m³)` (information accumulated, never re-solving the past).
+/// As `k` grows the covariance shrinks like `(Σ₀⁻¹ + k HᵀR⁻¹H)⁻¹ ~ (HᵀR⁻¹H)⁻¹/k`.
+///
+/// # Errors
+/// [`EstimateError::Empty`] for no measurements, and those of [`InformationEstimator`].
+pub fn stationary_car(
+    prior: &Gaussian,
+    h: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    measurements: &[Col<f64>],
+) -> Result<Vec<Gaussian>> {
+    if measurements.is_empty() {
+        return Err(EstimateError::Empty);
+    }
+    let mut est = InformationEstimator::new(prior)?;
+    measurements
+        .iter()
+        .map(|y| {
+            est.add(h, r, y.as_ref())?;
+            est.estimate()
+        })
+        .collect()
+}
