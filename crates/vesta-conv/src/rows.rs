@@ -192,7 +192,7 @@ fn check_taps(taps: &[f32]) -> Result<()> {
 
 /// One row of a 1-D correlation along a row, with the engine's SIMD kernels:
 ///
-/// $$ \mathrm{out}[y] = \sum_{b=0}^{n-1} \mathrm{taps}[b] \cdot \mathrm{src}[y + b] $$
+/// $$ \mathrm{out}\[y\] = \sum_{b=0}^{n-1} \mathrm{taps}\[b\] \cdot \mathrm{src}\[y + b\] $$
 ///
 /// `src` must hold `out.len() + taps.len() − 1` values (the row with its margins).
 ///
@@ -211,7 +211,7 @@ pub fn filter_row(src: &[f32], taps: &[f32], out: &mut [f32]) -> Result<()> {
 /// One row of a 1-D correlation across the rows of a window, with the engine's SIMD
 /// kernels:
 ///
-/// $$ \mathrm{out}[y] = \sum_{a=0}^{n-1} \mathrm{taps}[a] \cdot \mathrm{rows}_a[y] $$
+/// $$ \mathrm{out}\[y\] = \sum_{a=0}^{n-1} \mathrm{taps}\[a\] \cdot \mathrm{rows}_a\[y\] $$
 ///
 /// # Errors
 /// [`ConvError::EmptyKernel`], [`ConvError::NonFiniteKernel`], and

@@ -108,7 +108,7 @@ impl JointGaussian {
     /// The distribution of `X` given `Y = y` (the homework's equation 16 and its
     /// covariance):
     ///
-    /// $$ \mathbb E[X \mid Y = y] = \mu_x + \Sigma_{xy} \Sigma_{yy}^{-1} (y - \mu_y), \qquad \operatorname{Cov}[X \mid Y] = \Sigma_{xx} - \Sigma_{xy} \Sigma_{yy}^{-1} \Sigma_{yx}. $$
+    /// $$ \mathbb E\[X \mid Y = y\] = \mu_x + \Sigma_{xy} \Sigma_{yy}^{-1} (y - \mu_y), \qquad \operatorname{Cov}\[X \mid Y\] = \Sigma_{xx} - \Sigma_{xy} \Sigma_{yy}^{-1} \Sigma_{yx}. $$
     ///
     /// Through the Cholesky factor `Σyy = L Lᵀ`, never an explicit inverse: the mean
     /// solves `Σyy α = y − μy`, and the covariance is `Σxx − Wᵀ W` with `W = L⁻¹ Σyx`,

@@ -17,13 +17,13 @@
 //! `z ∈ ℝⁿ`, expand the square and use linearity of the conditional expectation, with
 //! `E_y[z] = z`:
 //!
-//! $$ \mathbb E_y\big[\lVert X - z \rVert^2\big] = \mathbb E_y\big[X^\top X - 2 z^\top X + z^\top z\big] = \mathbb E_y[X^\top X] - 2 z^\top \mathbb E_y[X] + z^\top z , $$
+//! $$ \mathbb E_y\big\[\lVert X - z \rVert^2\big\] = \mathbb E_y\big\[X^\top X - 2 z^\top X + z^\top z\big\] = \mathbb E_y\[X^\top X\] - 2 z^\top \mathbb E_y\[X\] + z^\top z , $$
 //!
 //! which is equation (13). As a function of `z` this is a quadratic with gradient
 //! `−2 E_y[X] + 2z` and Hessian `2I`, positive definite, so its only stationary point is
 //! its global minimum:
 //!
-//! $$ \nabla_z = 0 \iff z = \mathbb E[X \mid Y = y] , $$
+//! $$ \nabla_z = 0 \iff z = \mathbb E\[X \mid Y = y\] , $$
 //!
 //! equation (15). The minimum value is `E_y[XᵀX] − E_y[X]ᵀE_y[X] = tr Cov[X | Y = y]`:
 //! the posterior covariance measures exactly the error the estimate cannot remove. Both

@@ -4,7 +4,7 @@
 //! # Sign convention
 //! With `x` the row and `y` the column and the kernel flipped, as equation (3) demands,
 //!
-//! $$ \nabla_h(x, y) = (G_h * I)(x, y) = \sum_{i=-1}^{1} s_i \,\big[ I(x - i, y - 1) - I(x - i, y + 1) \big], \qquad s = (1, 2, 1), $$
+//! $$ \nabla_h(x, y) = (G_h * I)(x, y) = \sum_{i=-1}^{1} s_i \,\big\[ I(x - i, y - 1) - I(x - i, y + 1) \big\], \qquad s = (1, 2, 1), $$
 //!
 //! which is **positive where the intensity decreases** along `y` (to the right), and
 //! likewise `∇v = G_v * I` is positive where it decreases along `x` (downwards).
