@@ -7,7 +7,8 @@ use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use vesta_linalg::faer::{Col, ColRef, Mat, MatRef, Side};
 use vesta_linalg::{
-    Cholesky, SYMMETRY_TOL, check_finite, check_square, check_symmetric, congruence, symmetrize,
+    Cholesky, SYMMETRY_TOL, check_finite, check_square, check_symmetric, congruence, sample_covariance,
+    sample_mean, symmetrize,
 };
 
 /// A Gaussian random vector `X ~ N(μ, Σ)` of dimension `n`.
@@ -63,6 +64,24 @@ impl Gaussian {
         let u = evd.U();
         let sqrt = Mat::from_fn(n, n, |i, j| u[(i, j)] * s[j].max(0.0).sqrt());
         Ok(Self { mean, cov, sqrt, chol: None })
+    }
+
+    /// The Gaussian fitted to data, for when `Σ` must be estimated: the sample mean and
+    /// the unbiased sample covariance of the rows of `samples` (`k × n`, one sample per
+    /// row; see [`vesta_linalg::sample_covariance`]).
+    ///
+    /// ```
+    /// use vesta_estimate::Gaussian;
+    /// use vesta_linalg::faer::mat;
+    /// let g = Gaussian::from_samples(mat![[1.0, 2.0], [3.0, 2.0], [5.0, 8.0]].as_ref()).unwrap();
+    /// assert_eq!((g.mean()[0], g.cov()[(0, 1)]), (3.0, 6.0));
+    /// ```
+    ///
+    /// # Errors
+    /// [`EstimateError::Linalg`] with `TooFewSamples` for fewer than two samples, or
+    /// `NonFinite`.
+    pub fn from_samples(samples: MatRef<'_, f64>) -> Result<Self> {
+        Self::new(sample_mean(samples)?, sample_covariance(samples)?)
     }
 
     /// The standard normal `N(0, I)` of dimension `n`.

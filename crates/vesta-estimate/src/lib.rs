@@ -9,8 +9,8 @@
 //!   is equation (16) with its covariance, through a Cholesky factor of `Σyy`.
 //! - [`InformationEstimator`]: the same posterior for `k` stacked measurements in
 //!   `O(k·n²)`; [`stationary_car`]: the homework's car, estimate after each measurement.
-//! - Sample mean and covariance, for when `Σ` must be estimated from data:
-//!   [`vesta_linalg::sample_mean`], [`vesta_linalg::sample_covariance`].
+//! - [`Gaussian::from_samples`]: the sample mean and covariance, for when `Σ` must be
+//!   estimated from data.
 //!
 //! # Why the conditional mean is the least-squares estimate (equations 12–15)
 //! Fix the observation `Y = y` and write `E_y[·]` for `E[· | Y = y]`. For a deterministic
