@@ -60,12 +60,20 @@ pub fn check_symmetric(a: MatRef<'_, f64>, rel_tol: f64) -> Result<()> {
     let n = check_square(a)?;
     check_finite(a)?;
     let tolerance = rel_tol * max_abs(a);
+    // compare a[i, j] with a[j, i] in 32 x 32 tiles, so that both sides of each
+    // comparison are read along contiguous columns (a matrix of a few thousand rows
+    // would otherwise miss the cache on every transposed read)
+    const TILE: usize = 32;
     let mut worst = (0, 0, 0.0_f64);
-    for col in 0..n {
-        for row in col + 1..n {
-            let d = (a[(row, col)] - a[(col, row)]).abs();
-            if d > worst.2 {
-                worst = (row, col, d);
+    for jb in (0..n).step_by(TILE) {
+        for ib in (jb..n).step_by(TILE) {
+            for col in jb..(jb + TILE).min(n) {
+                for row in ib.max(col + 1)..(ib + TILE).min(n) {
+                    let d = (a[(row, col)] - a[(col, row)]).abs();
+                    if d > worst.2 {
+                        worst = (row, col, d);
+                    }
+                }
             }
         }
     }
