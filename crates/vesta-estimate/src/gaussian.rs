@@ -50,7 +50,7 @@ impl Gaussian {
         check_symmetric(cov.as_ref(), SYMMETRY_TOL)?;
         let mut cov = cov;
         symmetrize(cov.as_mut())?;
-        if let Ok(chol) = Cholesky::new(cov.as_ref()) {
+        if let Ok(chol) = Cholesky::from_symmetric(cov.as_ref()) {
             let sqrt = chol.l().to_owned();
             return Ok(Self { mean, cov, sqrt, chol: Some(chol) });
         }

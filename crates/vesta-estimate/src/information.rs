@@ -104,17 +104,18 @@ impl InformationEstimator {
         Ok(())
     }
 
-    /// `Λ += Σ_i w_i h_i h_iᵀ`, `η += Σ_i w_i h_i y_i` over the rows `h_i` of `H`.
+    /// `Λ += Σ_i w_i h_i h_iᵀ`, `η += Σ_i w_i h_i y_i` over the rows `h_i` of `H`: the
+    /// `n(n+3)/2` dot products over the columns of `H`, eight lanes at a time.
     fn accumulate(&mut self, h: MatRef<'_, f64>, y: ColRef<'_, f64>, weight: impl Fn(usize) -> f64) {
-        let n = self.dim();
-        for i in 0..h.nrows() {
-            let w = weight(i);
-            for a in 0..n {
-                let wa = w * h[(i, a)];
-                self.eta[a] += wa * y[i];
-                for b in 0..=a {
-                    self.info[(a, b)] += wa * h[(i, b)];
-                }
+        let (m, n) = (h.nrows(), self.dim());
+        let cols: Vec<Vec<f64>> = (0..n).map(|a| h.col(a).iter().copied().collect()).collect();
+        let w: Vec<f64> = (0..m).map(&weight).collect();
+        let wy: Vec<f64> = (0..m).map(|i| w[i] * y[i]).collect();
+        for a in 0..n {
+            self.eta[a] += dot(&cols[a], &wy);
+            let wa: Vec<f64> = cols[a].iter().zip(&w).map(|(h, w)| h * w).collect();
+            for b in 0..=a {
+                self.info[(a, b)] += dot(&wa, &cols[b]);
             }
         }
         for a in 0..n {
@@ -122,7 +123,7 @@ impl InformationEstimator {
                 self.info[(b, a)] = self.info[(a, b)];
             }
         }
-        self.count += h.nrows();
+        self.count += m;
     }
 
     /// The posterior `N(Λ⁻¹η, Λ⁻¹)`, by a Cholesky factorisation of `Λ` (the covariance
@@ -131,13 +132,29 @@ impl InformationEstimator {
     /// # Errors
     /// [`EstimateError::Linalg`] if `Λ` has lost positive definiteness to rounding.
     pub fn estimate(&self) -> Result<Gaussian> {
-        let chol = Cholesky::new(self.info.as_ref())?;
+        // Λ is exactly symmetric by construction (the lower triangle is mirrored)
+        let chol = Cholesky::from_symmetric(self.info.as_ref())?;
         let n = self.dim();
         let mean = chol.solve_vec(self.eta.as_ref())?;
         let mut cov = chol.solve(Mat::<f64>::identity(n, n).as_ref())?;
         symmetrize(cov.as_mut())?;
         Gaussian::new(mean, cov)
     }
+}
+
+/// `Σ_i u_i v_i`, in eight interleaved partial sums (added in a fixed order, so the
+/// result is reproducible) that the compiler keeps in vector registers.
+fn dot(u: &[f64], v: &[f64]) -> f64 {
+    const L: usize = 8;
+    let mut acc = [0.0f64; L];
+    let (uc, vc) = (u.chunks_exact(L), v.chunks_exact(L));
+    let (ut, vt) = (uc.remainder(), vc.remainder());
+    for (a, b) in uc.zip(vc) {
+        for l in 0..L {
+            acc[l] += a[l] * b[l];
+        }
+    }
+    ut.iter().zip(vt).fold(acc.iter().sum::<f64>(), |s, (a, b)| s + a * b)
 }
 
 /// The stationary car of the homework's Problem 3: a position `x ∈ ℝⁿ` with prior

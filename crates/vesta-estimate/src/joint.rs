@@ -129,7 +129,8 @@ impl JointGaussian {
     pub fn condition(&self, y: ColRef<'_, f64>) -> Result<Gaussian> {
         check_len("observation y", self.dim_y(), y.nrows())?;
         check_finite(y.as_mat())?;
-        let chol = Cholesky::new(self.syy.as_ref())?;
+        // Σyy was validated and made exactly symmetric at construction
+        let chol = Cholesky::from_symmetric(self.syy.as_ref())?;
         let residual = Col::from_fn(self.dim_y(), |i| y[i] - self.mean_y[i]);
         let alpha = chol.solve_vec(residual.as_ref())?;
         let mean = &self.mean_x + &self.sxy * &alpha;

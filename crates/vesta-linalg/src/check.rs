@@ -28,14 +28,20 @@ pub fn check_square(a: MatRef<'_, f64>) -> Result<usize> {
 /// # Errors
 /// [`LinalgError::NonFinite`] naming the first offending entry.
 pub fn check_finite(a: MatRef<'_, f64>) -> Result<()> {
-    for row in 0..a.nrows() {
-        for col in 0..a.ncols() {
-            if !a[(row, col)].is_finite() {
-                return Err(LinalgError::NonFinite { row, col });
+    // scan down the (contiguous) columns; report the first offending entry in row-major order
+    let mut first: Option<(usize, usize)> = None;
+    for col in 0..a.ncols() {
+        for row in 0..a.nrows() {
+            if !a[(row, col)].is_finite() && first.is_none_or(|f| (row, col) < f) {
+                first = Some((row, col));
+                break;
             }
         }
     }
-    Ok(())
+    match first {
+        None => Ok(()),
+        Some((row, col)) => Err(LinalgError::NonFinite { row, col }),
+    }
 }
 
 /// Largest absolute entry, `max_ij |a_ij|` (0 for an empty matrix).
@@ -58,25 +64,37 @@ pub fn max_abs(a: MatRef<'_, f64>) -> f64 {
 /// [`LinalgError::NotSymmetric`] naming the worst pair.
 pub fn check_symmetric(a: MatRef<'_, f64>, rel_tol: f64) -> Result<()> {
     let n = check_square(a)?;
-    check_finite(a)?;
-    let tolerance = rel_tol * max_abs(a);
-    // compare a[i, j] with a[j, i] in 32 x 32 tiles, so that both sides of each
-    // comparison are read along contiguous columns (a matrix of a few thousand rows
-    // would otherwise miss the cache on every transposed read)
+    // One pass over the matrix in 32 x 32 tiles, so that both sides of each comparison
+    // a[i, j] ~ a[j, i] are read along contiguous columns (a covariance of a few thousand
+    // rows would otherwise miss the cache on every transposed read), gathering the
+    // largest entry and the worst asymmetry together; a non-finite entry shows as a
+    // non-finite maximum, and is then located exactly by `check_finite`.
     const TILE: usize = 32;
     let mut worst = (0, 0, 0.0_f64);
+    let mut max = 0.0_f64;
     for jb in (0..n).step_by(TILE) {
         for ib in (jb..n).step_by(TILE) {
             for col in jb..(jb + TILE).min(n) {
-                for row in ib.max(col + 1)..(ib + TILE).min(n) {
-                    let d = (a[(row, col)] - a[(col, row)]).abs();
+                let lo = ib.max(col);
+                for row in lo..(ib + TILE).min(n) {
+                    let (p, q) = (a[(row, col)], a[(col, row)]);
+                    max = max.max(p.abs()).max(q.abs());
+                    let d = (p - q).abs();
                     if d > worst.2 {
                         worst = (row, col, d);
+                    }
+                    // NaN never compares: remember it through the maximum
+                    if p.is_nan() || q.is_nan() {
+                        max = f64::INFINITY;
                     }
                 }
             }
         }
     }
+    if !max.is_finite() {
+        check_finite(a)?;
+    }
+    let tolerance = rel_tol * max;
     if worst.2 > tolerance {
         return Err(LinalgError::NotSymmetric { row: worst.0, col: worst.1, asymmetry: worst.2, tolerance });
     }

@@ -39,6 +39,19 @@ impl Cholesky {
     /// (the leading block of that size is singular or indefinite).
     pub fn new(a: MatRef<'_, f64>) -> Result<Self> {
         check_symmetric(a, SYMMETRY_TOL)?;
+        Self::from_symmetric(a)
+    }
+
+    /// Factorises a matrix the caller has already validated (square, finite and exactly
+    /// symmetric, e.g. after [`crate::symmetrize`]), skipping the `O(n²)` checks of
+    /// [`Cholesky::new`]; only the lower triangle is read. A matrix that is not
+    /// positive definite is still reported.
+    ///
+    /// # Errors
+    /// [`LinalgError::NotSquare`], [`LinalgError::NotPositiveDefinite`] naming the
+    /// first pivot that is not positive (a NaN pivot included).
+    pub fn from_symmetric(a: MatRef<'_, f64>) -> Result<Self> {
+        crate::check_square(a)?;
         let llt = Llt::new(a, Side::Lower).map_err(|e| match e {
             LltError::NonPositivePivot { index } => LinalgError::NotPositiveDefinite { index },
         })?;
