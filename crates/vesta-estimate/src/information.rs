@@ -3,8 +3,9 @@
 
 use crate::error::check_len;
 use crate::{EstimateError, Gaussian, Result};
+use std::borrow::Cow;
 use vesta_linalg::faer::{Col, ColRef, Mat, MatRef};
-use vesta_linalg::{Cholesky, check_finite, symmetrize};
+use vesta_linalg::{Cholesky, check_finite, symmetrize, weighted_dot};
 
 /// Accumulates the information matrix and vector of a state `X ~ N(μ₀, Σ₀)` observed
 /// through independent linear-Gaussian measurements `y_k = H_k X + v_k`,
@@ -105,21 +106,30 @@ impl InformationEstimator {
     }
 
     /// `Λ += Σ_i w_i h_i h_iᵀ`, `η += Σ_i w_i h_i y_i` over the rows `h_i` of `H`: the
-    /// `n(n+3)/2` dot products over the columns of `H`, eight lanes at a time.
+    /// `n(n+3)/2` weighted dot products over the (contiguous) columns of `H`, vectorised,
+    /// in blocks of rows small enough for all the columns of a block to stay in L1.
     fn accumulate(&mut self, h: MatRef<'_, f64>, y: ColRef<'_, f64>, weight: impl Fn(usize) -> f64) {
+        const BLOCK: usize = 512;
         let (m, n) = (h.nrows(), self.dim());
-        let cols: Vec<Vec<f64>> = (0..n).map(|a| h.col(a).iter().copied().collect()).collect();
+        let cols: Vec<Cow<'_, [f64]>> = (0..n).map(|a| contiguous(h.col(a))).collect();
+        let y = contiguous(y);
         let w: Vec<f64> = (0..m).map(&weight).collect();
-        let wy: Vec<f64> = (0..m).map(|i| w[i] * y[i]).collect();
-        for a in 0..n {
-            self.eta[a] += dot(&cols[a], &wy);
-            let wa: Vec<f64> = cols[a].iter().zip(&w).map(|(h, w)| h * w).collect();
-            for b in 0..=a {
-                self.info[(a, b)] += dot(&wa, &cols[b]);
+        let mut sums = vec![0.0; n * (n + 1)];
+        for start in (0..m).step_by(BLOCK) {
+            let r = start..m.min(start + BLOCK);
+            let w = &w[r.clone()];
+            for a in 0..n {
+                let ca = &cols[a][r.clone()];
+                sums[a * (n + 1) + n] += weighted_dot(w, ca, &y[r.clone()]);
+                for b in 0..=a {
+                    sums[a * (n + 1) + b] += weighted_dot(w, ca, &cols[b][r.clone()]);
+                }
             }
         }
         for a in 0..n {
-            for b in 0..a {
+            self.eta[a] += sums[a * (n + 1) + n];
+            for b in 0..=a {
+                self.info[(a, b)] += sums[a * (n + 1) + b];
                 self.info[(b, a)] = self.info[(a, b)];
             }
         }
@@ -142,19 +152,13 @@ impl InformationEstimator {
     }
 }
 
-/// `Σ_i u_i v_i`, in eight interleaved partial sums (added in a fixed order, so the
-/// result is reproducible) that the compiler keeps in vector registers.
-fn dot(u: &[f64], v: &[f64]) -> f64 {
-    const L: usize = 8;
-    let mut acc = [0.0f64; L];
-    let (uc, vc) = (u.chunks_exact(L), v.chunks_exact(L));
-    let (ut, vt) = (uc.remainder(), vc.remainder());
-    for (a, b) in uc.zip(vc) {
-        for l in 0..L {
-            acc[l] += a[l] * b[l];
-        }
+/// A column as a slice: borrowed when it is contiguous (as faer allocates them), copied
+/// otherwise.
+fn contiguous(c: ColRef<'_, f64>) -> Cow<'_, [f64]> {
+    match c.try_as_col_major() {
+        Some(c) => Cow::Borrowed(c.as_slice()),
+        None => Cow::Owned(c.iter().copied().collect()),
     }
-    ut.iter().zip(vt).fold(acc.iter().sum::<f64>(), |s, (a, b)| s + a * b)
 }
 
 /// The stationary car of the homework's Problem 3: a position `x ∈ ℝⁿ` with prior

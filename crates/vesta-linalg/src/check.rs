@@ -1,6 +1,6 @@
 //! Input validation shared by every routine: squareness, finiteness, symmetry.
 
-use crate::{LinalgError, Result};
+use crate::{LinalgError, Result, first_non_finite};
 use faer::MatRef;
 
 /// Default relative tolerance for [`check_symmetric`] as used by [`crate::Cholesky::new`]:
@@ -23,19 +23,27 @@ pub fn check_square(a: MatRef<'_, f64>) -> Result<usize> {
     }
 }
 
-/// Checks that every entry of `a` is finite, scanning row by row.
+/// Checks that every entry of `a` is finite.
 ///
 /// # Errors
 /// [`LinalgError::NonFinite`] naming the first offending entry.
 pub fn check_finite(a: MatRef<'_, f64>) -> Result<()> {
-    // scan down the (contiguous) columns; report the first offending entry in row-major order
+    // scan down the columns (contiguous in faer's layout, one vectorised pass each);
+    // report the first offending entry in row-major order
     let mut first: Option<(usize, usize)> = None;
+    let mut scratch = Vec::new();
     for col in 0..a.ncols() {
-        for row in 0..a.nrows() {
-            if !a[(row, col)].is_finite() && first.is_none_or(|f| (row, col) < f) {
-                first = Some((row, col));
-                break;
+        let c = a.col(col);
+        let bad = match c.try_as_col_major() {
+            Some(c) => first_non_finite(c.as_slice()),
+            None => {
+                scratch.clear();
+                scratch.extend(c.iter().copied());
+                first_non_finite(&scratch)
             }
+        };
+        if let Some(row) = bad.filter(|&row| first.is_none_or(|f| (row, col) < f)) {
+            first = Some((row, col));
         }
     }
     match first {

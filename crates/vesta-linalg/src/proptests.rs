@@ -80,3 +80,44 @@ proptest! {
         }
     }
 }
+
+/// A slice of any length (so that every tail length of the lane blocks occurs).
+fn slice() -> impl Strategy<Value = Vec<f64>> {
+    proptest::collection::vec(-1e3f64..1e3, 0..200)
+}
+
+proptest! {
+    #[test]
+    fn dot_kernels_match_the_naive_sums(u in slice(), v in slice(), w in slice()) {
+        let n = u.len().min(v.len());
+        let naive: f64 = (0..n).map(|i| u[i] * v[i]).sum();
+        let scale: f64 = (0..n).map(|i| (u[i] * v[i]).abs()).sum::<f64>() + 1.0;
+        prop_assert!((crate::dot(&u, &v) - naive).abs() <= 4.0 * n as f64 * f64::EPSILON * scale);
+        let n = n.min(w.len());
+        let naive: f64 = (0..n).map(|i| w[i] * u[i] * v[i]).sum();
+        let scale: f64 = (0..n).map(|i| (w[i] * u[i] * v[i]).abs()).sum::<f64>() + 1.0;
+        prop_assert!((crate::weighted_dot(&w, &u, &v) - naive).abs() <= 4.0 * n as f64 * f64::EPSILON * scale);
+    }
+
+    #[test]
+    fn first_non_finite_finds_the_first(mut x in slice(), at in 0usize..200, which in 0usize..3, again in 0usize..200) {
+        prop_assert_eq!(crate::first_non_finite(&x), None);
+        if !x.is_empty() {
+            let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][which];
+            let (at, again) = (at % x.len(), again % x.len());
+            x[at] = bad;
+            x[again] = bad;
+            prop_assert_eq!(crate::first_non_finite(&x), Some(at.min(again)));
+        }
+    }
+}
+
+#[test]
+fn check_finite_reports_the_first_entry_in_row_major_order() {
+    let mut a = Mat::<f64>::zeros(40, 3);
+    a[(30, 0)] = f64::NAN;
+    a[(2, 2)] = f64::INFINITY;
+    assert_eq!(crate::check_finite(a.as_ref()), Err(crate::LinalgError::NonFinite { row: 2, col: 2 }));
+    // a strided view (a transpose) takes the copying path
+    assert_eq!(crate::check_finite(a.transpose()), Err(crate::LinalgError::NonFinite { row: 0, col: 30 }));
+}
