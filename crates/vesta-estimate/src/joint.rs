@@ -129,15 +129,154 @@ impl JointGaussian {
     pub fn condition(&self, y: ColRef<'_, f64>) -> Result<Gaussian> {
         check_len("observation y", self.dim_y(), y.nrows())?;
         check_finite(y.as_mat())?;
-        // Σyy was validated and made exactly symmetric at construction
-        let chol = Cholesky::from_symmetric(self.syy.as_ref())?;
         let residual = Col::from_fn(self.dim_y(), |i| y[i] - self.mean_y[i]);
-        let alpha = chol.solve_vec(residual.as_ref())?;
-        let mean = &self.mean_x + &self.sxy * &alpha;
-        let mut w = self.sxy.transpose().to_owned();
-        chol.solve_lower_in_place(w.as_mut())?;
-        let mut cov = &self.sxx - w.transpose() * &w;
-        symmetrize(cov.as_mut())?;
-        Gaussian::new(mean, cov)
+        // Σyy was validated and made exactly symmetric at construction
+        let c = condition_blocks(
+            self.mean_x.as_ref(),
+            self.sxx.as_ref(),
+            self.sxy.as_ref(),
+            self.syy.as_ref(),
+            residual,
+        )?;
+        Gaussian::new(c.mean, c.cov)
     }
+}
+
+/// What conditioning on `Y = y` computes, kept for the callers that need more than the
+/// posterior (the Kalman update needs the factor of `Σyy` and `Σyy⁻¹(y − μy)`).
+pub(crate) struct Conditioned {
+    pub(crate) mean: Col<f64>,
+    pub(crate) cov: Mat<f64>,
+    pub(crate) residual: Col<f64>,
+    /// `α = Σyy⁻¹ (y − μy)`.
+    pub(crate) alpha: Col<f64>,
+    pub(crate) chol: Cholesky,
+}
+
+/// The one implementation of equation 16 and its covariance, shared by
+/// [`JointGaussian::condition`] and [`condition_linear`] (and so by the Kalman update):
+/// `μ = μx + Σxy α` with `Σyy α = y − μy`, and `Σ = Σxx − Wᵀ W` with `W = L⁻¹ Σyx`.
+/// `syy` must be exactly symmetric and `residual = y − μy`.
+pub(crate) fn condition_blocks(
+    mean_x: ColRef<'_, f64>,
+    sxx: MatRef<'_, f64>,
+    sxy: MatRef<'_, f64>,
+    syy: MatRef<'_, f64>,
+    residual: Col<f64>,
+) -> Result<Conditioned> {
+    let chol = Cholesky::from_symmetric(syy)?;
+    let alpha = chol.solve_vec(residual.as_ref())?;
+    let mean = mean_x + sxy * &alpha;
+    let mut w = sxy.transpose().to_owned();
+    chol.solve_lower_in_place(w.as_mut())?;
+    let mut cov = sxx - w.transpose() * &w;
+    symmetrize(cov.as_mut())?;
+    Ok(Conditioned { mean, cov, residual, alpha, chol })
+}
+
+/// How the posterior covariance of a linear-Gaussian update is formed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CovarianceForm {
+    /// The Joseph form (the default),
+    ///
+    /// $$ \Sigma^+ = (I - K H) \Sigma (I - K H)^\top + K R K^\top, $$
+    ///
+    /// a sum of two positive semi-definite terms: it stays symmetric positive
+    /// semi-definite under rounding, and even for a gain `K` that is not the optimal one,
+    /// at the price of two extra `n × n` products. This is what long runs need.
+    #[default]
+    Joseph,
+    /// The conditioning form of equation 16, `Σ − Σxy Σyy⁻¹ Σyx = Σ − Wᵀ W`. Cheaper,
+    /// symmetric by construction, but a difference of two terms: with a very precise
+    /// measurement it can lose positive definiteness to cancellation.
+    Conditioning,
+}
+
+/// The result of [`condition_linear`]: the posterior and the innovation statistics.
+#[derive(Clone, Debug)]
+pub struct LinearUpdate {
+    /// Posterior mean `E[X | Y = y]`.
+    pub mean: Col<f64>,
+    /// Posterior covariance `Cov[X | Y]`, exactly symmetric.
+    pub cov: Mat<f64>,
+    /// The innovation `e = y − H μ`.
+    pub innovation: Col<f64>,
+    /// Its covariance `S = H Σ Hᵀ + R` (that is, `Σyy`).
+    pub innovation_cov: Mat<f64>,
+    /// The gain `K = Σ Hᵀ S⁻¹` (that is, `Σxy Σyy⁻¹`).
+    pub gain: Mat<f64>,
+    /// The normalised innovation squared `eᵀ S⁻¹ e`, `χ²(m)` distributed when the model
+    /// is right.
+    pub nis: f64,
+    /// `log N(y; H μ, S) = −½ (eᵀS⁻¹e + log det S + m log 2π)`.
+    pub log_likelihood: f64,
+}
+
+/// Conditions `X ~ N(μ, Σ)` on a linear-Gaussian measurement `Y = H X + V`,
+/// `V ~ N(0, R)`, observed as `y`: the joint of [`JointGaussian::from_linear`]
+/// (`Σxy = Σ Hᵀ`, `Σyy = H Σ Hᵀ + R`) conditioned by the same code as
+/// [`JointGaussian::condition`], with the covariance formed as `form` says. This is
+/// the Kalman update (homework equations 28 and 29).
+///
+/// `Σ` and `R` must be symmetric (the caller has validated them: a Gaussian's covariance,
+/// a validated system); `y` is checked here.
+///
+/// ```
+/// use vesta_estimate::{condition_linear, CovarianceForm};
+/// use vesta_linalg::faer::{col, mat};
+/// // X ~ N(0, 1), Y = X + V, V ~ N(0, 1), y = 2
+/// let u = condition_linear(col![0.0].as_ref(), mat![[1.0]].as_ref(), mat![[1.0]].as_ref(),
+///     mat![[1.0]].as_ref(), col![2.0].as_ref(), CovarianceForm::Joseph).unwrap();
+/// assert!((u.mean[0] - 1.0).abs() < 1e-15 && (u.cov[(0, 0)] - 0.5).abs() < 1e-15);
+/// assert!((u.gain[(0, 0)] - 0.5).abs() < 1e-15 && (u.nis - 2.0).abs() < 1e-15);
+/// ```
+///
+/// # Errors
+/// [`crate::EstimateError::DimensionMismatch`]; a non-finite `y`;
+/// [`crate::EstimateError::Linalg`] with `NotPositiveDefinite { index }` for an
+/// innovation covariance that is not positive definite.
+pub fn condition_linear(
+    mean: ColRef<'_, f64>,
+    cov: MatRef<'_, f64>,
+    h: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    y: ColRef<'_, f64>,
+    form: CovarianceForm,
+) -> Result<LinearUpdate> {
+    let (n, m) = (mean.nrows(), h.nrows());
+    check_len("rows of the covariance", n, cov.nrows())?;
+    check_len("columns of the covariance", n, cov.ncols())?;
+    check_len("columns of H", n, h.ncols())?;
+    check_len("rows of R", m, r.nrows())?;
+    check_len("columns of R", m, r.ncols())?;
+    check_len("measurement y", m, y.nrows())?;
+    check_finite(y.as_mat())?;
+    let sxy = cov * h.transpose();
+    let mut syy = h * &sxy + r;
+    symmetrize(syy.as_mut())?;
+    let hx = h * mean;
+    let residual = Col::from_fn(m, |i| y[i] - hx[i]);
+    let c = condition_blocks(mean, cov, sxy.as_ref(), syy.as_ref(), residual)?;
+    // K = Σxy Σyy⁻¹ = (Σyy⁻¹ Σyx)ᵀ
+    let gain = c.chol.solve(sxy.transpose())?.transpose().to_owned();
+    let cov_post = match form {
+        CovarianceForm::Conditioning => c.cov,
+        CovarianceForm::Joseph => {
+            let i_kh = Mat::<f64>::identity(n, n) - &gain * h;
+            let mut p = congruence(i_kh.as_ref(), cov)? + congruence(gain.as_ref(), r)?;
+            symmetrize(p.as_mut())?;
+            p
+        }
+    };
+    let nis = (0..m).map(|i| c.residual[i] * c.alpha[i]).sum::<f64>();
+    let log_likelihood = -0.5 * (nis + c.chol.log_det() + m as f64 * (2.0 * std::f64::consts::PI).ln());
+    Ok(LinearUpdate {
+        mean: c.mean,
+        cov: cov_post,
+        innovation: c.residual,
+        innovation_cov: syy,
+        gain,
+        nis,
+        log_likelihood,
+    })
 }

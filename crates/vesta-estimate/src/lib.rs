@@ -50,7 +50,7 @@ mod joint;
 pub use error::{EstimateError, Result};
 pub use gaussian::Gaussian;
 pub use information::{InformationEstimator, stationary_car};
-pub use joint::JointGaussian;
+pub use joint::{CovarianceForm, JointGaussian, LinearUpdate, condition_linear};
 
 #[cfg(test)]
 mod tests;

@@ -307,6 +307,18 @@ proptest! {
         let mut full = InformationEstimator::new(&prior).unwrap();
         full.add(h.as_ref(), r.as_ref(), y.as_ref()).unwrap();
         let info_full = full.estimate().unwrap();
+        // the linear-Gaussian update, in both covariance forms, with its statistics
+        for form in [CovarianceForm::Joseph, CovarianceForm::Conditioning] {
+            let u = condition_linear(prior.mean(), prior.cov(), h.as_ref(), r.as_ref(), y.as_ref(), form).unwrap();
+            prop_assert!((dense.mean() - &u.mean).norm_max() <= 1e-9 * (1.0 + dense.mean().norm_max()));
+            prop_assert!(max_abs_diff(&dense.cov().to_owned(), &u.cov) <= 1e-9 * prior.cov().norm_max());
+            let joint = JointGaussian::from_linear(&prior, h.as_ref(), r.as_ref()).unwrap();
+            let marginal_y = Gaussian::new(joint.mean_y().to_owned(), joint.syy().to_owned()).unwrap();
+            let ll = marginal_y.log_pdf(y.as_ref()).unwrap();
+            prop_assert!((u.log_likelihood - ll).abs() <= 1e-9 * (1.0 + ll.abs()));
+            let nis = marginal_y.mahalanobis_squared(y.as_ref()).unwrap();
+            prop_assert!((u.nis - nis).abs() <= 1e-9 * (1.0 + nis));
+        }
         let tol = 1e-9 * (1.0 + dense.mean().norm_max());
         prop_assert!((dense.mean() - info.mean()).norm_max() <= tol);
         prop_assert!((dense.mean() - info_full.mean()).norm_max() <= tol);

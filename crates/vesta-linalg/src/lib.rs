@@ -9,6 +9,8 @@
 //!   explicit inverse); a failure names the pivot that was not positive.
 //! - [`symmetrize`], [`quad_form`], [`congruence`] (`A S Aᵀ`, kept exactly symmetric).
 //! - [`sample_mean`], [`sample_covariance`] of a set of vectors, one sample per row.
+//! - [`dot`], [`weighted_dot`], [`first_non_finite`]: vectorised slice kernels.
+//! - [`small`]: fixed-size matrices as arrays, for the tiny matrices of filtering.
 //!
 //! Everything here is `f64`: covariances lose positive definiteness in `f32` far too early.
 //!
@@ -30,6 +32,7 @@ mod cholesky;
 mod error;
 mod kernels;
 mod ops;
+pub mod small;
 mod stats;
 
 pub use check::{SYMMETRY_TOL, check_dim, check_finite, check_square, check_symmetric, max_abs};
