@@ -130,8 +130,8 @@ pub fn cholesky_in_place<const N: usize>(a: &mut SMat<N, N>, k: usize) -> Result
         for p in 0..j {
             d -= a[j][p] * a[j][p];
         }
-        // `!(d > 0)` also catches NaN
-        if !(d > 0.0) {
+        // a NaN pivot fails too
+        if d.is_nan() || d <= 0.0 {
             return Err(LinalgError::NotPositiveDefinite { index: j });
         }
         let d = d.sqrt();
