@@ -1,0 +1,205 @@
+//! The Kalman filter on the general (faer) path: predict and update, with whole or
+//! partial measurements.
+
+use crate::error::{check_finite, check_len};
+use crate::{LinearSystem, Result};
+use vesta_estimate::{CovarianceForm, Gaussian, condition_linear};
+use vesta_linalg::faer::{Col, ColRef, Mat, MatRef};
+use vesta_linalg::{congruence, symmetrize};
+
+/// A state estimate `N(μ, Σ)`: a mean and a covariance as the filter carries them
+/// (exactly symmetric; not re-validated at every step as a [`Gaussian`] would be).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StateEstimate {
+    /// `μ`.
+    pub mean: Col<f64>,
+    /// `Σ`.
+    pub cov: Mat<f64>,
+}
+
+impl StateEstimate {
+    /// As a validated [`Gaussian`].
+    ///
+    /// # Errors
+    /// [`crate::KalmanError::Estimate`] if `Σ` has lost positive semi-definiteness.
+    pub fn to_gaussian(&self) -> Result<Gaussian> {
+        Ok(Gaussian::new(self.mean.clone(), self.cov.clone())?)
+    }
+
+    /// The normalised estimation error squared against a known true state,
+    /// `(x − μ)ᵀ Σ⁻¹ (x − μ)`: `χ²(n)` distributed for a consistent filter.
+    ///
+    /// # Errors
+    /// [`crate::KalmanError::DimensionMismatch`]; [`crate::KalmanError::Estimate`] for a
+    /// singular `Σ`.
+    pub fn nees(&self, truth: ColRef<'_, f64>) -> Result<f64> {
+        check_len("true state", self.mean.nrows(), truth.nrows())?;
+        let chol = vesta_linalg::Cholesky::new(self.cov.as_ref())?;
+        let e = truth - &self.mean;
+        Ok(chol.inv_quad_form(e.as_ref())?)
+    }
+}
+
+/// What an update learnt from its measurement.
+#[derive(Clone, Debug)]
+pub struct Innovation {
+    /// The components of `y` that were present, in order (all of them for a whole
+    /// measurement).
+    pub components: Vec<usize>,
+    /// The innovation `e = y − C μ` (of the present components).
+    pub residual: Col<f64>,
+    /// Its covariance `S = C Σ Cᵀ + Σv` (rows and columns of the present components).
+    pub cov: Mat<f64>,
+    /// The normalised innovation squared `eᵀ S⁻¹ e`, `χ²(k)` for `k` present components
+    /// when the model is right.
+    pub nis: f64,
+    /// The log-likelihood of the measurement given the past ones,
+    /// `log N(y; C μ, S)`.
+    pub log_likelihood: f64,
+}
+
+/// The Kalman filter for a [`LinearSystem`], on the general path (faer matrices, any
+/// size; for a few states [`crate::FixedKalman`] is several times faster).
+///
+/// It carries the current estimate `N(μ, Σ)`; [`KalmanFilter::predict`] moves it one
+/// step ahead and [`KalmanFilter::update`] conditions it on a measurement. The update
+/// *is* the conditioning of Problem 3: the joint of the state and the measurement has
+/// `Σxy = Σ Cᵀ` and `Σyy = C Σ Cᵀ + Σv`, and the update calls
+/// [`vesta_estimate::condition_linear`], which runs the same code as
+/// [`vesta_estimate::JointGaussian::condition`].
+///
+/// ```
+/// use vesta_estimate::Gaussian;
+/// use vesta_kalman::{KalmanFilter, LinearSystem};
+/// use vesta_linalg::faer::{col, mat};
+/// let sys = LinearSystem::new(mat![[1.0]], None, mat![[1.0]], mat![[1.0]], mat![[1.0]]).unwrap();
+/// let mut kf = KalmanFilter::new(&Gaussian::new(col![0.0], mat![[1.0]]).unwrap());
+/// // gain 1/(1 + 1) = 1/2: the mean moves halfway to the measurement
+/// let inn = kf.update(&sys, col![2.0].as_ref()).unwrap();
+/// let near = |a: f64, b: f64| (a - b).abs() < 1e-15;
+/// assert!(near(kf.mean()[0], 1.0) && near(kf.cov()[(0, 0)], 0.5) && near(inn.nis, 2.0));
+/// kf.predict(&sys, None).unwrap();
+/// assert!(near(kf.cov()[(0, 0)], 1.5));
+/// ```
+#[derive(Clone, Debug)]
+pub struct KalmanFilter {
+    state: StateEstimate,
+    form: CovarianceForm,
+}
+
+impl KalmanFilter {
+    /// Starts from the prior `x_{0|−1} ~ N(μ₀, Σ₀)`, with the Joseph covariance update
+    /// (see [`CovarianceForm`] for why that is the default).
+    pub fn new(prior: &Gaussian) -> Self {
+        Self {
+            state: StateEstimate { mean: prior.mean().to_owned(), cov: prior.cov().to_owned() },
+            form: CovarianceForm::default(),
+        }
+    }
+
+    /// The same filter with another covariance form.
+    #[must_use]
+    pub fn with_form(mut self, form: CovarianceForm) -> Self {
+        self.form = form;
+        self
+    }
+
+    /// The covariance form in use.
+    pub fn form(&self) -> CovarianceForm {
+        self.form
+    }
+
+    /// The current mean `μ`.
+    pub fn mean(&self) -> ColRef<'_, f64> {
+        self.state.mean.as_ref()
+    }
+
+    /// The current covariance `Σ`.
+    pub fn cov(&self) -> MatRef<'_, f64> {
+        self.state.cov.as_ref()
+    }
+
+    /// The current estimate.
+    pub fn state(&self) -> &StateEstimate {
+        &self.state
+    }
+
+    /// Prediction, the homework's equations 26 and 27:
+    ///
+    /// $$ \mu_{k+1|k} = A \mu_{k|k} + B u_k, \qquad \Sigma_{k+1|k} = A \Sigma_{k|k} A^\top + \Sigma_w. $$
+    ///
+    /// `u = None` means no input (`B u = 0`).
+    ///
+    /// # Errors
+    /// [`crate::KalmanError::DimensionMismatch`] for a system of another state size or an
+    /// input of the wrong size; [`crate::KalmanError::NonFinite`] for a NaN input.
+    pub fn predict(&mut self, system: &LinearSystem, u: Option<ColRef<'_, f64>>) -> Result<()> {
+        check_len("state of the system", self.state.mean.nrows(), system.state_dim())?;
+        system.check_input(u)?;
+        self.state.mean = system.propagate(self.state.mean.as_ref(), u);
+        let mut cov = congruence(system.a(), self.state.cov.as_ref())? + system.process_cov();
+        symmetrize(cov.as_mut())?;
+        self.state.cov = cov;
+        Ok(())
+    }
+
+    /// Update with a whole measurement, the homework's equations 28 and 29:
+    ///
+    /// $$ K = \Sigma C^\top (C \Sigma C^\top + \Sigma_v)^{-1}, \qquad \mu^+ = \mu + K (y - C\mu), $$
+    ///
+    /// and `Σ⁺ = Σ − K C Σ` (equation 29, [`CovarianceForm::Conditioning`]) or its Joseph
+    /// form. Through a Cholesky factorisation of the innovation covariance, never an
+    /// explicit inverse.
+    ///
+    /// # Errors
+    /// [`crate::KalmanError::DimensionMismatch`]; [`crate::KalmanError::NonFinite`] for a
+    /// NaN in `y` (say a missing component with [`KalmanFilter::update_partial`]);
+    /// [`crate::KalmanError::Estimate`] if the innovation covariance is not positive
+    /// definite (naming the pivot).
+    pub fn update(&mut self, system: &LinearSystem, y: ColRef<'_, f64>) -> Result<Innovation> {
+        check_len("measurement y", system.measurement_dim(), y.nrows())?;
+        let all: Vec<usize> = (0..y.nrows()).collect();
+        self.update_components(system, system.c(), system.measurement_cov(), y, all)
+    }
+
+    /// Update with a measurement of which some components may be absent (`None`): the
+    /// rows of `C`, the entries of `y` and the block of `Σv` of the present ones are used,
+    /// which is exactly conditioning on the present components. With none present the
+    /// estimate is left as it is and `Ok(None)` returned.
+    ///
+    /// # Errors
+    /// As [`KalmanFilter::update`].
+    pub fn update_partial(&mut self, system: &LinearSystem, y: &[Option<f64>]) -> Result<Option<Innovation>> {
+        check_len("measurement y", system.measurement_dim(), y.len())?;
+        let present: Vec<usize> = (0..y.len()).filter(|&i| y[i].is_some()).collect();
+        if present.is_empty() {
+            return Ok(None);
+        }
+        let k = present.len();
+        let c = Mat::from_fn(k, system.state_dim(), |a, j| system.c()[(present[a], j)]);
+        let r = Mat::from_fn(k, k, |a, b| system.measurement_cov()[(present[a], present[b])]);
+        let yk = Col::from_fn(k, |a| y[present[a]].unwrap_or_default());
+        self.update_components(system, c.as_ref(), r.as_ref(), yk.as_ref(), present).map(Some)
+    }
+
+    fn update_components(
+        &mut self,
+        system: &LinearSystem,
+        c: MatRef<'_, f64>,
+        r: MatRef<'_, f64>,
+        y: ColRef<'_, f64>,
+        components: Vec<usize>,
+    ) -> Result<Innovation> {
+        check_len("state of the system", self.state.mean.nrows(), system.state_dim())?;
+        check_finite("measurement y", &y.iter().copied().collect::<Vec<_>>())?;
+        let u = condition_linear(self.state.mean.as_ref(), self.state.cov.as_ref(), c, r, y, self.form)?;
+        self.state = StateEstimate { mean: u.mean, cov: u.cov };
+        Ok(Innovation {
+            components,
+            residual: u.innovation,
+            cov: u.innovation_cov,
+            nis: u.nis,
+            log_likelihood: u.log_likelihood,
+        })
+    }
+}

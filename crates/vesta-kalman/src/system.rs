@@ -1,0 +1,167 @@
+//! The linear-Gaussian state-space system of the homework's equations 17–19, and its
+//! simulation.
+
+use crate::error::{check_finite, check_len};
+use crate::{KalmanError, Result};
+use rand::Rng;
+use vesta_estimate::Gaussian;
+use vesta_linalg::faer::{Col, ColRef, Mat, MatRef};
+
+/// A discrete-time linear system with Gaussian noise (homework equations 17–19):
+///
+/// $$ x_{k+1} = A x_k + B u_k + w_k, \qquad y_k = C x_k + v_k, \qquad w_k \sim \mathcal N(0, \Sigma_w), \quad v_k \sim \mathcal N(0, \Sigma_v), $$
+///
+/// with `x ∈ ℝⁿ`, `u ∈ ℝᵖ` (`p = 0` for no control input), `y ∈ ℝᵐ`, and the noises
+/// independent of each other and over time.
+///
+/// Everything is validated once, here: the shapes, finiteness, and that `Σw` and `Σv`
+/// are covariances (symmetric within [`vesta_linalg::SYMMETRY_TOL`], then symmetrised
+/// exactly; positive semi-definite). `Σw` may be singular (even zero: a deterministic
+/// motion); `Σv` may be too, as long as each innovation covariance `C Σ Cᵀ + Σv` is
+/// positive definite when it is needed. For a time-varying system build one
+/// `LinearSystem` per step and hand each to [`crate::KalmanFilter::predict`] and
+/// [`crate::KalmanFilter::update`].
+///
+/// ```
+/// use vesta_kalman::LinearSystem;
+/// use vesta_linalg::faer::mat;
+/// // a scalar random walk observed directly
+/// let sys = LinearSystem::new(mat![[1.0]], None, mat![[1.0]], mat![[0.1]], mat![[1.0]]).unwrap();
+/// assert_eq!((sys.state_dim(), sys.input_dim(), sys.measurement_dim()), (1, 0, 1));
+/// ```
+#[derive(Clone, Debug)]
+pub struct LinearSystem {
+    a: Mat<f64>,
+    b: Mat<f64>,
+    c: Mat<f64>,
+    sw: Mat<f64>,
+    sv: Mat<f64>,
+    /// The process noise as a Gaussian (for simulation).
+    process: Gaussian,
+    /// The measurement noise as a Gaussian (for simulation).
+    measurement: Gaussian,
+}
+
+impl LinearSystem {
+    /// The system `(A, B, C, Σw, Σv)`; `b = None` for no control input.
+    ///
+    /// # Errors
+    /// [`KalmanError::DimensionMismatch`] unless `A` is `n × n`, `B` is `n × p`, `C` is
+    /// `m × n`, `Σw` is `n × n` and `Σv` is `m × m`; [`KalmanError::NonFinite`];
+    /// [`KalmanError::Estimate`] for a noise covariance that is not symmetric positive
+    /// semi-definite.
+    pub fn new(a: Mat<f64>, b: Option<Mat<f64>>, c: Mat<f64>, sw: Mat<f64>, sv: Mat<f64>) -> Result<Self> {
+        let n = a.nrows();
+        let b = b.unwrap_or_else(|| Mat::zeros(n, 0));
+        let m = c.nrows();
+        check_len("columns of A", n, a.ncols())?;
+        check_len("rows of B", n, b.nrows())?;
+        check_len("columns of C", n, c.ncols())?;
+        check_len("rows of Σw", n, sw.nrows())?;
+        check_len("rows of Σv", m, sv.nrows())?;
+        for (what, mat) in [("A", &a), ("B", &b), ("C", &c)] {
+            vesta_linalg::check_finite(mat.as_ref()).map_err(|_| KalmanError::NonFinite { what })?;
+        }
+        let process = Gaussian::new(Col::zeros(n), sw)?;
+        let measurement = Gaussian::new(Col::zeros(m), sv)?;
+        let (sw, sv) = (process.cov().to_owned(), measurement.cov().to_owned());
+        Ok(Self { a, b, c, sw, sv, process, measurement })
+    }
+
+    /// State dimension `n`.
+    pub fn state_dim(&self) -> usize {
+        self.a.nrows()
+    }
+
+    /// Input dimension `p` (0 without a control input).
+    pub fn input_dim(&self) -> usize {
+        self.b.ncols()
+    }
+
+    /// Measurement dimension `m`.
+    pub fn measurement_dim(&self) -> usize {
+        self.c.nrows()
+    }
+
+    /// `A`.
+    pub fn a(&self) -> MatRef<'_, f64> {
+        self.a.as_ref()
+    }
+
+    /// `B` (`n × 0` without a control input).
+    pub fn b(&self) -> MatRef<'_, f64> {
+        self.b.as_ref()
+    }
+
+    /// `C`.
+    pub fn c(&self) -> MatRef<'_, f64> {
+        self.c.as_ref()
+    }
+
+    /// `Σw`, exactly symmetric.
+    pub fn process_cov(&self) -> MatRef<'_, f64> {
+        self.sw.as_ref()
+    }
+
+    /// `Σv`, exactly symmetric.
+    pub fn measurement_cov(&self) -> MatRef<'_, f64> {
+        self.sv.as_ref()
+    }
+
+    /// Checks a control input against `p`: `None` means `u = 0` and is always accepted.
+    pub(crate) fn check_input(&self, u: Option<ColRef<'_, f64>>) -> Result<()> {
+        if let Some(u) = u {
+            check_len("control input u", self.input_dim(), u.nrows())?;
+            check_finite("control input u", &u.iter().copied().collect::<Vec<_>>())?;
+        }
+        Ok(())
+    }
+
+    /// `A x + B u` (the mean of the next state, equation 26).
+    pub(crate) fn propagate(&self, x: ColRef<'_, f64>, u: Option<ColRef<'_, f64>>) -> Col<f64> {
+        let mut next = &self.a * x;
+        if let Some(u) = u.filter(|u| u.nrows() > 0) {
+            next += &self.b * u;
+        }
+        next
+    }
+
+    /// Simulates `steps` steps from `x₀ ~ initial`: the true states `x_0..x_{steps−1}`
+    /// and the measurements `y_k = C x_k + v_k` of each, with `inputs(k)` the control
+    /// applied from `k` to `k + 1` (`None` for none). The noises are drawn from `rng`
+    /// (`x₀`, then per step `v_k` and `w_k`), so a seed gives the same run, bit for bit.
+    ///
+    /// # Errors
+    /// [`KalmanError::DimensionMismatch`] for an `initial` or an input of the wrong size.
+    pub fn simulate<R: Rng + ?Sized>(
+        &self,
+        initial: &Gaussian,
+        steps: usize,
+        mut inputs: impl FnMut(usize) -> Option<Col<f64>>,
+        rng: &mut R,
+    ) -> Result<Simulation> {
+        check_len("initial state", self.state_dim(), initial.dim())?;
+        let mut x = initial.sample(rng);
+        let mut states = Vec::with_capacity(steps);
+        let mut measurements = Vec::with_capacity(steps);
+        for k in 0..steps {
+            let v = self.measurement.sample(rng);
+            measurements.push(&self.c * &x + v);
+            let u = inputs(k);
+            self.check_input(u.as_ref().map(|u| u.as_ref()))?;
+            let w = self.process.sample(rng);
+            let next = self.propagate(x.as_ref(), u.as_ref().map(|u| u.as_ref())) + w;
+            states.push(std::mem::replace(&mut x, next));
+        }
+        Ok(Simulation { states, measurements })
+    }
+}
+
+/// A simulated run: the true states and their measurements, `k = 0..steps−1`.
+#[derive(Clone, Debug)]
+pub struct Simulation {
+    /// `x_k`.
+    pub states: Vec<Col<f64>>,
+    /// `y_k = C x_k + v_k`.
+    pub measurements: Vec<Col<f64>>,
+}
