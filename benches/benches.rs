@@ -3,8 +3,11 @@
 //! - `conv`: 3x3 zero-padded convolution (asymmetric kernel), `gaussian3`, `gaussian(2.0)`.
 //! - `features`: smoothing, fused gradient magnitude, Harris response, corner detection.
 //! - `estimate`: conditioning on 1000 stacked measurements, dense and information form.
+//! - `kalman`: the kit's 100,000-step constant-velocity run (throughput in steps), and a
+//!   64-state system on the general path.
 mod conv;
 mod estimate;
 mod features;
+mod kalman;
 
-criterion::criterion_main!(conv::benches, features::benches, estimate::benches);
+criterion::criterion_main!(conv::benches, features::benches, estimate::benches, kalman::benches);

@@ -5,8 +5,8 @@
 use crate::{KalmanError, LinearSystem, Result};
 use vesta_estimate::CovarianceForm;
 use vesta_linalg::small::{
-    SMat, SVec, cholesky_in_place, from_faer, mul, mul_t, mul_vec, solve_lower_in_place,
-    solve_upper_t_in_place, symmetrize_in_place,
+    SMat, SVec, add, cholesky_in_place, from_faer, inverse_diagonal, mul, mul_t, mul_t_symmetric, mul_vec,
+    solve_lower_in_place, solve_upper_t_in_place, symmetrize_in_place,
 };
 
 /// `log 2π`.
@@ -66,8 +66,17 @@ pub struct FixedInnovation<const M: usize> {
     pub residual: SVec<M>,
     /// `eᵀ S⁻¹ e`.
     pub nis: f64,
-    /// `log N(y; C μ, S)`.
-    pub log_likelihood: f64,
+    /// `det S` (the logarithm is taken only when [`FixedInnovation::log_likelihood`] is
+    /// asked for: it is the most expensive operation of a step).
+    pub det: f64,
+}
+
+impl<const M: usize> FixedInnovation<M> {
+    /// `log N(y; C μ, S) = −½ (eᵀS⁻¹e + log det S + k log 2π)` for `k` present components.
+    pub fn log_likelihood(&self) -> f64 {
+        let k = self.present.iter().filter(|&&p| p).count();
+        -0.5 * (self.nis + self.det.ln() + k as f64 * LOG_TAU)
+    }
 }
 
 /// The Kalman filter on fixed-size arrays: the same equations (26–29), the same
@@ -89,7 +98,6 @@ pub struct FixedInnovation<const M: usize> {
 #[derive(Clone, Copy, Debug)]
 pub struct FixedKalman<const N: usize, const M: usize, const P: usize> {
     sys: FixedSystem<N, M, P>,
-    at: SMat<N, N>,
     mean: SVec<N>,
     cov: SMat<N, N>,
     form: CovarianceForm,
@@ -108,8 +116,7 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
             vesta_linalg::small::to_faer(&cov),
         )?;
         let cov = from_faer(g.cov())?;
-        let at = std::array::from_fn(|i| std::array::from_fn(|j| system.a[j][i]));
-        Ok(Self { sys: system, at, mean, cov, form: CovarianceForm::default() })
+        Ok(Self { sys: system, mean, cov, form: CovarianceForm::default() })
     }
 
     /// The same filter with another covariance form.
@@ -138,21 +145,7 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
     /// no input). The input is not checked for NaN here: this is the fast path.
     #[inline]
     pub fn predict(&mut self, u: &SVec<P>) {
-        let mut mean = mul_vec(&self.sys.a, &self.mean);
-        let bu = mul_vec(&self.sys.b, u);
-        for i in 0..N {
-            mean[i] += bu[i];
-        }
-        self.mean = mean;
-        let ap = mul(&self.sys.a, &self.cov);
-        let mut p = mul(&ap, &self.at);
-        for i in 0..N {
-            for j in 0..N {
-                p[i][j] += self.sys.sw[i][j];
-            }
-        }
-        symmetrize_in_place(&mut p);
-        self.cov = p;
+        predict_in_place(&self.sys, &mut self.mean, &mut self.cov, u);
     }
 
     /// Update with a whole measurement (equations 28 and 29, or the Joseph form).
@@ -162,8 +155,12 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
     /// innovation covariance that is not positive definite.
     #[inline]
     pub fn update(&mut self, y: &SVec<M>) -> Result<FixedInnovation<M>> {
-        crate::error::check_finite("measurement y", y)?;
-        self.update_rows([true; M], y)
+        if !y.iter().all(|v| v.is_finite()) {
+            return Err(KalmanError::NonFinite { what: "measurement y" });
+        }
+        let (c, r) = (self.sys.c, self.sys.sv);
+        let (residual, nis, det) = self.apply(&c, &r, y, M)?;
+        Ok(FixedInnovation { present: [true; M], residual, nis, det })
     }
 
     /// Update with some components absent (`None`), as
@@ -173,107 +170,121 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
     /// As [`FixedKalman::update`].
     pub fn update_partial(&mut self, y: &[Option<f64>; M]) -> Result<Option<FixedInnovation<M>>> {
         let present: [bool; M] = std::array::from_fn(|i| y[i].is_some());
-        if !present.contains(&true) {
-            return Ok(None);
-        }
-        let y: SVec<M> = std::array::from_fn(|i| y[i].unwrap_or(0.0));
-        crate::error::check_finite("measurement y", &y)?;
-        self.update_rows(present, &y).map(Some)
-    }
-
-    /// The update over the present components, gathered to the front: `k` of them.
-    #[inline]
-    fn update_rows(&mut self, present: [bool; M], y: &SVec<M>) -> Result<FixedInnovation<M>> {
-        // idx[0..k]: the present components
+        // idx[0..k]: the present components, gathered to the front
         let mut idx = [0usize; M];
         let mut k = 0;
-        for (i, &p) in present.iter().enumerate() {
-            if p {
+        for (i, v) in y.iter().enumerate() {
+            if let Some(v) = v {
+                if !v.is_finite() {
+                    return Err(KalmanError::NonFinite { what: "measurement y" });
+                }
                 idx[k] = i;
                 k += 1;
             }
         }
-        let full = k == M;
-        // rows of C and the block of Σv that are present (the identity gather when full)
-        let c: SMat<M, N> =
-            if full { self.sys.c } else { std::array::from_fn(|a| self.sys.c[idx[a.min(k - 1)]]) };
-        let r: SMat<M, M> = if full {
-            self.sys.sv
-        } else {
-            std::array::from_fn(|a| {
-                std::array::from_fn(|b| self.sys.sv[idx[a.min(k - 1)]][idx[b.min(k - 1)]])
-            })
-        };
-        // Σxy = Σ Cᵀ (N × k) and S = C Σ Cᵀ + Σv (k × k)
-        let pct: SMat<N, M> = mul_t(&self.cov, &c);
-        let mut s: SMat<M, M> = mul(&c, &pct);
-        for a in 0..M {
-            for b in 0..M {
-                s[a][b] += r[a][b];
-            }
+        if k == 0 {
+            return Ok(None);
         }
-        let cx = mul_vec(&c, &self.mean);
-        let mut e: SVec<M> = std::array::from_fn(|a| if a < k { y[idx[a]] - cx[a] } else { 0.0 });
-        let mut l = s;
-        cholesky_in_place(&mut l, k).map_err(KalmanError::from)?;
-        // α = S⁻¹ e; NIS = eᵀ α = ‖L⁻¹ e‖²
-        let mut alpha = e;
-        solve_lower_in_place(&l, k, &mut alpha);
-        let nis: f64 = alpha[..k].iter().map(|z| z * z).sum();
-        solve_upper_t_in_place(&l, k, &mut alpha);
-        let log_det: f64 = 2.0 * (0..k).map(|a| l[a][a].ln()).sum::<f64>();
-        // K = Σxy S⁻¹: row i of K solves S Kᵢᵀ = (row i of Σxy)ᵀ
-        let mut gain: SMat<N, M> = pct;
-        for row in &mut gain {
-            for v in row[k..].iter_mut() {
-                *v = 0.0;
-            }
-            solve_lower_in_place(&l, k, row);
-            solve_upper_t_in_place(&l, k, row);
-        }
-        for i in 0..N {
-            let mut s = 0.0;
-            for a in 0..k {
-                s += pct[i][a] * alpha[a];
-            }
-            self.mean[i] += s;
-        }
-        let mut p = match self.form {
-            CovarianceForm::Joseph => {
-                // (I − K C) Σ (I − K C)ᵀ + K Σv Kᵀ
-                let kc = mul(&gain, &c);
-                let ikc: SMat<N, N> =
-                    std::array::from_fn(|i| std::array::from_fn(|j| f64::from(u8::from(i == j)) - kc[i][j]));
-                let left = mul(&ikc, &self.cov);
-                let mut p = mul_t(&left, &ikc);
-                let kr = mul(&gain, &r);
-                let krk = mul_t(&kr, &gain);
-                for i in 0..N {
-                    for j in 0..N {
-                        p[i][j] += krk[i][j];
-                    }
-                }
-                p
-            }
-            CovarianceForm::Conditioning => {
-                // Σ − K Σyx
-                let kpc = mul_t(&gain, &pct);
-                std::array::from_fn(|i| std::array::from_fn(|j| self.cov[i][j] - kpc[i][j]))
-            }
-        };
-        symmetrize_in_place(&mut p);
-        self.cov = p;
-        // scatter the residual back to the components' own places
+        // the rows of C, the block of Σv and the entries of y that are present (rows past
+        // k repeat the last one and are never read: the solves stop at k)
+        let at = |a: usize| idx[a.min(k - 1)];
+        let c: SMat<M, N> = std::array::from_fn(|a| self.sys.c[at(a)]);
+        let r: SMat<M, M> = std::array::from_fn(|a| std::array::from_fn(|b| self.sys.sv[at(a)][at(b)]));
+        let yk: SVec<M> = std::array::from_fn(|a| y[at(a)].unwrap_or(0.0));
+        let (e, nis, det) = self.apply(&c, &r, &yk, k)?;
         let mut residual = [0.0; M];
         for a in 0..k {
             residual[idx[a]] = e[a];
         }
-        e = residual;
-        Ok(FixedInnovation {
-            present,
-            residual: e,
-            nis,
-            log_likelihood: -0.5 * (nis + log_det + k as f64 * LOG_TAU),
-        })
+        Ok(Some(FixedInnovation { present, residual, nis, det }))
     }
+
+    #[inline(always)]
+    fn apply(
+        &mut self,
+        c: &SMat<M, N>,
+        r: &SMat<M, M>,
+        y: &SVec<M>,
+        k: usize,
+    ) -> Result<(SVec<M>, f64, f64)> {
+        update_in_place(&mut self.mean, &mut self.cov, self.form, c, r, y, k)
+    }
+}
+
+/// The update with the leading `k` rows of `c`, block of `r` and entries of `y`;
+/// returns the residual, the NIS and `det S`. Always inlined: with the sizes known
+/// (and `k = M` for a whole measurement) the loops unroll into straight-line code.
+#[inline(always)]
+fn update_in_place<const N: usize, const M: usize>(
+    mean: &mut SVec<N>,
+    cov: &mut SMat<N, N>,
+    form: CovarianceForm,
+    c: &SMat<M, N>,
+    r: &SMat<M, M>,
+    y: &SVec<M>,
+    k: usize,
+) -> Result<(SVec<M>, f64, f64)> {
+    // Σxy = Σ Cᵀ (N × k) and S = C Σ Cᵀ + Σv (k × k)
+    let pct: SMat<N, M> = mul_t(&*cov, c);
+    let cx = mul_vec(c, &*mean);
+    let e: SVec<M> = std::array::from_fn(|a| if a < k { y[a] - cx[a] } else { 0.0 });
+    let mut l = add(&mul(c, &pct), r);
+    cholesky_in_place(&mut l, k).map_err(KalmanError::from)?;
+    let d = inverse_diagonal(&l, k);
+    // α = S⁻¹ e; NIS = eᵀ α = ‖L⁻¹ e‖²; det S = (Π l_ii)²
+    let mut alpha = e;
+    solve_lower_in_place(&l, &d, k, &mut alpha);
+    let nis: f64 = alpha[..k].iter().map(|z| z * z).sum();
+    solve_upper_t_in_place(&l, &d, k, &mut alpha);
+    let root_det = (0..k).map(|a| l[a][a]).product::<f64>();
+    // K = Σxy S⁻¹: row i of K solves S Kᵢᵀ = (row i of Σxy)ᵀ
+    let mut gain: SMat<N, M> = pct;
+    for row in &mut gain {
+        for v in row[k..].iter_mut() {
+            *v = 0.0;
+        }
+        solve_lower_in_place(&l, &d, k, row);
+        solve_upper_t_in_place(&l, &d, k, row);
+    }
+    for i in 0..N {
+        for a in 0..k {
+            mean[i] += pct[i][a] * alpha[a];
+        }
+    }
+    *cov = match form {
+        CovarianceForm::Joseph => {
+            // (I − K C) Σ (I − K C)ᵀ + K Σv Kᵀ: both terms symmetric, each half computed
+            let kc = mul(&gain, c);
+            let ikc: SMat<N, N> =
+                std::array::from_fn(|i| std::array::from_fn(|j| f64::from(u8::from(i == j)) - kc[i][j]));
+            let p = mul_t_symmetric(&mul(&ikc, &*cov), &ikc);
+            add(&p, &mul_t_symmetric(&mul(&gain, r), &gain))
+        }
+        CovarianceForm::Conditioning => {
+            // Σ − K Σyx, symmetric in exact arithmetic; made so exactly
+            let kpc = mul_t(&gain, &pct);
+            let mut p: SMat<N, N> = std::array::from_fn(|i| std::array::from_fn(|j| cov[i][j] - kpc[i][j]));
+            symmetrize_in_place(&mut p);
+            p
+        }
+    };
+    Ok((e, nis, root_det * root_det))
+}
+
+/// Equations 26 and 27 on arrays; `(A Σ) Aᵀ` is symmetric, so half of it is computed,
+/// and `Σw` is exactly symmetric.
+#[inline(always)]
+fn predict_in_place<const N: usize, const M: usize, const P: usize>(
+    sys: &FixedSystem<N, M, P>,
+    mean: &mut SVec<N>,
+    cov: &mut SMat<N, N>,
+    u: &SVec<P>,
+) {
+    let mut next = mul_vec(&sys.a, mean);
+    let bu = mul_vec(&sys.b, u);
+    for i in 0..N {
+        next[i] += bu[i];
+    }
+    *mean = next;
+    *cov = add(&mul_t_symmetric(&mul(&sys.a, cov), &sys.a), &sys.sw);
 }

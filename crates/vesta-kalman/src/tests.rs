@@ -313,7 +313,7 @@ fn missing_components_condition_on_the_others_only() {
     .unwrap();
     let finn = fx.update_partial(&[Some(1.2), None, Some(-0.4)]).unwrap().unwrap();
     assert_eq!(finn.present, [true, false, true]);
-    assert!(close(finn.log_likelihood, inn.log_likelihood, 1e-13) && finn.residual[1] == 0.0);
+    assert!(close(finn.log_likelihood(), inn.log_likelihood, 1e-13) && finn.residual[1] == 0.0);
     for i in 0..3 {
         assert!((fx.mean()[i] - partial.mean()[i]).abs() < 1e-14);
         for j in 0..3 {
@@ -382,7 +382,7 @@ fn fixed_path_matches_the_general_path() {
         for (k, y) in sim.measurements.iter().enumerate() {
             let a = kf.update(&sys, y.as_ref()).unwrap();
             let b = fx.update(&[y[0]]).unwrap();
-            assert!(close(a.nis, b.nis, 1e-9) && close(a.log_likelihood, b.log_likelihood, 1e-10));
+            assert!(close(a.nis, b.nis, 1e-9) && close(a.log_likelihood, b.log_likelihood(), 1e-10));
             for i in 0..2 {
                 assert!(close(fx.mean()[i], kf.mean()[i], 1e-11), "step {k}");
                 for j in 0..2 {

@@ -55,6 +55,25 @@ pub fn mul_t<const R: usize, const K: usize, const C: usize>(a: &SMat<R, K>, b: 
     out
 }
 
+/// `A Bᵀ` for a product known to be symmetric (such as `(A Σ) Aᵀ` with `Σ` symmetric):
+/// the upper triangle is computed and mirrored, so the result is exactly symmetric at
+/// about half the cost.
+#[inline]
+pub fn mul_t_symmetric<const N: usize, const K: usize>(a: &SMat<N, K>, b: &SMat<N, K>) -> SMat<N, N> {
+    let mut out = [[0.0; N]; N];
+    for i in 0..N {
+        for j in i..N {
+            let mut s = 0.0;
+            for k in 0..K {
+                s += a[i][k] * b[j][k];
+            }
+            out[i][j] = s;
+            out[j][i] = s;
+        }
+    }
+    out
+}
+
 /// `A x`.
 #[inline]
 pub fn mul_vec<const R: usize, const C: usize>(a: &SMat<R, C>, x: &SVec<C>) -> SVec<R> {
@@ -148,28 +167,36 @@ pub fn cholesky_in_place<const N: usize>(a: &mut SMat<N, N>, k: usize) -> Result
     Ok(())
 }
 
-/// Solves `L z = b` in place for the leading `k` entries, `L` the factor left in the
-/// lower triangle by [`cholesky_in_place`].
+/// The reciprocals `1/l_ii` of the leading `k` diagonal entries of a factor from
+/// [`cholesky_in_place`], for the solves (a multiplication is several times cheaper than
+/// a division, and each diagonal entry is used by every right-hand side).
 #[inline]
-pub fn solve_lower_in_place<const N: usize>(l: &SMat<N, N>, k: usize, b: &mut SVec<N>) {
+pub fn inverse_diagonal<const N: usize>(l: &SMat<N, N>, k: usize) -> SVec<N> {
+    std::array::from_fn(|i| if i < k { 1.0 / l[i][i] } else { 0.0 })
+}
+
+/// Solves `L z = b` in place for the leading `k` entries, `L` the factor left in the
+/// lower triangle by [`cholesky_in_place`] and `inv_diag` its [`inverse_diagonal`].
+#[inline]
+pub fn solve_lower_in_place<const N: usize>(l: &SMat<N, N>, inv_diag: &SVec<N>, k: usize, b: &mut SVec<N>) {
     for i in 0..k.min(N) {
         let mut s = b[i];
         for p in 0..i {
             s -= l[i][p] * b[p];
         }
-        b[i] = s / l[i][i];
+        b[i] = s * inv_diag[i];
     }
 }
 
 /// Solves `Lᵀ x = z` in place for the leading `k` entries.
 #[inline]
-pub fn solve_upper_t_in_place<const N: usize>(l: &SMat<N, N>, k: usize, b: &mut SVec<N>) {
+pub fn solve_upper_t_in_place<const N: usize>(l: &SMat<N, N>, inv_diag: &SVec<N>, k: usize, b: &mut SVec<N>) {
     for i in (0..k.min(N)).rev() {
         let mut s = b[i];
-        for p in i + 1..k {
+        for p in i + 1..k.min(N) {
             s -= l[p][i] * b[p];
         }
-        b[i] = s / l[i][i];
+        b[i] = s * inv_diag[i];
     }
 }
 
@@ -202,6 +229,11 @@ mod tests {
         assert_eq!(to_faer(&mul_t(&a, &transpose(&b))), &fa * &fb);
         assert_eq!(mul_vec(&a, &[1.0, -1.0]), [-1.0, 4.0, -3.5]);
         assert_eq!(add(&a, &a), mul(&a, &[[2.0, 0.0], [0.0, 2.0]]));
+        // (A S) Aᵀ with S symmetric
+        let s: SMat<2, 2> = [[2.0, 0.5], [0.5, 1.0]];
+        let sym = mul_t_symmetric(&mul(&a, &s), &a);
+        assert_eq!(sym, transpose(&sym));
+        assert_eq!(to_faer(&sym), &fa * to_faer(&s) * fa.transpose());
     }
 
     #[test]
@@ -210,8 +242,9 @@ mod tests {
         let mut l = a;
         cholesky_in_place(&mut l, 3).unwrap();
         let mut x = [1.0, 2.0, 3.0];
-        solve_lower_in_place(&l, 3, &mut x);
-        solve_upper_t_in_place(&l, 3, &mut x);
+        let d = inverse_diagonal(&l, 3);
+        solve_lower_in_place(&l, &d, 3, &mut x);
+        solve_upper_t_in_place(&l, &d, 3, &mut x);
         let back = mul_vec(&a, &x);
         for i in 0..3 {
             assert!((back[i] - [1.0, 2.0, 3.0][i]).abs() < 1e-14);
@@ -220,8 +253,9 @@ mod tests {
         let mut l2 = a;
         cholesky_in_place(&mut l2, 2).unwrap();
         let mut y = [1.0, 1.0, 99.0];
-        solve_lower_in_place(&l2, 2, &mut y);
-        solve_upper_t_in_place(&l2, 2, &mut y);
+        let d2 = inverse_diagonal(&l2, 2);
+        solve_lower_in_place(&l2, &d2, 2, &mut y);
+        solve_upper_t_in_place(&l2, &d2, 2, &mut y);
         assert!((4.0 * y[0] + 2.0 * y[1] - 1.0).abs() < 1e-15 && y[2] == 99.0);
         let mut bad: SMat<2, 2> = [[1.0, 2.0], [2.0, 1.0]];
         assert_eq!(cholesky_in_place(&mut bad, 2), Err(LinalgError::NotPositiveDefinite { index: 1 }));
