@@ -1,7 +1,9 @@
 //! Cross-crate integration tests. Module tree:
 //! - `assets`: the sample photographs load, convert and filter end to end.
 //! - `corners`: the strongest corners of the sample photographs, pinned.
+//! - `kalman_kit`: the Kalman filter on the peer kit's own data, when it is present.
 //! - `par`: the threaded filters give the single-threaded bits.
 mod assets;
 mod corners;
+mod kalman_kit;
 mod par;

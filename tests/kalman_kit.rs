@@ -1,0 +1,69 @@
+//! The peer kit's Kalman scenario on the kit's own data, when it is on this machine
+//! (`bash ../shared/peers/setup.sh` writes it to `$PEERS_WORK/data`, by default
+//! `~/.cache/vesta-peers/data`): the filtered position RMSE against the truth must be
+//! filterpy's 0.3607 (and the raw measurements' 0.709). Without the data the test says
+//! so and checks nothing more; the unit tests of vesta-kalman cover the same scenario on
+//! a seeded simulation.
+
+use std::path::PathBuf;
+use vesta_kalman::{FixedKalman, FixedSystem, LinearSystem};
+use vesta_linalg::faer::mat;
+use vesta_linalg::small;
+
+fn kit_dir() -> Option<PathBuf> {
+    let dir = match std::env::var_os("PEERS_WORK") {
+        Some(w) => PathBuf::from(w).join("data"),
+        None => PathBuf::from(std::env::var_os("HOME")?).join(".cache/vesta-peers/data"),
+    };
+    dir.join("kalman_measurements.csv").is_file().then_some(dir)
+}
+
+/// The numeric columns after the first `skip` of a CSV with a header line.
+fn read_csv(path: &std::path::Path, skip: usize) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').skip(skip).map(|v| v.parse().expect("a number")).collect())
+        .collect()
+}
+
+#[test]
+fn kit_data_gives_filterpys_rmse() {
+    let Some(dir) = kit_dir() else {
+        eprintln!("peer kit data not found: skipping the comparison with filterpy's RMSE");
+        return;
+    };
+    let ys = read_csv(&dir.join("kalman_measurements.csv"), 2);
+    let xs = read_csv(&dir.join("kalman_truth.csv"), 2);
+    assert_eq!(ys.len(), xs.len());
+    let (dt, q, r) = (0.1, 0.5, 0.25);
+    let (q11, q12, q22) = (q * dt * dt * dt / 3.0, q * dt * dt / 2.0, q * dt);
+    let sys = LinearSystem::new(
+        mat![[1.0, 0.0, dt, 0.0], [0.0, 1.0, 0.0, dt], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]],
+        None,
+        mat![[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]],
+        mat![[q11, 0.0, q12, 0.0], [0.0, q11, 0.0, q12], [q12, 0.0, q22, 0.0], [0.0, q12, 0.0, q22]],
+        mat![[r, 0.0], [0.0, r]],
+    )
+    .unwrap();
+    let mut kf = FixedKalman::new(
+        FixedSystem::<4, 2, 0>::try_from(&sys).unwrap(),
+        [0.0, 0.0, 1.0, 0.5],
+        small::identity(),
+    )
+    .unwrap();
+    let (mut se, mut raw) = (0.0, 0.0);
+    for (k, (y, x)) in ys.iter().zip(&xs).enumerate() {
+        if k > 0 {
+            kf.predict(&[]);
+        }
+        kf.update(&[y[0], y[1]]).unwrap();
+        se += (kf.mean()[0] - x[0]).powi(2) + (kf.mean()[1] - x[1]).powi(2);
+        raw += (y[0] - x[0]).powi(2) + (y[1] - x[1]).powi(2);
+    }
+    let n = ys.len() as f64;
+    let (rmse, raw) = ((se / n).sqrt(), (raw / n).sqrt());
+    eprintln!("kit data: filtered RMSE {rmse:.6}, raw {raw:.6}");
+    assert!((rmse - 0.3607).abs() < 5e-5, "RMSE {rmse}");
+    assert!((raw - 0.709).abs() < 5e-4, "raw {raw}");
+}
