@@ -3,11 +3,20 @@
 //! - `conv`: 3x3 zero-padded convolution (asymmetric kernel), `gaussian3`, `gaussian(2.0)`.
 //! - `features`: smoothing, fused gradient magnitude, Harris response, corner detection.
 //! - `estimate`: conditioning on 1000 stacked measurements, dense and information form.
+//! - `ransac`: the kit's 10,000-point line case (throughput in trials), a plane in 100,000
+//!   3-D points.
 //! - `kalman`: the kit's 100,000-step constant-velocity run (throughput in steps), and a
 //!   64-state system on the general path.
 mod conv;
 mod estimate;
 mod features;
 mod kalman;
+mod ransac;
 
-criterion::criterion_main!(conv::benches, features::benches, estimate::benches, kalman::benches);
+criterion::criterion_main!(
+    conv::benches,
+    features::benches,
+    estimate::benches,
+    kalman::benches,
+    ransac::benches
+);
