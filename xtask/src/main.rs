@@ -1,19 +1,29 @@
 //! `cargo xtask`: the project's automation, in Rust rather than shell scripts.
 //!
-//! - `cargo xtask ci`: every check that gates main, stopping at the first failure.
+//! - `cargo xtask ci`: every check that gates main, stopping at the first failure, then the
+//!   report built into a temporary folder and verified.
+//! - `cargo xtask report [--out DIR] [--image PATH] [--seed N]`: the homework report.
+
+mod report;
 
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-fn main() -> Result<()> {
+fn main() {
+    if let Err(e) = dispatch() {
+        // one line: the error and its causes
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn dispatch() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("ci") => ci(),
-        Some("report") => {
-            bail!("`cargo xtask report` is not built yet: it lands with issue #7 once the five crates exist")
-        }
+        Some("report") => report_cmd(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             println!("{USAGE}");
             Ok(())
@@ -25,7 +35,54 @@ fn main() -> Result<()> {
 const USAGE: &str = "usage: cargo xtask <task>
 
 tasks:
-  ci       fmt, clippy (-D warnings), tests (with doctests), docs (-D warnings), benches compile";
+  ci       fmt, clippy (-D warnings), tests (with doctests), docs (-D warnings), benches compile,
+           then the report into a temporary folder, verified
+  report   the homework report: index.html, REPORT.md and every figure
+           --out DIR     where to write it (default target/report)
+           --image PATH  run Problem 1 on your own photograph instead of assets/camera.png
+           --seed N      seed of every random draw (default 2024)";
+
+fn parse_report_args(args: &[String]) -> Result<report::Options> {
+    let mut opts =
+        report::Options { out: project_root().join("target/report"), image: None, seed: 2024, verbose: true };
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut value = |name: &str| it.next().cloned().with_context(|| format!("{name} needs a value"));
+        match a.as_str() {
+            "--out" => opts.out = PathBuf::from(value("--out")?),
+            "--image" => opts.image = Some(PathBuf::from(value("--image")?)),
+            "--seed" => {
+                let v = value("--seed")?;
+                opts.seed = v.parse().with_context(|| format!("--seed {v} is not a non-negative integer"))?;
+            }
+            other => bail!("unknown option `{other}` for report\n\n{USAGE}"),
+        }
+    }
+    if let Some(p) = opts.image.as_ref().filter(|p| !p.is_file()) {
+        bail!("--image {}: no such file", p.display());
+    }
+    Ok(opts)
+}
+
+fn report_cmd(args: &[String]) -> Result<()> {
+    let opts = parse_report_args(args)?;
+    println!("building the report in {}", opts.out.display());
+    let summary = report::run(&opts)?;
+    let failed = summary.checks.iter().filter(|c| !c.ok).count();
+    println!(
+        "report written to {} ({} files, {} checks, {} failed) in {:.1} s; open {}",
+        summary.dir.display(),
+        summary.artifacts.len(),
+        summary.checks.len(),
+        failed,
+        summary.seconds,
+        summary.dir.join("index.html").display()
+    );
+    if failed > 0 {
+        report::verify(&summary)?;
+    }
+    Ok(())
+}
 
 /// The workspace root: the parent of this crate's manifest directory.
 fn project_root() -> PathBuf {
@@ -63,7 +120,7 @@ fn ci() -> Result<()> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned());
     let start = Instant::now();
     for (i, step) in STEPS.iter().enumerate() {
-        eprintln!("==> [{}/{}] {}: cargo {}", i + 1, STEPS.len(), step.name, step.args.join(" "));
+        eprintln!("==> [{}/{}] {}: cargo {}", i + 1, STEPS.len() + 1, step.name, step.args.join(" "));
         let t = Instant::now();
         let status = Command::new(&cargo)
             .args(step.args)
@@ -80,6 +137,23 @@ fn ci() -> Result<()> {
         }
         eprintln!("    ok in {:.1} s", t.elapsed().as_secs_f64());
     }
-    eprintln!("ci passed: {} steps in {:.1} s", STEPS.len(), start.elapsed().as_secs_f64());
+    eprintln!(
+        "==> [{}/{}] report: built into a temporary folder and verified",
+        STEPS.len() + 1,
+        STEPS.len() + 1
+    );
+    let t = Instant::now();
+    let dir = std::env::temp_dir().join(format!("vesta-report-ci-{}", std::process::id()));
+    let opts = report::Options { out: dir.clone(), image: None, seed: 2024, verbose: false };
+    let result = report::run(&opts).and_then(|s| report::verify(&s).map(|()| s));
+    std::fs::remove_dir_all(&dir).ok();
+    let summary = result.context("ci failed at step `report`")?;
+    eprintln!(
+        "    ok in {:.1} s: {} files decoded, {} checks hold",
+        t.elapsed().as_secs_f64(),
+        summary.artifacts.len(),
+        summary.checks.len()
+    );
+    eprintln!("ci passed: {} steps in {:.1} s", STEPS.len() + 1, start.elapsed().as_secs_f64());
     Ok(())
 }

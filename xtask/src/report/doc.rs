@@ -1,0 +1,247 @@
+//! The report as a list of blocks, rendered twice: `REPORT.md` (GitHub-style `$…$`
+//! math) and a self-contained `index.html` (MathML for the formulas, the PNG figures
+//! embedded as data URIs), so that both say the same thing.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// One block of the report. Text may hold inline math `$…$` and inline code `` `…` ``.
+pub(crate) enum Block {
+    /// A section heading (level 1 to 3).
+    Heading(u8, String),
+    /// A paragraph.
+    Para(String),
+    /// Display math (LaTeX).
+    Math(String),
+    /// Figures side by side: file names in the output folder, with captions.
+    Figures(Vec<(String, String)>),
+    /// A table: header and rows.
+    Table(Vec<String>, Vec<Vec<String>>),
+}
+
+/// A paragraph from anything that formats.
+pub(crate) fn para(s: impl Into<String>) -> Block {
+    Block::Para(s.into())
+}
+
+/// Display math.
+pub(crate) fn math(s: impl Into<String>) -> Block {
+    Block::Math(s.into())
+}
+
+/// A heading.
+pub(crate) fn heading(level: u8, s: impl Into<String>) -> Block {
+    Block::Heading(level, s.into())
+}
+
+/// One figure.
+pub(crate) fn figure(file: &str, caption: impl Into<String>) -> Block {
+    Block::Figures(vec![(file.to_string(), caption.into())])
+}
+
+/// The Markdown rendering.
+pub(crate) fn markdown(blocks: &[Block]) -> String {
+    let mut out = String::new();
+    for b in blocks {
+        match b {
+            Block::Heading(l, t) => {
+                let _ = writeln!(out, "{} {t}\n", "#".repeat(usize::from(*l)));
+            }
+            Block::Para(t) => {
+                let _ = writeln!(out, "{t}\n");
+            }
+            Block::Math(m) => {
+                let _ = writeln!(out, "$$\n{m}\n$$\n");
+            }
+            Block::Figures(figs) => {
+                for (file, cap) in figs {
+                    let _ = writeln!(out, "![{}]({file})\n\n*{cap}*\n", strip_math(cap));
+                }
+            }
+            Block::Table(head, rows) => {
+                let _ = writeln!(out, "| {} |", head.join(" | "));
+                let _ = writeln!(out, "|{}|", vec!["---"; head.len()].join("|"));
+                for r in rows {
+                    let _ = writeln!(out, "| {} |", r.join(" | "));
+                }
+                out.push('\n');
+            }
+        }
+    }
+    out
+}
+
+fn strip_math(s: &str) -> String {
+    s.replace('$', "")
+}
+
+/// The HTML rendering: one self-contained page. `dir` is where the figures are (read
+/// to embed them).
+pub(crate) fn html(title: &str, blocks: &[Block], dir: &Path) -> anyhow::Result<String> {
+    let mut out = String::new();
+    let _ = write!(
+        out,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<main>\n",
+        escape(title)
+    );
+    for b in blocks {
+        match b {
+            Block::Heading(l, t) => {
+                let _ = writeln!(out, "<h{l}>{}</h{l}>", inline(t));
+            }
+            Block::Para(t) => {
+                let _ = writeln!(out, "<p>{}</p>", inline(t));
+            }
+            Block::Math(m) => {
+                let _ = writeln!(out, "<div class=\"math\">{}</div>", mathml(m, true));
+            }
+            Block::Figures(figs) => {
+                out.push_str("<div class=\"figures\">\n");
+                for (file, cap) in figs {
+                    let bytes = std::fs::read(dir.join(file))
+                        .map_err(|e| anyhow::anyhow!("reading {file} to embed it: {e}"))?;
+                    let svg = Path::new(file).with_extension("svg");
+                    let link = if dir.join(&svg).is_file() {
+                        format!(" (<a href=\"{}\">SVG</a>)", svg.display())
+                    } else {
+                        String::new()
+                    };
+                    let _ = writeln!(
+                        out,
+                        "<figure><img alt=\"{}\" src=\"data:image/png;base64,{}\"><figcaption>{}{link}<br><code>{file}</code></figcaption></figure>",
+                        escape(&strip_math(cap)),
+                        base64(&bytes),
+                        inline(cap)
+                    );
+                }
+                out.push_str("</div>\n");
+            }
+            Block::Table(head, rows) => {
+                out.push_str("<table>\n<tr>");
+                for h in head {
+                    let _ = write!(out, "<th>{}</th>", inline(h));
+                }
+                out.push_str("</tr>\n");
+                for r in rows {
+                    out.push_str("<tr>");
+                    for c in r {
+                        let _ = write!(out, "<td>{}</td>", inline(c));
+                    }
+                    out.push_str("</tr>\n");
+                }
+                out.push_str("</table>\n");
+            }
+        }
+    }
+    out.push_str("</main>\n</body>\n</html>\n");
+    Ok(out)
+}
+
+const STYLE: &str = "body{font-family:system-ui,sans-serif;line-height:1.5;color:#222;background:#fff}\
+main{max-width:1100px;margin:2em auto;padding:0 1em}\
+h1{border-bottom:2px solid #444}h2{border-bottom:1px solid #aaa;margin-top:2em}\
+.math{overflow-x:auto;margin:1em 0;font-size:1.1em}\
+.figures{display:flex;flex-wrap:wrap;gap:1em}\
+figure{margin:0;flex:1 1 240px;max-width:100%}figure img{max-width:100%;border:1px solid #ccc}\
+figcaption{font-size:.9em;color:#444}\
+table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:.25em .6em;text-align:left}\
+code{background:#f3f3f3;padding:0 .2em}";
+
+/// Inline text: HTML-escaped, with `$…$` as MathML and `` `…` `` as code, `**…**` bold.
+fn inline(t: &str) -> String {
+    let mut out = String::new();
+    let mut rest = t;
+    while let Some(i) = rest.find(['$', '`']) {
+        out.push_str(&bold(&escape(&rest[..i])));
+        let delim = &rest[i..=i];
+        let after = &rest[i + 1..];
+        match after.find(delim) {
+            Some(j) => {
+                let inner = &after[..j];
+                if delim == "$" {
+                    out.push_str(&mathml(inner, false));
+                } else {
+                    let _ = write!(out, "<code>{}</code>", escape(inner));
+                }
+                rest = &after[j + 1..];
+            }
+            None => {
+                out.push_str(&escape(&rest[i..]));
+                rest = "";
+            }
+        }
+    }
+    out.push_str(&bold(&escape(rest)));
+    out
+}
+
+fn bold(s: &str) -> String {
+    let parts: Vec<&str> = s.split("**").collect();
+    if parts.len() < 3 || parts.len() % 2 == 0 {
+        return s.to_string();
+    }
+    parts
+        .iter()
+        .enumerate()
+        .map(|(i, p)| if i % 2 == 1 { format!("<strong>{p}</strong>") } else { (*p).to_string() })
+        .collect()
+}
+
+fn mathml(latex: &str, block: bool) -> String {
+    let style = if block { latex2mathml::DisplayStyle::Block } else { latex2mathml::DisplayStyle::Inline };
+    match latex2mathml::latex_to_mathml(latex, style) {
+        Ok(m) => m,
+        Err(_) => format!("<code>{}</code>", escape(latex)),
+    }
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// Standard base64 (RFC 4648) with padding.
+pub(crate) fn base64(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for chunk in bytes.chunks(3) {
+        let b = [chunk[0], chunk.get(1).copied().unwrap_or(0), chunk.get(2).copied().unwrap_or(0)];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for k in 0..4 {
+            if k <= chunk.len() {
+                out.push(char::from(A[((n >> (18 - 6 * k)) & 63) as usize]));
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_matches_rfc_4648_vectors() {
+        for (i, o) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("fooba", "Zm9vYmE="),
+            ("foobar", "Zm9vYmFy"),
+        ] {
+            assert_eq!(base64(i.as_bytes()), o);
+        }
+    }
+
+    #[test]
+    fn inline_math_code_and_escapes() {
+        let h = inline("a < b, `x & y`, $x^2$ and **bold**");
+        assert!(h.contains("a &lt; b") && h.contains("<code>x &amp; y</code>") && h.contains("<math"));
+        assert!(h.contains("<strong>bold</strong>"));
+        // an unmatched delimiter is kept as text
+        assert_eq!(inline("costs $5"), "costs $5");
+    }
+}

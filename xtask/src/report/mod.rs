@@ -1,0 +1,265 @@
+//! `cargo xtask report`: the homework report, every artifact and every answer.
+//!
+//! The report is built in a fresh sibling folder (`<out>.partial-<pid>`) and moved to
+//! `<out>` only when everything succeeded, so a failed run never leaves a folder that
+//! looks complete. Each problem module returns its blocks and records its artifacts and
+//! the checks that back its answers; `cargo xtask ci` runs the report into a temporary
+//! folder and verifies them.
+
+mod doc;
+mod p1;
+mod p2;
+mod p3;
+mod p4;
+mod plot;
+
+use anyhow::{Context, Result, anyhow, bail};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use vesta_conv::Image;
+
+/// What the user asked for.
+pub(crate) struct Options {
+    /// Output folder.
+    pub(crate) out: PathBuf,
+    /// A photograph to run Problem 1 on instead of `assets/camera.png`.
+    pub(crate) image: Option<PathBuf>,
+    /// Seed of every random draw.
+    pub(crate) seed: u64,
+    /// Print a line per artifact.
+    pub(crate) verbose: bool,
+}
+
+/// A number that backs an answer, with the bound it must meet.
+pub(crate) struct Check {
+    /// What is checked.
+    pub(crate) name: String,
+    /// The value computed.
+    pub(crate) value: f64,
+    /// The bound, as text.
+    pub(crate) bound: String,
+    /// Whether it holds.
+    pub(crate) ok: bool,
+}
+
+/// What a run produced.
+pub(crate) struct Summary {
+    /// Where the report is.
+    pub(crate) dir: PathBuf,
+    /// The files written (relative to `dir`).
+    pub(crate) artifacts: Vec<String>,
+    /// The checks.
+    pub(crate) checks: Vec<Check>,
+    /// Wall time.
+    pub(crate) seconds: f64,
+}
+
+/// Shared state of a run: where to write, the seed, what was written and checked.
+pub(crate) struct Ctx {
+    dir: PathBuf,
+    seed: u64,
+    verbose: bool,
+    artifacts: Vec<String>,
+    checks: Vec<Check>,
+}
+
+impl Ctx {
+    fn wrote(&mut self, name: &str) {
+        if self.verbose {
+            println!("  [report] {name}");
+        }
+        self.artifacts.push(name.to_string());
+    }
+
+    /// Records a check.
+    fn check(&mut self, name: &str, value: f64, bound: &str, ok: bool) {
+        self.checks.push(Check { name: name.to_string(), value, bound: bound.to_string(), ok });
+    }
+
+    /// Writes a grey image (clamped to [0, 1]) as 8-bit PNG.
+    fn gray(&mut self, img: &Image, name: &str) -> Result<()> {
+        img.to_luma8().save(self.dir.join(name)).with_context(|| format!("writing {name}"))?;
+        self.wrote(name);
+        Ok(())
+    }
+
+    /// Writes an RGB image as PNG.
+    fn rgb(&mut self, img: &image::RgbImage, name: &str) -> Result<()> {
+        img.save(self.dir.join(name)).with_context(|| format!("writing {name}"))?;
+        self.wrote(name);
+        Ok(())
+    }
+
+    /// Grey images of one height side by side, 8 px of white between them.
+    fn side_by_side(&mut self, imgs: &[&Image], name: &str) -> Result<()> {
+        let h = imgs.iter().map(|i| i.rows()).max().unwrap_or(0);
+        let w: usize = imgs.iter().map(|i| i.cols()).sum::<usize>() + 8 * imgs.len().saturating_sub(1);
+        let mut out = Image::filled(h, w, 1.0);
+        let mut y0 = 0;
+        for img in imgs {
+            for x in 0..img.rows() {
+                for y in 0..img.cols() {
+                    out.data_mut()[x * w + y0 + y] = img.get(x, y).unwrap_or(0.0);
+                }
+            }
+            y0 += img.cols() + 8;
+        }
+        self.gray(&out, name)
+    }
+
+    /// Writes a chart as PNG and SVG; returns the PNG's name.
+    fn chart(&mut self, chart: &plot::Chart, stem: &str) -> Result<String> {
+        let files = chart.save(&self.dir, stem)?;
+        for f in &files {
+            self.wrote(f);
+        }
+        Ok(files[0].clone())
+    }
+}
+
+fn load_photo(path: &Path, name: &str, stem: &str) -> Result<p1::Photo> {
+    let img = image::open(path).map_err(|e| anyhow!("cannot read image {}: {e}", path.display()))?;
+    let gray = img.to_luma8();
+    if gray.width() < 16 || gray.height() < 16 {
+        bail!(
+            "image {} is too small ({}x{}); Problem 1 needs at least 16x16",
+            path.display(),
+            gray.width(),
+            gray.height()
+        );
+    }
+    Ok(p1::Photo { name: name.to_string(), stem: stem.to_string(), image: Image::from_luma8(&gray) })
+}
+
+/// Builds the report. On error nothing is left at `opts.out` that was not there before.
+pub(crate) fn run(opts: &Options) -> Result<Summary> {
+    let start = Instant::now();
+    let root = super::project_root();
+    let assets = root.join("assets");
+    // inputs first: a bad --image fails before anything is written
+    let main = match &opts.image {
+        Some(p) => {
+            let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or("photo");
+            let stem: String =
+                stem.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
+            load_photo(p, &format!("photograph {}", p.display()), &stem)?
+        }
+        None => load_photo(&assets.join("camera.png"), "camera photograph (assets/camera.png)", "camera")?,
+    };
+    let second = load_photo(&assets.join("text.png"), "text photograph (assets/text.png)", "text")?;
+    let out = &opts.out;
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&parent).with_context(|| format!("cannot create {}", parent.display()))?;
+    let file_name = out.file_name().ok_or_else(|| anyhow!("--out {} has no folder name", out.display()))?;
+    let partial = parent.join(format!("{}.partial-{}", file_name.to_string_lossy(), std::process::id()));
+    if partial.exists() {
+        std::fs::remove_dir_all(&partial).ok();
+    }
+    std::fs::create_dir(&partial).with_context(|| format!("cannot write to {}", parent.display()))?;
+    let mut ctx = Ctx {
+        dir: partial.clone(),
+        seed: opts.seed,
+        verbose: opts.verbose,
+        artifacts: Vec::new(),
+        checks: Vec::new(),
+    };
+    match build(&mut ctx, &main, &second, opts) {
+        Ok(()) => {}
+        Err(e) => {
+            std::fs::remove_dir_all(&partial).ok();
+            return Err(e);
+        }
+    }
+    if out.exists() {
+        std::fs::remove_dir_all(out).with_context(|| format!("cannot replace {}", out.display()))?;
+    }
+    std::fs::rename(&partial, out).with_context(|| format!("cannot move the report to {}", out.display()))?;
+    Ok(Summary {
+        dir: out.clone(),
+        artifacts: ctx.artifacts,
+        checks: ctx.checks,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+fn build(ctx: &mut Ctx, main: &p1::Photo, second: &p1::Photo, opts: &Options) -> Result<()> {
+    let mut blocks = vec![
+        doc::heading(1, "vesta: the vision and estimation homework, computed"),
+        doc::para(format!(
+            "Every figure, table and number below was computed by the vesta crates when this report was built \
+             (`cargo xtask report --seed {}`); the same seed gives the same files. Equation numbers are the homework's. \
+             Each answer is followed by the checks that back it; the table at the end lists them all.",
+            opts.seed
+        )),
+    ];
+    blocks.extend(p1::run(ctx, main, second)?);
+    blocks.extend(p2::run(ctx, main)?);
+    blocks.extend(p3::run(ctx)?);
+    blocks.extend(p4::run(ctx)?);
+    blocks.push(doc::heading(2, "Checks"));
+    blocks.push(doc::para(
+        "Each number the answers rely on, recomputed in this run, with the bound it must meet.",
+    ));
+    blocks.push(doc::Block::Table(
+        vec!["check".into(), "value".into(), "bound".into(), "holds".into()],
+        ctx.checks
+            .iter()
+            .map(|c| {
+                vec![
+                    c.name.clone(),
+                    format!("{:.6}", c.value),
+                    c.bound.clone(),
+                    if c.ok { "yes".into() } else { "**NO**".into() },
+                ]
+            })
+            .collect(),
+    ));
+    let md = doc::markdown(&blocks);
+    std::fs::write(ctx.dir.join("REPORT.md"), md).context("writing REPORT.md")?;
+    ctx.wrote("REPORT.md");
+    let html = doc::html("vesta: the homework report", &blocks, &ctx.dir)?;
+    std::fs::write(ctx.dir.join("index.html"), html).context("writing index.html")?;
+    ctx.wrote("index.html");
+    Ok(())
+}
+
+/// Verifies a finished report: every artifact exists and decodes, and every check
+/// holds. Used by `cargo xtask ci`.
+pub(crate) fn verify(summary: &Summary) -> Result<()> {
+    for a in &summary.artifacts {
+        let path = summary.dir.join(a);
+        let bytes = std::fs::read(&path).with_context(|| format!("artifact {a} is missing"))?;
+        if a.ends_with(".png") {
+            image::load_from_memory(&bytes).with_context(|| format!("artifact {a} does not decode"))?;
+        } else if a.ends_with(".svg") {
+            let text = String::from_utf8(bytes).with_context(|| format!("artifact {a} is not UTF-8"))?;
+            if !(text.contains("<svg") && text.trim_end().ends_with("</svg>")) {
+                bail!("artifact {a} is not a complete SVG");
+            }
+        } else if bytes.is_empty() {
+            bail!("artifact {a} is empty");
+        }
+    }
+    let failed: Vec<&Check> = summary.checks.iter().filter(|c| !c.ok).collect();
+    if !failed.is_empty() {
+        let list: Vec<String> =
+            failed.iter().map(|c| format!("{} = {} (needs {})", c.name, c.value, c.bound)).collect();
+        bail!("{} report check(s) failed:\n  {}", failed.len(), list.join("\n  "));
+    }
+    for required in [
+        "index.html",
+        "REPORT.md",
+        "p1q2_smoothed.png",
+        "p2q3_ransac.png",
+        "p3q3_car_estimate.png",
+        "p4q3_trajectory.png",
+    ] {
+        if !summary.artifacts.iter().any(|a| a == required) {
+            bail!("the report did not write {required}");
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,382 @@
+//! Problem 2: RANSAC.
+
+use super::Ctx;
+use super::doc::{Block, figure, heading, math, para};
+use super::p1::Photo;
+use super::plot::{Chart, Kind, Series, colors};
+use anyhow::Result;
+use glam::DVec2;
+use image::{Rgb, RgbImage};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use rand_distr::{Distribution, Normal};
+use vesta_conv::Border;
+use vesta_features::gradient_magnitude;
+use vesta_ransac::{
+    Line2, LineEstimator, Model, RansacParams, ransac, sequential, slope_form_point,
+    slope_form_squared_distance,
+};
+
+pub(crate) fn run(ctx: &mut Ctx, photo: &Photo) -> Result<Vec<Block>> {
+    let mut b = vec![heading(2, "Problem 2: feature extraction with RANSAC")];
+    q1(ctx, &mut b);
+    q2(ctx, &mut b);
+    q3(ctx, &mut b)?;
+    success_curve(ctx, &mut b)?;
+    edge_lines(ctx, &mut b, photo)?;
+    Ok(b)
+}
+
+fn q1(ctx: &mut Ctx, b: &mut Vec<Block>) {
+    b.push(heading(3, "Q1. The line through two points (equation 7)"));
+    b.push(para(
+        "Use the horizontal coordinate itself as the parameter, $x(t) = t$. A non-vertical straight line through \
+         $(x_1, y_1)$ rises by $m$ for every unit to the right, so its points satisfy $y - y_1 = m (x - x_1)$; \
+         requiring the second point to be on it fixes $m = (y_2 - y_1)/(x_2 - x_1)$. Substituting $x = t$:",
+    ));
+    b.push(math("l(t) = \\begin{bmatrix} t \\\\ m (t - x_1) + y_1 \\end{bmatrix}, \\qquad l(x_1) = \\begin{bmatrix} x_1 \\\\ y_1 \\end{bmatrix}, \\quad l(x_2) = \\begin{bmatrix} x_2 \\\\ y_1 + (y_2 - y_1) \\end{bmatrix} = \\begin{bmatrix} x_2 \\\\ y_2 \\end{bmatrix}"));
+    b.push(para(
+        "As $t$ runs over $\\mathbb{R}$ this traces the whole line. (A vertical line, $x_1 = x_2$, has no slope: vesta's \
+         `Line2` therefore stores the normal form $a x + b y + c = 0$ with $a^2 + b^2 = 1$, which covers every line; \
+         `slope_form_point` is equation 7 as written.)",
+    ));
+    let mut rng = StdRng::seed_from_u64(ctx.seed ^ 0x71);
+    let mut worst = 0.0f64;
+    for _ in 0..1000 {
+        let p1 = DVec2::new(rng.random_range(-10.0..10.0), rng.random_range(-10.0..10.0));
+        let p2 = p1 + DVec2::new(rng.random_range(0.1..10.0), rng.random_range(-10.0..10.0));
+        let (a, c) = (slope_form_point(p1, p2, p1.x), slope_form_point(p1, p2, p2.x));
+        if let (Some(a), Some(c)) = (a, c) {
+            worst = worst.max((a - p1).length()).max((c - p2).length() / (1.0 + p2.length()));
+        }
+    }
+    ctx.check(
+        "P2 Q1: l(x₁) = p₁ and l(x₂) = p₂ over 1000 random pairs (worst error)",
+        worst,
+        "≤ 1e-12",
+        worst <= 1e-12,
+    );
+    b.push(para(format!(
+        "Check: over 1000 random pairs, $l(x_1)$ and $l(x_2)$ land on the two points to within {worst:.1e}."
+    )));
+}
+
+fn q2(ctx: &mut Ctx, b: &mut Vec<Block>) {
+    b.push(heading(3, "Q2. The distance from a point to the line (equation 8)"));
+    b.push(para("The squared distance from $p$ to the point $l(t)$ of the line is a quadratic in $t$:"));
+    b.push(math("f(t) = \\|l(t) - p\\|^2 = (t - p_x)^2 + \\left(m (t - x_1) + y_1 - p_y\\right)^2"));
+    b.push(para(
+        "Its derivative vanishes at the nearest point, and $f''(t) = 2 (1 + m^2) > 0$ makes that a minimum:",
+    ));
+    b.push(math("\\frac{f'(t)}{2} = (t - p_x) + m \\left(m (t - x_1) + y_1 - p_y\\right) = 0 \\quad\\Longrightarrow\\quad t^* = \\frac{p_x + m (p_y - y_1 + m x_1)}{1 + m^2}"));
+    b.push(para(
+        "Write $e = p_y - y_1 - m (p_x - x_1)$ for the vertical gap between the point and the line. Then \
+         $t^* - p_x = m e / (1 + m^2)$ and $m (t^* - x_1) + y_1 - p_y = -e / (1 + m^2)$, so",
+    ));
+    b.push(math("d^2 = f(t^*) = \\frac{m^2 e^2 + e^2}{(1 + m^2)^2} = \\frac{e^2}{1 + m^2} = \\frac{(p_y - y_1 - m p_x + m x_1)^2}{m^2 + 1}"));
+    b.push(para(
+        "This is the normal form's $(a p_x + b p_y + c)^2$ with $(a, b, c) = (-m, 1, m x_1 - y_1)/\\sqrt{m^2 + 1}$, which is \
+         what vesta's `Line2` evaluates (and what stays valid for vertical lines).",
+    ));
+    let mut rng = StdRng::seed_from_u64(ctx.seed ^ 0x72);
+    let (mut worst_normal, mut worst_brute) = (0.0f64, 0.0f64);
+    for _ in 0..1000 {
+        let p1 = DVec2::new(rng.random_range(-10.0..10.0), rng.random_range(-10.0..10.0));
+        let p2 = p1 + DVec2::new(rng.random_range(0.1..10.0), rng.random_range(-10.0..10.0));
+        let p = DVec2::new(rng.random_range(-20.0..20.0), rng.random_range(-20.0..20.0));
+        let (Some(d2), Some(line)) = (slope_form_squared_distance(p1, p2, p), Line2::through(p1, p2)) else {
+            continue;
+        };
+        worst_normal = worst_normal.max((d2 - line.squared_residual(&p)).abs() / (1.0 + d2));
+        // brute force: ternary search of the convex f(t)
+        let f = |t: f64| slope_form_point(p1, p2, t).map_or(f64::INFINITY, |q| (q - p).length_squared());
+        let (mut lo, mut hi) = (-200.0, 200.0);
+        for _ in 0..300 {
+            let (x, y) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
+            if f(x) < f(y) {
+                hi = y;
+            } else {
+                lo = x;
+            }
+        }
+        worst_brute = worst_brute.max((f(0.5 * (lo + hi)) - d2).abs() / (1.0 + d2));
+    }
+    ctx.check(
+        "P2 Q2: equation 8 vs the normal form (worst relative difference, 1000 cases)",
+        worst_normal,
+        "≤ 1e-9",
+        worst_normal <= 1e-9,
+    );
+    ctx.check(
+        "P2 Q2: equation 8 vs a brute-force minimum over t (worst relative difference)",
+        worst_brute,
+        "≤ 1e-7",
+        worst_brute <= 1e-7,
+    );
+    b.push(para(format!(
+        "Check: over 1000 random lines and points, equation 8 agrees with the normal form to {worst_normal:.1e} and \
+         with a brute-force minimisation of $f(t)$ (ternary search) to {worst_brute:.1e} (relative)."
+    )));
+}
+
+/// `inliers` points near the line `y = m x + q` (noise σ in y) and `outliers` uniform
+/// in the box, shuffled; returns the points and which are inliers.
+fn homework_points(rng: &mut StdRng, inliers: usize, outliers: usize) -> (Vec<DVec2>, Vec<bool>) {
+    let noise = Normal::new(0.0, 0.15).expect("σ > 0");
+    let mut pts: Vec<(DVec2, bool)> = (0..inliers)
+        .map(|_| {
+            let x: f64 = rng.random_range(0.0..10.0);
+            (DVec2::new(x, 0.6 * x + 1.5 + noise.sample(rng)), true)
+        })
+        .collect();
+    pts.extend(
+        (0..outliers).map(|_| (DVec2::new(rng.random_range(0.0..10.0), rng.random_range(0.0..9.0)), false)),
+    );
+    for i in (1..pts.len()).rev() {
+        pts.swap(i, rng.random_range(0..=i));
+    }
+    pts.into_iter().unzip()
+}
+
+fn line_segment(l: &Line2, x0: f64, x1: f64) -> Vec<(f64, f64)> {
+    match (l.y_at(x0), l.y_at(x1)) {
+        (Some(a), Some(b)) => vec![(x0, a), (x1, b)],
+        _ => {
+            let p = l.project(DVec2::ZERO);
+            vec![(p.x, -100.0), (p.x, 100.0)]
+        }
+    }
+}
+
+fn q3(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
+    b.push(heading(3, "Q3. The fitted line: K tuned until at least 15 inliers"));
+    let mut rng = StdRng::seed_from_u64(ctx.seed ^ 0x73);
+    let (pts, truth) = homework_points(&mut rng, 20, 10);
+    let d = 0.3;
+    let mut tried = Vec::new();
+    let mut chosen = None;
+    for k in 1..=200 {
+        let fit = ransac(
+            &LineEstimator,
+            &pts,
+            &RansacParams::new(d, k),
+            &mut StdRng::seed_from_u64(ctx.seed ^ 0x74),
+        )?;
+        let n = fit.as_ref().map_or(0, |f| f.inliers.len());
+        tried.push((k, n));
+        if n >= 15 {
+            chosen = fit.map(|f| (k, f));
+            break;
+        }
+    }
+    let Some((k, fit)) = chosen else {
+        ctx.check("P2 Q3: inliers of the fitted line", 0.0, "≥ 15", false);
+        return Ok(());
+    };
+    let true_in = fit.inliers.iter().filter(|&&i| truth[i]).count();
+    b.push(para(format!(
+        "Thirty points: 20 near the line $y = 0.6 x + 1.5$ (noise σ = 0.15 in $y$) and 10 outliers uniform in the box, \
+         threshold $d = {d}$. Running the homework's procedure with $K = 1, 2, \\dots$ (the same random stream each time), \
+         the inlier counts were {}; $K = {k}$ is the first with at least 15, giving {} inliers ({true_in} of them true \
+         inliers). Its line is $y = {:.4} x + {:.4}$.",
+        tried.iter().map(|(k, n)| format!("{n} (K = {k})")).collect::<Vec<_>>().join(", "),
+        fit.inliers.len(),
+        fit.model.slope().unwrap_or(f64::NAN),
+        fit.model.y_at(0.0).unwrap_or(f64::NAN),
+    )));
+    ctx.check(
+        "P2 Q3: inliers of the fitted line (K tuned)",
+        fit.inliers.len() as f64,
+        "≥ 15",
+        fit.inliers.len() >= 15,
+    );
+    let is_in: Vec<bool> = (0..pts.len()).map(|i| fit.inliers.binary_search(&i).is_ok()).collect();
+    let chart = Chart::new(
+        &format!("RANSAC line fit: K = {k}, d = {d}, {} inliers of 30", fit.inliers.len()),
+        "x",
+        "y",
+    )
+    .with(Series::new("true line y = 0.6x + 1.5", colors::TRUTH, Kind::Dashed(vec![(0.0, 1.5), (10.0, 7.5)])))
+    .with(Series::new("fitted line", colors::ESTIMATE, Kind::Line(line_segment(&fit.model, 0.0, 10.0))))
+    .with(Series::new(
+        "inliers",
+        colors::INLIER,
+        Kind::Points(pts.iter().zip(&is_in).filter(|p| *p.1).map(|(p, _)| (p.x, p.y)).collect(), 5),
+    ))
+    .with(Series::new(
+        "outliers",
+        colors::OUTLIER,
+        Kind::Points(pts.iter().zip(&is_in).filter(|p| !*p.1).map(|(p, _)| (p.x, p.y)).collect(), 5),
+    ));
+    let name = ctx.chart(&chart, "p2q3_ransac")?;
+    b.push(figure(
+        &name,
+        format!(
+            "The fitted line with its {} inliers (green) and the outliers (red); the true line dashed",
+            fit.inliers.len()
+        ),
+    ));
+    Ok(())
+}
+
+fn success_curve(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
+    b.push(heading(3, "How the probability of success grows with K"));
+    let (n, w, trials) = (200usize, 0.4f64, 300usize);
+    let inl = (w * n as f64) as usize;
+    let truth = Line2::new(-0.6, 1.0, -1.5).expect("a line");
+    let mut measured = Vec::new();
+    let mut rng = StdRng::seed_from_u64(ctx.seed ^ 0x75);
+    let noise = Normal::new(0.0, 0.05).expect("σ > 0");
+    let mut worst_gap = 0.0f64;
+    let mut worst_allowed = 0.0f64;
+    for k in 1..=25usize {
+        let mut ok = 0;
+        for _ in 0..trials {
+            let mut pts: Vec<DVec2> = (0..inl)
+                .map(|_| {
+                    let x: f64 = rng.random_range(0.0..10.0);
+                    DVec2::new(x, 0.6 * x + 1.5 + noise.sample(&mut rng))
+                })
+                .collect();
+            pts.extend(
+                (0..n - inl).map(|_| DVec2::new(rng.random_range(0.0..10.0), rng.random_range(-2.0..11.0))),
+            );
+            let fit = ransac(&LineEstimator, &pts, &RansacParams::new(0.15, k).with_refit(true), &mut rng)?;
+            if fit.is_some_and(|f| {
+                f.model.normal().dot(truth.normal()).abs() > 0.9998
+                    && (f.model.y_at(5.0).unwrap_or(f64::NAN) - 4.5).abs() < 0.1
+            }) {
+                ok += 1;
+            }
+        }
+        let m = f64::from(ok) / trials as f64;
+        let p = 1.0 - (1.0 - w * w).powi(k as i32);
+        let se = (p * (1.0 - p) / trials as f64).sqrt();
+        worst_gap = worst_gap.max((m - p).abs() - 4.0 * se);
+        worst_allowed = worst_allowed.max(4.0 * se);
+        measured.push((k as f64, m));
+    }
+    let formula: Vec<(f64, f64)> =
+        (0..=250).map(|i| f64::from(i) / 10.0).map(|k| (k, 1.0 - (1.0 - w * w).powf(k))).collect();
+    let chart =
+        Chart::new("Probability that RANSAC finds the line, against K", "K (iterations)", "P(success)")
+            .with(Series::new("1 − (1 − w²)^K, w = 0.4", colors::BOUND, Kind::Line(formula)))
+            .with(Series::new(
+                &format!("measured over {trials} seeds"),
+                colors::ESTIMATE,
+                Kind::Points(measured.clone(), 4),
+            ));
+    let name = ctx.chart(&chart, "p2q3_success_vs_k")?;
+    b.push(para(format!(
+        "A sample of two points gives the right line when both are inliers, which happens with probability $w^2$; \
+         after $K$ independent samples the chance that at least one was all inliers is $1 - (1 - w^2)^K$. Measured \
+         here on {n} points with {:.0} % outliers ($w = {w}$, threshold 0.15, refit on), over {trials} seeds per $K$, \
+         counting a success when the fitted line is within 1° and 0.1 of the truth.",
+        100.0 * (1.0 - w)
+    )));
+    b.push(figure(&name, "Measured success rate (dots) against the formula (line)"));
+    ctx.check(
+        "P2 Q3: measured success rate vs 1 − (1 − w²)^K (worst excess over 4 standard errors, K = 1..25)",
+        worst_gap,
+        "≤ 0.05",
+        worst_gap <= 0.05,
+    );
+    Ok(())
+}
+
+fn draw_line(img: &mut RgbImage, l: &Line2, color: Rgb<u8>) {
+    let (wi, hi) = (img.width(), img.height());
+    let (w, h) = (f64::from(wi), f64::from(hi));
+    let mut put = |x: f64, y: f64| {
+        for (dx, dy) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)] {
+            let (px, py) = ((x + dx).round(), (y + dy).round());
+            if px >= 0.0 && py >= 0.0 && px < w && py < h {
+                img.put_pixel(px as u32, py as u32, color);
+            }
+        }
+    };
+    let n = l.normal();
+    if n.y.abs() >= n.x.abs() {
+        for x in 0..wi {
+            let x = f64::from(x);
+            put(x, -(n.x * x + l.offset()) / n.y);
+        }
+    } else {
+        for y in 0..hi {
+            let y = f64::from(y);
+            put(-(n.y * y + l.offset()) / n.x, y);
+        }
+    }
+}
+
+fn edge_lines(ctx: &mut Ctx, b: &mut Vec<Block>, photo: &Photo) -> Result<()> {
+    b.push(heading(3, "Sequential RANSAC on the edge pixels of a photograph"));
+    let g = gradient_magnitude(&photo.image, Border::Reflect101)?;
+    let mut sorted: Vec<f32> = g.data().to_vec();
+    sorted.sort_by(f32::total_cmp);
+    let cut = sorted[(sorted.len() as f64 * 0.96) as usize];
+    let mut edges: Vec<DVec2> = Vec::new();
+    for x in 2..g.rows().saturating_sub(2) {
+        for y in 2..g.cols().saturating_sub(2) {
+            if g.get(x, y).unwrap_or(0.0) > cut {
+                edges.push(DVec2::new(y as f64, x as f64));
+            }
+        }
+    }
+    let min_inliers = (edges.len() / 60).max(30);
+    let params = RansacParams::new(1.0, 3000).with_refit(true).with_min_inliers(min_inliers);
+    let fits = if edges.len() >= 2 {
+        sequential(&LineEstimator, &edges, &params, 6, &mut StdRng::seed_from_u64(ctx.seed ^ 0x76))?
+    } else {
+        Vec::new()
+    };
+    let mut img = RgbImage::from_fn(photo.image.cols() as u32, photo.image.rows() as u32, |y, x| {
+        let v = (photo.image.get(x as usize, y as usize).unwrap_or(0.0).clamp(0.0, 1.0) * 200.0) as u8;
+        Rgb([v, v, v])
+    });
+    let palette = [
+        Rgb([255, 40, 40]),
+        Rgb([40, 200, 40]),
+        Rgb([60, 120, 255]),
+        Rgb([255, 200, 0]),
+        Rgb([255, 0, 255]),
+        Rgb([0, 220, 220]),
+    ];
+    let mut rows = Vec::new();
+    for (i, f) in fits.iter().enumerate() {
+        let c = palette[i % palette.len()];
+        let dim = Rgb([c.0[0] / 2 + 60, c.0[1] / 2 + 60, c.0[2] / 2 + 60]);
+        for &j in &f.inliers {
+            img.put_pixel(edges[j].x as u32, edges[j].y as u32, dim);
+        }
+        draw_line(&mut img, &f.model, c);
+        let n = f.model.normal();
+        rows.push(vec![
+            format!("{}", i + 1),
+            format!("{:.3} x + {:.3} y + {:.1} = 0", n.x, n.y, f.model.offset()),
+            format!("{}", f.inliers.len()),
+        ]);
+    }
+    let name = format!("p2q3_sequential_lines_{}.png", photo.stem);
+    ctx.rgb(&img, &name)?;
+    b.push(para(format!(
+        "The edge pixels of the {} (the 4 % with the largest gradient magnitude, {} pixels) hold several straight \
+         features. Sequential RANSAC fits a line (threshold 1 px, 3000 iterations, refit), removes its inliers, and \
+         repeats while a line has at least {min_inliers} inliers (at most six). Lines are in pixel coordinates \
+         ($x$ = column, $y$ = row).",
+        photo.name,
+        edges.len()
+    )));
+    b.push(Block::Table(vec!["line".into(), "normal form".into(), "inliers".into()], rows));
+    b.push(figure(
+        &name,
+        format!("The {} lines found, each with its inlier pixels in a lighter shade", fits.len()),
+    ));
+    ctx.check(
+        "P2 Q3: lines found by sequential RANSAC on edge pixels",
+        fits.len() as f64,
+        "≥ 1",
+        !fits.is_empty(),
+    );
+    Ok(())
+}

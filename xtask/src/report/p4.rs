@@ -1,0 +1,333 @@
+//! Problem 4: the Kalman filter.
+
+use super::Ctx;
+use super::doc::{Block, figure, heading, math, para};
+use super::plot::{Chart, Kind, Series, colors};
+use anyhow::Result;
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+use vesta_estimate::Gaussian;
+use vesta_kalman::{KalmanFilter, LinearSystem, Observation, filter, smooth};
+use vesta_linalg::faer::{Col, Mat, col, mat};
+
+pub(crate) fn run(ctx: &mut Ctx) -> Result<Vec<Block>> {
+    let mut b = vec![heading(2, "Problem 4: the Kalman filter")];
+    b.push(para(
+        "The system of equations 17–19: $x_{k+1} = A x_k + B u_k + w_k$, $y_k = C x_k + v_k$, with independent \
+         $w_k \\sim \\mathcal N(0, \\Sigma_w)$ and $v_k \\sim \\mathcal N(0, \\Sigma_v)$; $\\mu_{k|j}$ and \
+         $\\Sigma_{k|j}$ are the mean and covariance of $X_k$ given $y_0, \\dots, y_j$ (equations 20 and 21).",
+    ));
+    proofs(ctx, &mut b)?;
+    moving(ctx, &mut b)?;
+    Ok(b)
+}
+
+/// Position and velocity along one axis, a force input, position measured.
+fn cv1(dt: f64, q: f64, r: f64) -> Result<LinearSystem> {
+    Ok(LinearSystem::new(
+        mat![[1.0, dt], [0.0, 1.0]],
+        Some(mat![[0.5 * dt * dt], [dt]]),
+        mat![[1.0, 0.0]],
+        mat![[q * dt * dt * dt / 3.0, q * dt * dt / 2.0], [q * dt * dt / 2.0, q * dt]],
+        mat![[r]],
+    )?)
+}
+
+fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
+    b.push(heading(3, "Q1. The predicted mean (equation 22)"));
+    b.push(para(
+        "$X_1 = A X_0 + B u_0 + W_0$. The input is known, and $W_0$ is independent of $X_0$ and of the measurement \
+         noise $V_0$, hence of $y_0 = C X_0 + V_0$; so $\\mathbb{E}[W_0 \\mid y_0] = \\mathbb{E}[W_0] = 0$. By linearity \
+         of conditional expectation:",
+    ));
+    b.push(math("\\mu_{1|0} = \\mathbb{E}[X_1 \\mid y_0] = A\\,\\mathbb{E}[X_0 \\mid y_0] + B u_0 + \\mathbb{E}[W_0 \\mid y_0] = A \\mu_{0|0} + B u_0"));
+    b.push(heading(3, "Q2. The predicted covariance (equation 25)"));
+    b.push(para(
+        "Subtracting, $X_1 - \\mu_{1|0} = A (X_0 - \\mu_{0|0}) + W_0$. In the outer product the cross terms have \
+         conditional expectation $A\\,\\mathbb{E}[(X_0 - \\mu_{0|0}) \\mid y_0]\\,\\mathbb{E}[W_0]^T = 0$ (independence, and \
+         $\\mathbb{E}[W_0] = 0$), leaving",
+    ));
+    b.push(math("\\Sigma_{1|0} = A\\,\\mathbb{E}[(X_0 - \\mu_{0|0})(X_0 - \\mu_{0|0})^T \\mid y_0]\\,A^T + \\mathbb{E}[W_0 W_0^T] = A \\Sigma_{0|0} A^T + \\Sigma_w"));
+    b.push(para(
+        "The same two steps at any $k$ give the prediction (equations 26 and 27), and the update (28 and 29) is \
+         Problem 3's equation 16 applied to $X_k$ and $y_k$, whose joint has $\\Sigma_{xy} = \\Sigma C^T$ and \
+         $\\Sigma_{yy} = C \\Sigma C^T + \\Sigma_v$: in vesta the Kalman update calls the same conditioning code. \
+         (vesta-kalman's tests check the filter against conditioning the stacked joint Gaussian of a whole trajectory.)",
+    ));
+    // Monte Carlo of 22 and 25
+    let sys = cv1(0.5, 0.6, 0.4)?;
+    let prior = Gaussian::new(col![0.5, 1.0], mat![[1.0, 0.2], [0.2, 0.5]])?;
+    let mut kf = KalmanFilter::new(&prior);
+    kf.update(&sys, col![0.8].as_ref())?;
+    let post = kf.state().to_gaussian()?;
+    let u = col![0.3];
+    kf.predict(&sys, Some(u.as_ref()))?;
+    let noise = Gaussian::new(Col::zeros(2), sys.process_cov().to_owned())?;
+    let mut rng = StdRng::seed_from_u64(ctx.seed ^ 0x41);
+    let n: usize = 200_000;
+    let xs = Mat::from_fn(n, 2, |_, _| 0.0);
+    let mut xs = xs;
+    for s in 0..n {
+        let x1 = sys.a() * post.sample(&mut rng) + sys.b() * &u + noise.sample(&mut rng);
+        xs[(s, 0)] = x1[0];
+        xs[(s, 1)] = x1[1];
+    }
+    let mean = vesta_linalg::sample_mean(xs.as_ref())?;
+    let cov = vesta_linalg::sample_covariance(xs.as_ref())?;
+    let p = kf.cov();
+    let mut worst = 0.0f64;
+    let mut rows = Vec::new();
+    for i in 0..2 {
+        let se = (p[(i, i)] / n as f64).sqrt();
+        worst = worst.max((mean[i] - kf.mean()[i]).abs() / se);
+        rows.push(vec![
+            format!("$\\mu_{{1|0}}[{i}]$"),
+            format!("{:.5}", kf.mean()[i]),
+            format!("{:.5}", mean[i]),
+        ]);
+    }
+    for (i, j) in [(0, 0), (0, 1), (1, 1)] {
+        let se = ((p[(i, i)] * p[(j, j)] + p[(i, j)] * p[(i, j)]) / n as f64).sqrt();
+        worst = worst.max((cov[(i, j)] - p[(i, j)]).abs() / se);
+        rows.push(vec![
+            format!("$\\Sigma_{{1|0}}[{i},{j}]$"),
+            format!("{:.5}", p[(i, j)]),
+            format!("{:.5}", cov[(i, j)]),
+        ]);
+    }
+    b.push(para(format!(
+        "Monte Carlo check: a position/velocity system ($dt = 0.5$) updated with $y_0 = 0.8$, then $X_0$ drawn {n} \
+         times from $\\mathcal N(\\mu_{{0|0}}, \\Sigma_{{0|0}})$, pushed through $A X_0 + B u_0 + W_0$ with $u_0 = 0.3$:",
+    )));
+    b.push(Block::Table(
+        vec!["".into(), "equations 22 and 25 (`predict`)".into(), "Monte Carlo".into()],
+        rows,
+    ));
+    ctx.check(
+        "P4 Q1/Q2: equations 22 and 25 by Monte Carlo (worst gap in standard errors)",
+        worst,
+        "≤ 5",
+        worst <= 5.0,
+    );
+    Ok(())
+}
+
+/// `χ²_d` quantile by the Wilson–Hilferty approximation.
+fn chi2_quantile(d: f64, z: f64) -> f64 {
+    let a = 2.0 / (9.0 * d);
+    d * (1.0 - a + z * a.sqrt()).powi(3)
+}
+
+fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
+    b.push(heading(3, "Q3. The filter on a moving target"));
+    let (dt, q, r) = (0.1, 0.5, 0.3);
+    let (q11, q12, q22) = (q * dt * dt * dt / 3.0, q * dt * dt / 2.0, q * dt);
+    let h2 = 0.5 * dt * dt;
+    let sys = LinearSystem::new(
+        mat![[1.0, 0.0, dt, 0.0], [0.0, 1.0, 0.0, dt], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]],
+        Some(mat![[h2, 0.0], [0.0, h2], [dt, 0.0], [0.0, dt]]),
+        mat![[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]],
+        mat![[q11, 0.0, q12, 0.0], [0.0, q11, 0.0, q12], [q12, 0.0, q22, 0.0], [0.0, q12, 0.0, q22]],
+        mat![[r * r, 0.0], [0.0, r * r]],
+    )?;
+    let steps = 300usize;
+    let input = |k: usize| Some(col![0.8 * (0.04 * k as f64).cos(), 0.8 * (0.025 * k as f64).sin()]);
+    let prior = Gaussian::new(col![0.0, 0.0, 1.0, 0.0], Mat::<f64>::identity(4, 4))?;
+    let mut rng = StdRng::seed_from_u64(ctx.seed ^ 0x42);
+    let sim = sys.simulate(&prior, steps, input, &mut rng)?;
+    // some readings missing altogether, a stretch with only x measured
+    let observe = |k: usize, y: &Col<f64>| -> Observation {
+        if k % 25 == 24 {
+            Observation::Missing
+        } else if (150..160).contains(&k) {
+            Observation::Partial(vec![Some(y[0]), None])
+        } else {
+            Observation::Full(y.clone())
+        }
+    };
+    let obs: Vec<Observation> = sim.measurements.iter().enumerate().map(|(k, y)| observe(k, y)).collect();
+    let run = filter(KalmanFilter::new(&prior), |_| &sys, input, &obs)?;
+    let smoothed = smooth(&run, |_| &sys)?;
+    // over the steps where both coordinates were read (the raw measurement exists there)
+    let full: Vec<usize> = (0..steps).filter(|&k| matches!(obs[k], Observation::Full(_))).collect();
+    let rmse = |est: &dyn Fn(usize) -> (f64, f64)| {
+        let s: f64 = full
+            .iter()
+            .map(|&k| (est(k).0 - sim.states[k][0]).powi(2) + (est(k).1 - sim.states[k][1]).powi(2))
+            .sum();
+        (s / full.len() as f64).sqrt()
+    };
+    let raw = rmse(&|k| (sim.measurements[k][0], sim.measurements[k][1]));
+    let filt = rmse(&|k| (run.filtered[k].mean[0], run.filtered[k].mean[1]));
+    let smo = rmse(&|k| (smoothed[k].mean[0], smoothed[k].mean[1]));
+    // trajectory
+    let path = |f: &dyn Fn(usize) -> (f64, f64)| (0..steps).map(f).collect::<Vec<_>>();
+    let chart = Chart {
+        equal_aspect: true,
+        size: (900, 700),
+        ..Chart::new("Moving target: true, measured, filtered and smoothed paths", "x position", "y position")
+    }
+    .with(Series::new(
+        "measurements",
+        colors::MEASURED,
+        Kind::Points(path(&|k| (sim.measurements[k][0], sim.measurements[k][1])), 2),
+    ))
+    .with(Series::new("truth", colors::TRUTH, Kind::Line(path(&|k| (sim.states[k][0], sim.states[k][1])))))
+    .with(Series::new(
+        "filtered",
+        colors::ESTIMATE,
+        Kind::Line(path(&|k| (run.filtered[k].mean[0], run.filtered[k].mean[1]))),
+    ))
+    .with(Series::new(
+        "smoothed (RTS)",
+        colors::SMOOTHED,
+        Kind::Line(path(&|k| (smoothed[k].mean[0], smoothed[k].mean[1]))),
+    ));
+    let traj = ctx.chart(&chart, "p4q3_trajectory")?;
+    // error with its 2σ band
+    let t = |k: usize| k as f64 * dt;
+    let band: Vec<(f64, f64, f64)> = (0..steps)
+        .map(|k| {
+            let s = run.filtered[k].cov[(0, 0)].sqrt();
+            (t(k), -2.0 * s, 2.0 * s)
+        })
+        .collect();
+    let chart =
+        Chart::new("Error in x position with the filter's ±2σ bounds", "time (s)", "estimate − truth")
+            .with(Series::new("filter ±2σ", colors::ESTIMATE, Kind::Band(band)))
+            .with(Series::new(
+                "filtered error",
+                colors::ESTIMATE,
+                Kind::Line((0..steps).map(|k| (t(k), run.filtered[k].mean[0] - sim.states[k][0])).collect()),
+            ))
+            .with(Series::new(
+                "smoothed error",
+                colors::SMOOTHED,
+                Kind::Line((0..steps).map(|k| (t(k), smoothed[k].mean[0] - sim.states[k][0])).collect()),
+            ));
+    let err = ctx.chart(&chart, "p4q3_error")?;
+    let inside2: usize = (0..steps)
+        .filter(|&k| {
+            (run.filtered[k].mean[0] - sim.states[k][0]).abs() <= 2.0 * run.filtered[k].cov[(0, 0)].sqrt()
+        })
+        .count();
+    // NIS with its chi-square bounds
+    let mut nis_pts = Vec::new();
+    let mut nis_inside = 0;
+    let mut nis_count = 0usize;
+    for (k, inn) in run.innovations.iter().enumerate() {
+        if let Some(inn) = inn {
+            let d = inn.components.len() as f64;
+            let (lo, hi) = (chi2_quantile(d, -1.96).max(0.0), chi2_quantile(d, 1.96));
+            nis_count += 1;
+            nis_inside += usize::from((lo..=hi).contains(&inn.nis));
+            nis_pts.push((t(k), inn.nis));
+        }
+    }
+    let hi2 = chi2_quantile(2.0, 1.96);
+    let chart = Chart::new("Normalised innovation squared", "time (s)", "NIS")
+        .with(Series::new("NIS", colors::ESTIMATE, Kind::Points(nis_pts, 2)))
+        .with(Series::new(
+            "χ²(2) 97.5 % quantile",
+            colors::BOUND,
+            Kind::Dashed(vec![(0.0, hi2), (t(steps - 1), hi2)]),
+        ))
+        .with(Series::new(
+            "mean of χ²(2)",
+            colors::TRUTH,
+            Kind::Dashed(vec![(0.0, 2.0), (t(steps - 1), 2.0)]),
+        ));
+    let nis = ctx.chart(&chart, "p4q3_nis")?;
+    // NEES over independent runs
+    let runs = 50usize;
+    let mut nees = vec![0.0; steps];
+    for _ in 0..runs {
+        let sim = sys.simulate(&prior, steps, input, &mut rng)?;
+        let obs: Vec<Observation> = sim.measurements.iter().enumerate().map(|(k, y)| observe(k, y)).collect();
+        let run = filter(KalmanFilter::new(&prior), |_| &sys, input, &obs)?;
+        for k in 0..steps {
+            nees[k] += run.filtered[k].nees(sim.states[k].as_ref())? / runs as f64;
+        }
+    }
+    let dof = 4.0 * runs as f64;
+    let (lo, hi) = (chi2_quantile(dof, -1.96) / runs as f64, chi2_quantile(dof, 1.96) / runs as f64);
+    let nees_inside = nees.iter().filter(|&&v| (lo..=hi).contains(&v)).count();
+    let nees_mean = nees.iter().sum::<f64>() / steps as f64;
+    let chart = Chart::new(
+        &format!("Average NEES over {runs} runs with its 95 % bounds"),
+        "time (s)",
+        "average NEES",
+    )
+    .with(Series::new(
+        "average NEES",
+        colors::ESTIMATE,
+        Kind::Line((0..steps).map(|k| (t(k), nees[k])).collect()),
+    ))
+    .with(Series::new("95 % bounds", colors::BOUND, Kind::Dashed(vec![(0.0, lo), (t(steps - 1), lo)])))
+    .with(Series::new("", colors::BOUND, Kind::Dashed(vec![(0.0, hi), (t(steps - 1), hi)])));
+    let nees_png = ctx.chart(&chart, "p4q3_nees")?;
+    b.push(para(format!(
+        "A target moving in the plane with constant velocity between pushes: state $(p_x, p_y, v_x, v_y)$, $dt = {dt}$, \
+         a known acceleration input $u_k = 0.8\\,(\\cos 0.04k, \\sin 0.025k)$ through $B$, white acceleration noise \
+         ($q = {q}$), and the position measured with noise σ = {r}. Every 25th reading is missing (predict only), and \
+         for 1 s only the $x$ coordinate is read (the update uses the rows of $C$ and the block of $\\Sigma_v$ that are \
+         present). The filter starts from $\\mathcal N((0, 0, 1, 0), I)$, updates with $y_0$, then predicts and updates; \
+         the Rauch–Tung–Striebel smoother then runs back over the result."
+    )));
+    b.push(Block::Table(
+        vec![
+            format!("position RMSE against the truth ({} fully measured steps)", full.len()),
+            "value".into(),
+        ],
+        vec![
+            vec!["raw measurements".into(), format!("{raw:.4}")],
+            vec!["filtered".into(), format!("{filt:.4}")],
+            vec!["smoothed".into(), format!("{smo:.4}")],
+        ],
+    ));
+    b.push(figure(&traj, "The paths: truth, measurements (grey), filtered, smoothed"));
+    b.push(figure(
+        &err,
+        format!(
+            "The x error stays inside the ±2σ band {:.0} % of the time (about 95 % expected)",
+            100.0 * inside2 as f64 / steps as f64
+        ),
+    ));
+    b.push(Block::Figures(vec![
+        (nis, format!("NIS per update: {:.0} % inside the two-sided 95 % χ² bounds of its dimension", 100.0 * nis_inside as f64 / nis_count as f64)),
+        (nees_png, format!("NEES averaged over {runs} runs: {nees_inside} of {steps} steps inside the 95 % bounds [{lo:.2}, {hi:.2}], mean {nees_mean:.3} (4 expected)")),
+    ]));
+    b.push(para(format!(
+        "The filter is consistent: its errors are as large as its covariance says (mean NEES {nees_mean:.3} against the \
+         state dimension 4), and its innovations as large as their covariance says. The total log-likelihood of the \
+         measurements under the model is {:.2}.",
+        run.log_likelihood
+    )));
+    ctx.check("P4 Q3: filtered RMSE below the raw measurements'", raw - filt, "> 0", filt < raw);
+    ctx.check("P4 Q3: smoothed RMSE below the filtered", filt - smo, "> 0", smo < filt);
+    ctx.check(
+        "P4 Q3: x error inside ±2σ (fraction of steps)",
+        inside2 as f64 / steps as f64,
+        "≥ 0.88",
+        inside2 as f64 / steps as f64 >= 0.88,
+    );
+    ctx.check(
+        "P4 Q3: NIS inside the 95 % bounds (fraction)",
+        nis_inside as f64 / nis_count as f64,
+        "≥ 0.88",
+        nis_inside as f64 / nis_count as f64 >= 0.88,
+    );
+    ctx.check(
+        "P4 Q3: average NEES inside its 95 % bounds (fraction of steps)",
+        nees_inside as f64 / steps as f64,
+        "≥ 0.85",
+        nees_inside as f64 / steps as f64 >= 0.85,
+    );
+    ctx.check(
+        "P4 Q3: mean NEES vs the state dimension 4",
+        nees_mean,
+        "within 4 ± 0.4",
+        (nees_mean - 4.0).abs() <= 0.4,
+    );
+    Ok(())
+}
