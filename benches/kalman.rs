@@ -9,22 +9,13 @@ use rand::SeedableRng;
 use rand::rngs::StdRng;
 use std::hint::black_box;
 use vesta_estimate::Gaussian;
-use vesta_kalman::{FixedKalman, FixedSystem, KalmanFilter, LinearSystem};
-use vesta_linalg::faer::{Col, Mat, mat};
+use vesta_kalman::{Control, FixedKalman, FixedSystem, KalmanFilter, LinearSystem};
+use vesta_linalg::faer::{Col, Mat};
 use vesta_linalg::small;
 
 /// The kit's model (`kalman_model` in `make_inputs.py`).
 fn kit_system() -> LinearSystem {
-    let (dt, q, r) = (0.1, 0.5, 0.25);
-    let (q11, q12, q22) = (q * dt * dt * dt / 3.0, q * dt * dt / 2.0, q * dt);
-    LinearSystem::new(
-        mat![[1.0, 0.0, dt, 0.0], [0.0, 1.0, 0.0, dt], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]],
-        None,
-        mat![[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]],
-        mat![[q11, 0.0, q12, 0.0], [0.0, q11, 0.0, q12], [q12, 0.0, q22, 0.0], [0.0, q12, 0.0, q22]],
-        mat![[r, 0.0], [0.0, r]],
-    )
-    .expect("valid model")
+    LinearSystem::constant_velocity(2, 0.1, 0.5, 0.25, Control::None).expect("valid model")
 }
 
 /// The whole scenario on the fixed-size path: update with `y_0`, then predict and update.

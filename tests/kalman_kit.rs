@@ -6,8 +6,7 @@
 //! a seeded simulation.
 
 use std::path::PathBuf;
-use vesta_kalman::{FixedKalman, FixedSystem, LinearSystem};
-use vesta_linalg::faer::mat;
+use vesta_kalman::{Control, FixedKalman, FixedSystem, LinearSystem};
 use vesta_linalg::small;
 
 fn kit_dir() -> Option<PathBuf> {
@@ -36,16 +35,7 @@ fn kit_data_gives_filterpys_rmse() {
     let ys = read_csv(&dir.join("kalman_measurements.csv"), 2);
     let xs = read_csv(&dir.join("kalman_truth.csv"), 2);
     assert_eq!(ys.len(), xs.len());
-    let (dt, q, r) = (0.1, 0.5, 0.25);
-    let (q11, q12, q22) = (q * dt * dt * dt / 3.0, q * dt * dt / 2.0, q * dt);
-    let sys = LinearSystem::new(
-        mat![[1.0, 0.0, dt, 0.0], [0.0, 1.0, 0.0, dt], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]],
-        None,
-        mat![[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]],
-        mat![[q11, 0.0, q12, 0.0], [0.0, q11, 0.0, q12], [q12, 0.0, q22, 0.0], [0.0, q12, 0.0, q22]],
-        mat![[r, 0.0], [0.0, r]],
-    )
-    .unwrap();
+    let sys = LinearSystem::constant_velocity(2, 0.1, 0.5, 0.25, Control::None).unwrap();
     let mut kf = FixedKalman::new(
         FixedSystem::<4, 2, 0>::try_from(&sys).unwrap(),
         [0.0, 0.0, 1.0, 0.5],

@@ -28,6 +28,14 @@ pub enum KalmanError {
         /// Which operand.
         what: &'static str,
     },
+    /// A model parameter out of its range.
+    #[error("invalid parameter {what}: {value}")]
+    InvalidParameter {
+        /// Which parameter.
+        what: &'static str,
+        /// The value given.
+        value: f64,
+    },
     /// A sequence operation was given sequences of different lengths, or none.
     #[error("sequence length mismatch: {what}")]
     Sequence {

@@ -70,7 +70,7 @@ pub use error::{KalmanError, Result};
 pub use filter::{Innovation, KalmanFilter, StateEstimate};
 pub use fixed::{FixedInnovation, FixedKalman, FixedSystem};
 pub use run::{FilterRun, Observation, filter, smooth};
-pub use system::{LinearSystem, Simulation};
+pub use system::{Control, LinearSystem, Simulation};
 pub use vesta_estimate::CovarianceForm;
 
 #[cfg(test)]

@@ -68,6 +68,64 @@ impl LinearSystem {
         Ok(Self { a, b, c, sw, sv, process, measurement })
     }
 
+    /// The white-noise-acceleration ("constant velocity") model of `axes` independent
+    /// axes, state `[p_1, …, p_axes, v_1, …, v_axes]`, positions measured:
+    ///
+    /// $$ A = \begin{bmatrix} I & \Delta t\, I \\ 0 & I \end{bmatrix}, \quad C = \begin{bmatrix} I & 0 \end{bmatrix}, \quad \Sigma_w = q \begin{bmatrix} \Delta t^3/3\, I & \Delta t^2/2\, I \\ \Delta t^2/2\, I & \Delta t\, I \end{bmatrix}, \quad \Sigma_v = r I, $$
+    ///
+    /// `q` the acceleration noise's spectral density and `r` the measurement variance.
+    /// With [`Control::Acceleration`] a known acceleration drives it,
+    /// `B = [Δt²/2 I; Δt I]` (`p = axes`); with [`Control::None`] there is no input.
+    /// (The peer kit's scenario is `constant_velocity(2, 0.1, 0.5, 0.25, Control::None)`.)
+    ///
+    /// ```
+    /// use vesta_kalman::{Control, LinearSystem};
+    /// let sys = LinearSystem::constant_velocity(2, 0.1, 0.5, 0.25, Control::None).unwrap();
+    /// assert_eq!((sys.state_dim(), sys.measurement_dim(), sys.input_dim()), (4, 2, 0));
+    /// assert_eq!(sys.a()[(0, 2)], 0.1);
+    /// ```
+    ///
+    /// # Errors
+    /// [`KalmanError::InvalidParameter`] unless `axes ≥ 1`, `Δt > 0`, `q ≥ 0` and `r > 0`
+    /// (all finite).
+    pub fn constant_velocity(axes: usize, dt: f64, q: f64, r: f64, control: Control) -> Result<Self> {
+        let bad = |what, value| Err(KalmanError::InvalidParameter { what, value });
+        if axes == 0 {
+            return bad("axes", 0.0);
+        }
+        if !(dt.is_finite() && dt > 0.0) {
+            return bad("dt", dt);
+        }
+        if !(q.is_finite() && q >= 0.0) {
+            return bad("q", q);
+        }
+        if !(r.is_finite() && r > 0.0) {
+            return bad("r", r);
+        }
+        let n = 2 * axes;
+        // block (a, b) of a 2x2 block matrix of axes × axes identities
+        let blocks = |k: [[f64; 2]; 2]| {
+            Mat::from_fn(n, n, |i, j| if i % axes == j % axes { k[i / axes][j / axes] } else { 0.0 })
+        };
+        let a = blocks([[1.0, dt], [0.0, 1.0]]);
+        let sw = blocks([[q * dt * dt * dt / 3.0, q * dt * dt / 2.0], [q * dt * dt / 2.0, q * dt]]);
+        let c = Mat::from_fn(axes, n, |i, j| if i == j { 1.0 } else { 0.0 });
+        let sv = Mat::from_fn(axes, axes, |i, j| if i == j { r } else { 0.0 });
+        let b = match control {
+            Control::None => None,
+            Control::Acceleration => Some(Mat::from_fn(n, axes, |i, j| {
+                if i % axes != j {
+                    0.0
+                } else if i < axes {
+                    0.5 * dt * dt
+                } else {
+                    dt
+                }
+            })),
+        };
+        Self::new(a, b, c, sw, sv)
+    }
+
     /// State dimension `n`.
     pub fn state_dim(&self) -> usize {
         self.a.nrows()
@@ -164,4 +222,13 @@ pub struct Simulation {
     pub states: Vec<Col<f64>>,
     /// `y_k = C x_k + v_k`.
     pub measurements: Vec<Col<f64>>,
+}
+
+/// The input of [`LinearSystem::constant_velocity`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Control {
+    /// No control input (`p = 0`).
+    None,
+    /// A known acceleration per axis.
+    Acceleration,
 }

@@ -34,16 +34,35 @@ fn cv_system(q: f64, r: f64) -> LinearSystem {
 
 /// The peer kit's scenario: 2-D constant velocity, dt 0.1, q 0.5, r 0.25.
 fn kit_system() -> LinearSystem {
-    let (dt, q, r) = (0.1, 0.5, 0.25);
+    LinearSystem::constant_velocity(2, 0.1, 0.5, 0.25, Control::None).unwrap()
+}
+
+#[test]
+fn constant_velocity_is_the_kits_model() {
+    // the kit's matrices, written out (make_inputs.py, kalman_model)
+    let (dt, q) = (0.1, 0.5);
     let (q11, q12, q22) = (q * dt * dt * dt / 3.0, q * dt * dt / 2.0, q * dt);
-    LinearSystem::new(
-        mat![[1.0, 0.0, dt, 0.0], [0.0, 1.0, 0.0, dt], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]],
-        None,
-        mat![[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]],
-        mat![[q11, 0.0, q12, 0.0], [0.0, q11, 0.0, q12], [q12, 0.0, q22, 0.0], [0.0, q12, 0.0, q22]],
-        mat![[r, 0.0], [0.0, r]],
-    )
-    .unwrap()
+    let sys = kit_system();
+    assert_eq!(
+        sys.a(),
+        mat![[1.0, 0.0, dt, 0.0], [0.0, 1.0, 0.0, dt], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+    );
+    assert_eq!(sys.c(), mat![[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]]);
+    assert_eq!(
+        sys.process_cov(),
+        mat![[q11, 0.0, q12, 0.0], [0.0, q11, 0.0, q12], [q12, 0.0, q22, 0.0], [0.0, q12, 0.0, q22]]
+    );
+    assert_eq!(sys.measurement_cov(), mat![[0.25, 0.0], [0.0, 0.25]]);
+    let with = LinearSystem::constant_velocity(2, dt, q, 0.25, Control::Acceleration).unwrap();
+    let h = 0.5 * dt * dt;
+    assert_eq!(with.b(), mat![[h, 0.0], [0.0, h], [dt, 0.0], [0.0, dt]]);
+    for (dt, q, r) in [(0.0, 1.0, 1.0), (f64::NAN, 1.0, 1.0), (1.0, -1.0, 1.0), (1.0, 1.0, 0.0)] {
+        assert!(matches!(
+            LinearSystem::constant_velocity(1, dt, q, r, Control::None),
+            Err(KalmanError::InvalidParameter { .. })
+        ));
+    }
+    assert!(LinearSystem::constant_velocity(0, 1.0, 1.0, 1.0, Control::None).is_err());
 }
 
 #[test]

@@ -48,6 +48,31 @@ pub trait Model<P> {
     }
 }
 
+/// The consensus of the squared residuals `r2(p)` over `points`, in `L` interleaved
+/// partial sums (added in a fixed order): the body of the models' vectorised kernels,
+/// inlined into each so that it is compiled for every SIMD level there.
+#[inline(always)]
+pub(crate) fn consensus_by<P, const L: usize>(points: &[P], t2: f64, r2: impl Fn(&P) -> f64) -> Consensus {
+    let mut count = [0u64; L];
+    let mut cost = [0.0f64; L];
+    let chunks = points.chunks_exact(L);
+    let tail = chunks.remainder();
+    for chunk in chunks {
+        for l in 0..L {
+            let r = r2(&chunk[l]);
+            count[l] += u64::from(r <= t2);
+            cost[l] += r.min(t2);
+        }
+    }
+    let mut total = Consensus { inliers: count.iter().sum::<u64>() as usize, cost: cost.iter().sum() };
+    for p in tail {
+        let r = r2(p);
+        total.inliers += usize::from(r <= t2);
+        total.cost += r.min(t2);
+    }
+    total
+}
+
 /// How to build a model from points.
 pub trait Estimator {
     /// The point type.

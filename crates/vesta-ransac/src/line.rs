@@ -1,6 +1,7 @@
 //! Lines in the plane: the homework's slope form (equations 7 and 8) and the normal form
 //! that the engine uses.
 
+use crate::engine::consensus_by;
 use crate::{Consensus, Estimator, Model};
 use glam::DVec2;
 use multiversion::multiversion;
@@ -109,27 +110,10 @@ impl Model<DVec2> for Line2 {
 /// a comparison and a minimum per point, eight interleaved partial sums.
 #[multiversion(targets = "simd")]
 fn line_consensus(a: f64, b: f64, c: f64, points: &[DVec2], t2: f64) -> Consensus {
-    const L: usize = 8;
-    let mut count = [0u64; L];
-    let mut cost = [0.0f64; L];
-    let chunks = points.chunks_exact(L);
-    let tail = chunks.remainder();
-    for chunk in chunks {
-        for l in 0..L {
-            let d = a * chunk[l].x + b * chunk[l].y + c;
-            let r2 = d * d;
-            count[l] += u64::from(r2 <= t2);
-            cost[l] += r2.min(t2);
-        }
-    }
-    let mut total = Consensus { inliers: count.iter().sum::<u64>() as usize, cost: cost.iter().sum() };
-    for p in tail {
+    consensus_by::<DVec2, 8>(points, t2, |p| {
         let d = a * p.x + b * p.y + c;
-        let r2 = d * d;
-        total.inliers += usize::from(r2 <= t2);
-        total.cost += r2.min(t2);
-    }
-    total
+        d * d
+    })
 }
 
 /// The homework's equation 7: the point `l(t) = [t, m(t − x₁) + y₁]` of the line through

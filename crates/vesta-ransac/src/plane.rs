@@ -1,5 +1,6 @@
 //! Planes in 3-D point clouds (the homework's "planes in noisy 3-D depth images").
 
+use crate::engine::consensus_by;
 use crate::{Consensus, Estimator, Model};
 use glam::DVec3;
 use multiversion::multiversion;
@@ -91,27 +92,10 @@ impl Model<DVec3> for Plane3 {
 /// The consensus kernel of a plane, compiled per SIMD level.
 #[multiversion(targets = "simd")]
 fn plane_consensus(n: DVec3, d: f64, points: &[DVec3], t2: f64) -> Consensus {
-    const L: usize = 4;
-    let mut count = [0u64; L];
-    let mut cost = [0.0f64; L];
-    let chunks = points.chunks_exact(L);
-    let tail = chunks.remainder();
-    for chunk in chunks {
-        for l in 0..L {
-            let p = chunk[l];
-            let s = n.x * p.x + n.y * p.y + n.z * p.z + d;
-            let r2 = s * s;
-            count[l] += u64::from(r2 <= t2);
-            cost[l] += r2.min(t2);
-        }
-    }
-    let mut total = Consensus { inliers: count.iter().sum::<u64>() as usize, cost: cost.iter().sum() };
-    for p in tail {
+    consensus_by::<DVec3, 4>(points, t2, |p| {
         let s = n.x * p.x + n.y * p.y + n.z * p.z + d;
-        total.inliers += usize::from(s * s <= t2);
-        total.cost += (s * s).min(t2);
-    }
-    total
+        s * s
+    })
 }
 
 /// Estimates [`Plane3`]s: three points per sample; the refit is total least squares.

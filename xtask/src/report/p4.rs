@@ -7,7 +7,7 @@ use anyhow::Result;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use vesta_estimate::Gaussian;
-use vesta_kalman::{KalmanFilter, LinearSystem, Observation, filter, smooth};
+use vesta_kalman::{Control, KalmanFilter, LinearSystem, Observation, filter, smooth};
 use vesta_linalg::faer::{Col, Mat, col, mat};
 
 pub(crate) fn run(ctx: &mut Ctx) -> Result<Vec<Block>> {
@@ -121,15 +121,7 @@ fn chi2_quantile(d: f64, z: f64) -> f64 {
 fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     b.push(heading(3, "Q3. The filter on a moving target"));
     let (dt, q, r) = (0.1, 0.5, 0.3);
-    let (q11, q12, q22) = (q * dt * dt * dt / 3.0, q * dt * dt / 2.0, q * dt);
-    let h2 = 0.5 * dt * dt;
-    let sys = LinearSystem::new(
-        mat![[1.0, 0.0, dt, 0.0], [0.0, 1.0, 0.0, dt], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]],
-        Some(mat![[h2, 0.0], [0.0, h2], [dt, 0.0], [0.0, dt]]),
-        mat![[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]],
-        mat![[q11, 0.0, q12, 0.0], [0.0, q11, 0.0, q12], [q12, 0.0, q22, 0.0], [0.0, q12, 0.0, q22]],
-        mat![[r * r, 0.0], [0.0, r * r]],
-    )?;
+    let sys = LinearSystem::constant_velocity(2, dt, q, r * r, Control::Acceleration)?;
     let steps = 300usize;
     let input = |k: usize| Some(col![0.8 * (0.04 * k as f64).cos(), 0.8 * (0.025 * k as f64).sin()]);
     let prior = Gaussian::new(col![0.0, 0.0, 1.0, 0.0], Mat::<f64>::identity(4, 4))?;
