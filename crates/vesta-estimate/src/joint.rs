@@ -110,9 +110,10 @@ impl JointGaussian {
     ///
     /// $$ \mathbb E\[X \mid Y = y\] = \mu_x + \Sigma_{xy} \Sigma_{yy}^{-1} (y - \mu_y), \qquad \operatorname{Cov}\[X \mid Y\] = \Sigma_{xx} - \Sigma_{xy} \Sigma_{yy}^{-1} \Sigma_{yx}. $$
     ///
-    /// Through the Cholesky factor `Σyy = L Lᵀ`, never an explicit inverse: the mean
-    /// solves `Σyy α = y − μy`, and the covariance is `Σxx − Wᵀ W` with `W = L⁻¹ Σyx`,
-    /// symmetric by construction (and then exactly). `O(m³/3 + m²n)`.
+    /// Through the Cholesky factor `Σyy = L Lᵀ`, never an explicit inverse: one forward
+    /// solve gives `W = L⁻¹ Σyx` and `z = L⁻¹ (y − μy)`, then the mean is `μx + Wᵀ z` and
+    /// the covariance `Σxx − Wᵀ W`, symmetric by construction (and then exactly).
+    /// `O(m³/3 + m²n)`.
     ///
     /// ```
     /// use vesta_estimate::JointGaussian;
@@ -143,19 +144,23 @@ impl JointGaussian {
 }
 
 /// What conditioning on `Y = y` computes, kept for the callers that need more than the
-/// posterior (the Kalman update needs the factor of `Σyy` and `Σyy⁻¹(y − μy)`).
+/// posterior (the Kalman update needs the factor of `Σyy` and the whitened residual).
 pub(crate) struct Conditioned {
     pub(crate) mean: Col<f64>,
     pub(crate) cov: Mat<f64>,
     pub(crate) residual: Col<f64>,
-    /// `α = Σyy⁻¹ (y − μy)`.
-    pub(crate) alpha: Col<f64>,
+    /// `z = L⁻¹ (y − μy)`, so that `(y − μy)ᵀ Σyy⁻¹ (y − μy) = ‖z‖²`.
+    pub(crate) whitened: Col<f64>,
     pub(crate) chol: Cholesky,
 }
 
 /// The one implementation of equation 16 and its covariance, shared by
-/// [`JointGaussian::condition`] and [`condition_linear`] (and so by the Kalman update):
-/// `μ = μx + Σxy α` with `Σyy α = y − μy`, and `Σ = Σxx − Wᵀ W` with `W = L⁻¹ Σyx`.
+/// [`JointGaussian::condition`] and [`condition_linear`] (and so by the Kalman update).
+/// With `Σyy = L Lᵀ`, one forward solve with `n + 1` right-hand sides gives
+/// `[W | z] = L⁻¹ [Σyx | y − μy]`, and then
+///
+/// $$ \mu = \mu_x + \Sigma_{xy} \Sigma_{yy}^{-1} (y - \mu_y) = \mu_x + W^\top z, \qquad \Sigma = \Sigma_{xx} - \Sigma_{xy} \Sigma_{yy}^{-1} \Sigma_{yx} = \Sigma_{xx} - W^\top W. $$
+///
 /// `syy` must be exactly symmetric and `residual = y − μy`.
 pub(crate) fn condition_blocks(
     mean_x: ColRef<'_, f64>,
@@ -165,13 +170,15 @@ pub(crate) fn condition_blocks(
     residual: Col<f64>,
 ) -> Result<Conditioned> {
     let chol = Cholesky::from_symmetric(syy)?;
-    let alpha = chol.solve_vec(residual.as_ref())?;
-    let mean = mean_x + sxy * &alpha;
-    let mut w = sxy.transpose().to_owned();
-    chol.solve_lower_in_place(w.as_mut())?;
-    let mut cov = sxx - w.transpose() * &w;
+    let (n, m) = (sxy.nrows(), sxy.ncols());
+    let mut rhs = Mat::from_fn(m, n + 1, |i, j| if j < n { sxy[(j, i)] } else { residual[i] });
+    chol.solve_lower_in_place(rhs.as_mut())?;
+    let w = rhs.as_ref().subcols(0, n);
+    let whitened = rhs.col(n).to_owned();
+    let mean = mean_x + w.transpose() * &whitened;
+    let mut cov = sxx - w.transpose() * w;
     symmetrize(cov.as_mut())?;
-    Ok(Conditioned { mean, cov, residual, alpha, chol })
+    Ok(Conditioned { mean, cov, residual, whitened, chol })
 }
 
 /// How the posterior covariance of a linear-Gaussian update is formed.
@@ -268,7 +275,7 @@ pub fn condition_linear(
             p
         }
     };
-    let nis = (0..m).map(|i| c.residual[i] * c.alpha[i]).sum::<f64>();
+    let nis = c.whitened.squared_norm_l2();
     let log_likelihood = -0.5 * (nis + c.chol.log_det() + m as f64 * (2.0 * std::f64::consts::PI).ln());
     Ok(LinearUpdate {
         mean: c.mean,

@@ -2,9 +2,10 @@
 
 use crate::check::{SYMMETRY_TOL, check_dim, check_symmetric};
 use crate::{LinalgError, Result};
-use faer::linalg::solvers::{Llt, LltError, Solve};
-use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
-use faer::{Col, ColRef, Mat, MatMut, MatRef, Par, Side};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::{LltError, cholesky_in_place, cholesky_in_place_scratch};
+use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
+use faer::{Col, ColRef, Mat, MatMut, MatRef, Par};
 
 /// The Cholesky factorisation of a symmetric positive-definite matrix:
 ///
@@ -25,7 +26,8 @@ use faer::{Col, ColRef, Mat, MatMut, MatRef, Par, Side};
 /// ```
 #[derive(Debug, Clone)]
 pub struct Cholesky {
-    llt: Llt<f64>,
+    /// `L`, with exact zeros above the diagonal.
+    l: Mat<f64>,
 }
 
 impl Cholesky {
@@ -51,21 +53,43 @@ impl Cholesky {
     /// [`LinalgError::NotSquare`], [`LinalgError::NotPositiveDefinite`] naming the
     /// first pivot that is not positive (a NaN pivot included).
     pub fn from_symmetric(a: MatRef<'_, f64>) -> Result<Self> {
-        crate::check_square(a)?;
-        let llt = Llt::new(a, Side::Lower).map_err(|e| match e {
+        let n = crate::check_square(a)?;
+        // faer's blocked in-place factorisation on one copy of `a` (it reads only the
+        // lower triangle); then the upper triangle is cleared
+        let mut l = a.to_owned();
+        let mut scratch = MemBuffer::new(cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default()));
+        cholesky_in_place(
+            l.as_mut(),
+            Default::default(),
+            Par::Seq,
+            MemStack::new(&mut scratch),
+            Default::default(),
+        )
+        .map_err(|e| match e {
             LltError::NonPositivePivot { index } => LinalgError::NotPositiveDefinite { index },
         })?;
-        Ok(Self { llt })
+        for j in 1..n {
+            for v in &mut l
+                .as_mut()
+                .col_mut(j)
+                .try_as_col_major_mut()
+                .expect("a fresh matrix is column-major")
+                .as_slice_mut()[..j]
+            {
+                *v = 0.0;
+            }
+        }
+        Ok(Self { l })
     }
 
     /// The dimension `n` of the factorised `n × n` matrix.
     pub fn dim(&self) -> usize {
-        self.llt.L().nrows()
+        self.l.nrows()
     }
 
-    /// The lower-triangular factor `L`.
+    /// The lower-triangular factor `L` (zeros above the diagonal).
     pub fn l(&self) -> MatRef<'_, f64> {
-        self.llt.L()
+        self.l.as_ref()
     }
 
     /// Solves `A X = B` for a matrix of right-hand sides.
@@ -85,7 +109,7 @@ impl Cholesky {
     pub fn solve_vec(&self, b: ColRef<'_, f64>) -> Result<Col<f64>> {
         check_dim("right-hand side", self.dim(), b.nrows())?;
         let mut x = b.to_owned();
-        self.llt.solve_in_place(x.as_mat_mut());
+        self.solve_in_place(x.as_mat_mut())?;
         Ok(x)
     }
 
@@ -95,7 +119,9 @@ impl Cholesky {
     /// [`LinalgError::DimensionMismatch`] if `B` does not have `n` rows.
     pub fn solve_in_place(&self, b: MatMut<'_, f64>) -> Result<()> {
         check_dim("right-hand side rows", self.dim(), b.nrows())?;
-        self.llt.solve_in_place(b);
+        let mut b = b;
+        solve_lower_triangular_in_place(self.l(), b.as_mut(), Par::Seq);
+        solve_upper_triangular_in_place(self.l().transpose(), b, Par::Seq);
         Ok(())
     }
 
