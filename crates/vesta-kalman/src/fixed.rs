@@ -253,11 +253,14 @@ fn update_in_place<const N: usize, const M: usize>(
     }
     *cov = match form {
         CovarianceForm::Joseph => {
-            // (I − K C) Σ (I − K C)ᵀ + K Σv Kᵀ: both terms symmetric, each half computed
+            // (I − K C) Σ (I − K C)ᵀ + K Σv Kᵀ: both terms symmetric, each half computed;
+            // the left factor (I − K C) Σ is Σ − K (Σ Cᵀ)ᵀ, which reuses Σxy = Σ Cᵀ
             let kc = mul(&gain, c);
             let ikc: SMat<N, N> =
                 std::array::from_fn(|i| std::array::from_fn(|j| f64::from(u8::from(i == j)) - kc[i][j]));
-            let p = mul_t_symmetric(&mul(&ikc, &*cov), &ikc);
+            let kpc = mul_t(&gain, &pct);
+            let left: SMat<N, N> = std::array::from_fn(|i| std::array::from_fn(|j| cov[i][j] - kpc[i][j]));
+            let p = mul_t_symmetric(&left, &ikc);
             add(&p, &mul_t_symmetric(&mul(&gain, r), &gain))
         }
         CovarianceForm::Conditioning => {
