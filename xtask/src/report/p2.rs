@@ -151,11 +151,11 @@ fn line_segment(l: &Line2, x0: f64, x1: f64) -> Vec<(f64, f64)> {
 fn q3(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     b.push(heading(3, "Q3. The fitted line: K tuned until at least 15 inliers"));
     let mut rng = StdRng::seed_from_u64(ctx.seed ^ 0x73);
-    let (pts, truth) = homework_points(&mut rng, 20, 10);
+    let (pts, truth) = homework_points(&mut rng, 17, 13);
     let d = 0.3;
     let mut tried = Vec::new();
     let mut chosen = None;
-    for k in 1..=200 {
+    for k in 1..=500 {
         let fit = ransac(
             &LineEstimator,
             &pts,
@@ -175,11 +175,18 @@ fn q3(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     };
     let true_in = fit.inliers.iter().filter(|&&i| truth[i]).count();
     b.push(para(format!(
-        "Thirty points: 20 near the line $y = 0.6 x + 1.5$ (noise σ = 0.15 in $y$) and 10 outliers uniform in the box, \
+        "Thirty points: 17 near the line $y = 0.6 x + 1.5$ (noise σ = 0.15 in $y$) and 13 outliers uniform in the box, \
          threshold $d = {d}$. Running the homework's procedure with $K = 1, 2, \\dots$ (the same random stream each time), \
-         the inlier counts were {}; $K = {k}$ is the first with at least 15, giving {} inliers ({true_in} of them true \
-         inliers). Its line is $y = {:.4} x + {:.4}$.",
-        tried.iter().map(|(k, n)| format!("{n} (K = {k})")).collect::<Vec<_>>().join(", "),
+         the largest inlier set was {}; $K = {k}$ is the first with at least 15, giving {} inliers ({true_in} of them true \
+         inliers). Its line is $y = {:.4} x + {:.4}$. How large a $K$ it takes depends on the draw; the next section \
+         measures the probability of success as $K$ grows.",
+        tried
+            .iter()
+            .enumerate()
+            .filter(|(i, (_, n))| *i == 0 || tried[i - 1].1 != *n)
+            .map(|(_, (k, n))| format!("{n} from $K = {k}$"))
+            .collect::<Vec<_>>()
+            .join(", "),
         fit.inliers.len(),
         fit.model.slope().unwrap_or(f64::NAN),
         fit.model.y_at(0.0).unwrap_or(f64::NAN),
