@@ -54,9 +54,13 @@ impl Cholesky {
     /// first pivot that is not positive (a NaN pivot included).
     pub fn from_symmetric(a: MatRef<'_, f64>) -> Result<Self> {
         let n = crate::check_square(a)?;
-        // faer's blocked in-place factorisation on one copy of `a` (it reads only the
-        // lower triangle); then the upper triangle is cleared
-        let mut l = a.to_owned();
+        // faer's blocked in-place factorisation on a copy of the lower triangle of `a`
+        // (all it reads); it uses the upper triangle as workspace, which is cleared after
+        let mut l = Mat::<f64>::zeros(n, n);
+        for j in 0..n {
+            let mut dst = l.as_mut().col_mut(j).subrows_mut(j, n - j);
+            dst.copy_from(a.col(j).subrows(j, n - j));
+        }
         let mut scratch = MemBuffer::new(cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default()));
         cholesky_in_place(
             l.as_mut(),

@@ -121,3 +121,24 @@ fn check_finite_reports_the_first_entry_in_row_major_order() {
     // a strided view (a transpose) takes the copying path
     assert_eq!(crate::check_finite(a.transpose()), Err(crate::LinalgError::NonFinite { row: 0, col: 30 }));
 }
+
+proptest! {
+    #[test]
+    fn the_factor_is_lower_triangular_and_reconstructs(n in 1usize..80, seed in any::<u64>()) {
+        // sizes past faer's block size, where its blocked factorisation uses the upper
+        // triangle as workspace
+        let mut state = seed | 1;
+        let mut next = move || { state ^= state << 13; state ^= state >> 7; state ^= state << 17; (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5 };
+        let a = Mat::from_fn(n, n, |_, _| next());
+        let mut s = &a * a.transpose() + Mat::<f64>::identity(n, n);
+        symmetrize(s.as_mut()).unwrap();
+        let chol = Cholesky::new(s.as_ref()).unwrap();
+        for j in 0..n {
+            for i in 0..j {
+                prop_assert_eq!(chol.l()[(i, j)], 0.0, "entry ({}, {}) above the diagonal", i, j);
+            }
+        }
+        let err = (chol.reconstruct() - &s).norm_max();
+        prop_assert!(err <= 8.0 * n as f64 * f64::EPSILON * s.norm_max(), "‖L Lᵀ − S‖ = {err:e}");
+    }
+}
