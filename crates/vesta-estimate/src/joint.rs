@@ -151,6 +151,8 @@ pub(crate) struct Conditioned {
     pub(crate) residual: Col<f64>,
     /// `z = L⁻¹ (y − μy)`, so that `(y − μy)ᵀ Σyy⁻¹ (y − μy) = ‖z‖²`.
     pub(crate) whitened: Col<f64>,
+    /// `W = L⁻¹ Σyx`.
+    pub(crate) w: Mat<f64>,
     pub(crate) chol: Cholesky,
 }
 
@@ -173,12 +175,12 @@ pub(crate) fn condition_blocks(
     let (n, m) = (sxy.nrows(), sxy.ncols());
     let mut rhs = Mat::from_fn(m, n + 1, |i, j| if j < n { sxy[(j, i)] } else { residual[i] });
     chol.solve_lower_in_place(rhs.as_mut())?;
-    let w = rhs.as_ref().subcols(0, n);
+    let w = rhs.as_ref().subcols(0, n).to_owned();
     let whitened = rhs.col(n).to_owned();
     let mean = mean_x + w.transpose() * &whitened;
-    let mut cov = sxx - w.transpose() * w;
+    let mut cov = sxx - w.transpose() * &w;
     symmetrize(cov.as_mut())?;
-    Ok(Conditioned { mean, cov, residual, whitened, chol })
+    Ok(Conditioned { mean, cov, residual, whitened, w, chol })
 }
 
 /// How the posterior covariance of a linear-Gaussian update is formed.
@@ -264,13 +266,18 @@ pub fn condition_linear(
     let hx = h * mean;
     let residual = Col::from_fn(m, |i| y[i] - hx[i]);
     let c = condition_blocks(mean, cov, sxy.as_ref(), syy.as_ref(), residual)?;
-    // K = Σxy Σyy⁻¹ = (Σyy⁻¹ Σyx)ᵀ
-    let gain = c.chol.solve(sxy.transpose())?.transpose().to_owned();
+    // K = Σxy Σyy⁻¹ = (Σyy⁻¹ Σyx)ᵀ = (L⁻ᵀ W)ᵀ: only the backward half of the solve is left
+    let mut lw = c.w.clone();
+    c.chol.solve_lower_transpose_in_place(lw.as_mut())?;
+    let gain = lw.transpose().to_owned();
     let cov_post = match form {
         CovarianceForm::Conditioning => c.cov,
         CovarianceForm::Joseph => {
-            let i_kh = Mat::<f64>::identity(n, n) - &gain * h;
-            let mut p = congruence(i_kh.as_ref(), cov)? + congruence(gain.as_ref(), r)?;
+            // (I − K H) Σ (I − K H)ᵀ with the products distributed so that every one is
+            // thin (n × m or m × n): the left factor is (I − K H) Σ = Σ − K Σxyᵀ, and
+            // G (I − K H)ᵀ = G − (G Hᵀ) Kᵀ; then + K R Kᵀ
+            let left = cov - &gain * sxy.transpose();
+            let mut p = &left - (&left * h.transpose()) * gain.transpose() + congruence(gain.as_ref(), r)?;
             symmetrize(p.as_mut())?;
             p
         }

@@ -140,6 +140,16 @@ impl Cholesky {
         Ok(())
     }
 
+    /// Applies `L⁻ᵀ` in place (the second half of a solve: `A⁻¹ B = L⁻ᵀ (L⁻¹ B)`).
+    ///
+    /// # Errors
+    /// [`LinalgError::DimensionMismatch`] if `B` does not have `n` rows.
+    pub fn solve_lower_transpose_in_place(&self, b: MatMut<'_, f64>) -> Result<()> {
+        check_dim("right-hand side rows", self.dim(), b.nrows())?;
+        solve_upper_triangular_in_place(self.l().transpose(), b, Par::Seq);
+        Ok(())
+    }
+
     /// The inverse quadratic form (squared Mahalanobis norm) through one triangular solve:
     ///
     /// $$ x^\top A^{-1} x = \lVert L^{-1} x \rVert^2 $$
