@@ -76,6 +76,16 @@ impl Ctx {
         self.checks.push(Check { name: name.to_string(), value, bound: bound.to_string(), ok });
     }
 
+    /// Records a check that `value ≥ min`.
+    fn at_least(&mut self, name: &str, value: f64, min: f64) {
+        self.check(name, value, &format!("≥ {}", show(min)), value >= min);
+    }
+
+    /// Records a check that `value ≤ max`.
+    fn at_most(&mut self, name: &str, value: f64, max: f64) {
+        self.check(name, value, &format!("≤ {}", show(max)), value <= max);
+    }
+
     /// Writes a grey image (clamped to [0, 1]) as 8-bit PNG.
     fn gray(&mut self, img: &Image, name: &str) -> Result<()> {
         img.to_luma8().save(self.dir.join(name)).with_context(|| format!("writing {name}"))?;
@@ -210,7 +220,7 @@ fn build(ctx: &mut Ctx, main: &p1::Photo, second: &p1::Photo, opts: &Options) ->
             .map(|c| {
                 vec![
                     c.name.clone(),
-                    format!("{:.6}", c.value),
+                    show(c.value),
                     c.bound.clone(),
                     if c.ok { "yes".into() } else { "**NO**".into() },
                 ]
@@ -224,6 +234,25 @@ fn build(ctx: &mut Ctx, main: &p1::Photo, second: &p1::Photo, opts: &Options) ->
     std::fs::write(ctx.dir.join("index.html"), html).context("writing index.html")?;
     ctx.wrote("index.html");
     Ok(())
+}
+
+/// A number for the checks table: integers as such, tiny or huge values in scientific
+/// notation with at most three significant digits (`1e-12`, `2.34e-15`), the rest with
+/// at most four decimals.
+fn show(v: f64) -> String {
+    if v == v.trunc() && v.abs() < 1e9 {
+        format!("{v:.0}")
+    } else if v.abs() < 1e-3 || v.abs() >= 1e6 {
+        let s = format!("{v:.2e}");
+        match s.split_once('e') {
+            Some((mantissa, exp)) => {
+                format!("{}e{exp}", mantissa.trim_end_matches('0').trim_end_matches('.'))
+            }
+            None => s,
+        }
+    } else {
+        format!("{v:.4}").trim_end_matches('0').to_string()
+    }
 }
 
 /// Verifies a finished report: every artifact exists and decodes, and every check

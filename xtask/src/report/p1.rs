@@ -218,18 +218,8 @@ fn q2(ctx: &mut Ctx, b: &mut Vec<Block>, photo: &Photo) -> Result<()> {
         "≤ 1e-6",
         (sums.0 - 1.0).abs() < 1e-6 && (sums.1 - 1.0).abs() < 1e-6,
     );
-    ctx.check(
-        "P1 Q2: Gaussian noise factor vs 0.375",
-        (sg - 0.375).abs(),
-        "≤ 0.01",
-        (sg - 0.375).abs() <= 0.01,
-    );
-    ctx.check(
-        "P1 Q2: average noise factor vs 1/3",
-        (sa - 1.0 / 3.0).abs(),
-        "≤ 0.01",
-        (sa - 1.0 / 3.0).abs() <= 0.01,
-    );
+    ctx.at_most("P1 Q2: Gaussian noise factor vs 0.375", (sg - 0.375).abs(), 0.01);
+    ctx.at_most("P1 Q2: average noise factor vs 1/3", (sa - 1.0 / 3.0).abs(), 0.01);
     ctx.check(
         "P1 Q2: Gaussian keeps more detail than the average",
         detail_a - detail_g,

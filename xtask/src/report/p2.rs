@@ -50,12 +50,7 @@ fn q1(ctx: &mut Ctx, b: &mut Vec<Block>) {
             worst = worst.max((a - p1).length()).max((c - p2).length() / (1.0 + p2.length()));
         }
     }
-    ctx.check(
-        "P2 Q1: l(x₁) = p₁ and l(x₂) = p₂ over 1000 random pairs (worst error)",
-        worst,
-        "≤ 1e-12",
-        worst <= 1e-12,
-    );
+    ctx.at_most("P2 Q1: l(x₁) = p₁ and l(x₂) = p₂ over 1000 random pairs (worst error)", worst, 1e-12);
     b.push(para(format!(
         "Check: over 1000 random pairs, $l(x_1)$ and $l(x_2)$ land on the two points to within {worst:.1e}."
     )));
@@ -101,17 +96,15 @@ fn q2(ctx: &mut Ctx, b: &mut Vec<Block>) {
         }
         worst_brute = worst_brute.max((f(0.5 * (lo + hi)) - d2).abs() / (1.0 + d2));
     }
-    ctx.check(
+    ctx.at_most(
         "P2 Q2: equation 8 vs the normal form (worst relative difference, 1000 cases)",
         worst_normal,
-        "≤ 1e-9",
-        worst_normal <= 1e-9,
+        1e-9,
     );
-    ctx.check(
+    ctx.at_most(
         "P2 Q2: equation 8 vs a brute-force minimum over t (worst relative difference)",
         worst_brute,
-        "≤ 1e-7",
-        worst_brute <= 1e-7,
+        1e-7,
     );
     b.push(para(format!(
         "Check: over 1000 random lines and points, equation 8 agrees with the normal form to {worst_normal:.1e} and \
@@ -282,11 +275,10 @@ fn success_curve(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         100.0 * (1.0 - w)
     )));
     b.push(figure(&name, "Measured success rate (dots) against the formula (line)"));
-    ctx.check(
+    ctx.at_most(
         "P2 Q3: measured success rate vs 1 − (1 − w²)^K (worst excess over 4 standard errors, K = 1..25)",
         worst_gap,
-        "≤ 0.05",
-        worst_gap <= 0.05,
+        0.05,
     );
     Ok(())
 }

@@ -111,12 +111,7 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         "≤ one grid step (0.05)",
         dist <= step + 1e-12,
     );
-    ctx.check(
-        "P3 Q2: the minimum vs tr Cov[X|y] (relative)",
-        (best.0 - tr).abs() / tr,
-        "≤ 0.01",
-        (best.0 - tr).abs() / tr <= 0.01,
-    );
+    ctx.at_most("P3 Q2: the minimum vs tr Cov[X|y] (relative)", (best.0 - tr).abs() / tr, 0.01);
     Ok(())
 }
 
@@ -143,18 +138,8 @@ fn car(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     let stacked = Col::from_fn(2 * k, |i| ys[i / 2][i % 2]);
     let dense = JointGaussian::from_linear(&prior, hs.as_ref(), rs.as_ref())?.condition(stacked.as_ref())?;
     let route_gap = (dense.mean() - last.mean()).norm_max().max((dense.cov() - last.cov()).norm_max());
-    ctx.check(
-        "P3 Q3: covariance after k measurements vs (Σ₀⁻¹ + k R⁻¹)⁻¹",
-        cov_gap,
-        "≤ 1e-12",
-        cov_gap <= 1e-12,
-    );
-    ctx.check(
-        "P3 Q3: information route vs dense conditioning on all 120 values",
-        route_gap,
-        "≤ 1e-9",
-        route_gap <= 1e-9,
-    );
+    ctx.at_most("P3 Q3: covariance after k measurements vs (Σ₀⁻¹ + k R⁻¹)⁻¹", cov_gap, 1e-12);
+    ctx.at_most("P3 Q3: information route vs dense conditioning on all 120 values", route_gap, 1e-9);
     let mut worst_z = 0.0f64;
     for (c, coord) in ["x", "y"].iter().enumerate() {
         let est: Vec<(f64, f64)> =
@@ -204,11 +189,6 @@ fn car(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         last.mean()[1],
         2 * k
     )));
-    ctx.check(
-        "P3 Q3: final estimate within 3σ of the truth (worst coordinate, in σ)",
-        worst_z,
-        "≤ 3",
-        worst_z <= 3.0,
-    );
+    ctx.at_most("P3 Q3: final estimate within 3σ of the truth (worst coordinate, in σ)", worst_z, 3.0);
     Ok(())
 }

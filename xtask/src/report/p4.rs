@@ -103,12 +103,7 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         vec!["".into(), "equations 22 and 25 (`predict`)".into(), "Monte Carlo".into()],
         rows,
     ));
-    ctx.check(
-        "P4 Q1/Q2: equations 22 and 25 by Monte Carlo (worst gap in standard errors)",
-        worst,
-        "≤ 5",
-        worst <= 5.0,
-    );
+    ctx.at_most("P4 Q1/Q2: equations 22 and 25 by Monte Carlo (worst gap in standard errors)", worst, 5.0);
     Ok(())
 }
 
@@ -297,23 +292,12 @@ fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     )));
     ctx.check("P4 Q3: filtered RMSE below the raw measurements'", raw - filt, "> 0", filt < raw);
     ctx.check("P4 Q3: smoothed RMSE below the filtered", filt - smo, "> 0", smo < filt);
-    ctx.check(
-        "P4 Q3: x error inside ±2σ (fraction of steps)",
-        inside2 as f64 / steps as f64,
-        "≥ 0.88",
-        inside2 as f64 / steps as f64 >= 0.88,
-    );
-    ctx.check(
-        "P4 Q3: NIS inside the 95 % bounds (fraction)",
-        nis_inside as f64 / nis_count as f64,
-        "≥ 0.88",
-        nis_inside as f64 / nis_count as f64 >= 0.88,
-    );
-    ctx.check(
+    ctx.at_least("P4 Q3: x error inside ±2σ (fraction of steps)", inside2 as f64 / steps as f64, 0.88);
+    ctx.at_least("P4 Q3: NIS inside the 95 % bounds (fraction)", nis_inside as f64 / nis_count as f64, 0.88);
+    ctx.at_least(
         "P4 Q3: average NEES inside its 95 % bounds (fraction of steps)",
         nees_inside as f64 / steps as f64,
-        "≥ 0.85",
-        nees_inside as f64 / steps as f64 >= 0.85,
+        0.85,
     );
     ctx.check(
         "P4 Q3: mean NEES vs the state dimension 4",
