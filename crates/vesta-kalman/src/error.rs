@@ -57,9 +57,6 @@ pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Resu
     if expected == got { Ok(()) } else { Err(KalmanError::DimensionMismatch { what, expected, got }) }
 }
 
-pub(crate) fn check_finite(what: &'static str, x: &[f64]) -> Result<()> {
-    match vesta_linalg::first_non_finite(x) {
-        None => Ok(()),
-        Some(_) => Err(KalmanError::NonFinite { what }),
-    }
+pub(crate) fn check_finite(what: &'static str, x: impl IntoIterator<Item = f64>) -> Result<()> {
+    if x.into_iter().all(f64::is_finite) { Ok(()) } else { Err(KalmanError::NonFinite { what }) }
 }

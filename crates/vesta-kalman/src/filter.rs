@@ -191,7 +191,7 @@ impl KalmanFilter {
         components: Vec<usize>,
     ) -> Result<Innovation> {
         check_len("state of the system", self.state.mean.nrows(), system.state_dim())?;
-        check_finite("measurement y", &y.iter().copied().collect::<Vec<_>>())?;
+        check_finite("measurement y", y.iter().copied())?;
         let u = condition_linear(self.state.mean.as_ref(), self.state.cov.as_ref(), c, r, y, self.form)?;
         self.state = StateEstimate { mean: u.mean, cov: u.cov };
         Ok(Innovation {

@@ -82,7 +82,8 @@ impl<const M: usize> FixedInnovation<M> {
 /// The Kalman filter on fixed-size arrays: the same equations (26–29), the same
 /// conventions and the same default (the Joseph form) as [`crate::KalmanFilter`],
 /// cross-checked against it in the tests. A step of a 4-state, 2-measurement system
-/// takes about a tenth of a microsecond.
+/// takes about 0.13 µs (the peer kit's 100,000 steps in 12–15 ms on the development
+/// machine).
 ///
 /// ```
 /// use vesta_kalman::{FixedKalman, FixedSystem, LinearSystem};
@@ -110,7 +111,7 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
     /// [`KalmanError::NonFinite`] for a non-finite prior; [`KalmanError::Estimate`] for a
     /// prior covariance that is not symmetric positive semi-definite.
     pub fn new(system: FixedSystem<N, M, P>, mean: SVec<N>, cov: SMat<N, N>) -> Result<Self> {
-        crate::error::check_finite("prior mean", &mean)?;
+        crate::error::check_finite("prior mean", mean)?;
         let g = vesta_estimate::Gaussian::new(
             vesta_linalg::faer::Col::from_fn(N, |i| mean[i]),
             vesta_linalg::small::to_faer(&cov),
@@ -155,9 +156,7 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
     /// innovation covariance that is not positive definite.
     #[inline]
     pub fn update(&mut self, y: &SVec<M>) -> Result<FixedInnovation<M>> {
-        if !y.iter().all(|v| v.is_finite()) {
-            return Err(KalmanError::NonFinite { what: "measurement y" });
-        }
+        crate::error::check_finite("measurement y", *y)?;
         let (c, r) = (self.sys.c, self.sys.sv);
         let (residual, nis, det) = self.apply(&c, &r, y, M)?;
         Ok(FixedInnovation { present: [true; M], residual, nis, det })

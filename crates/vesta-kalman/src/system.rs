@@ -170,7 +170,7 @@ impl LinearSystem {
     pub(crate) fn check_input(&self, u: Option<ColRef<'_, f64>>) -> Result<()> {
         if let Some(u) = u {
             check_len("control input u", self.input_dim(), u.nrows())?;
-            check_finite("control input u", &u.iter().copied().collect::<Vec<_>>())?;
+            check_finite("control input u", u.iter().copied())?;
         }
         Ok(())
     }

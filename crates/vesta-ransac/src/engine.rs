@@ -41,10 +41,7 @@ pub trait Model<P> {
     /// The consensus over `points` for the squared threshold `t2`. The default calls
     /// [`Model::squared_residual`] per point; models override it with a vectorised kernel.
     fn consensus(&self, points: &[P], t2: f64) -> Consensus {
-        points.iter().fold(Consensus::default(), |c, p| {
-            let r2 = self.squared_residual(p);
-            Consensus { inliers: c.inliers + usize::from(r2 <= t2), cost: c.cost + r2.min(t2) }
-        })
+        consensus_by::<P, 4>(points, t2, |p| self.squared_residual(p))
     }
 }
 
@@ -330,17 +327,16 @@ pub fn ransac<E: Estimator, R: Rng + ?Sized>(
     }
     let Some((hypothesis, consensus)) = best else { return Ok(None) };
     let hypothesis_inliers = inlier_indices(&hypothesis, points, t2);
-    let (model, inliers) = if params.refit {
-        let members: Vec<E::Point> = hypothesis_inliers.iter().map(|&i| points[i]).collect();
-        match estimator.refit(&members) {
-            Some(m) => {
-                let inl = inlier_indices(&m, points, t2);
-                (m, inl)
-            }
-            None => (hypothesis.clone(), hypothesis_inliers.clone()),
+    let refitted = params
+        .refit
+        .then(|| estimator.refit(&hypothesis_inliers.iter().map(|&i| points[i]).collect::<Vec<_>>()))
+        .flatten();
+    let (model, inliers) = match refitted {
+        Some(m) => {
+            let inl = inlier_indices(&m, points, t2);
+            (m, inl)
         }
-    } else {
-        (hypothesis.clone(), hypothesis_inliers.clone())
+        None => (hypothesis.clone(), hypothesis_inliers.clone()),
     };
     if inliers.len() < params.min_inliers {
         return Ok(None);

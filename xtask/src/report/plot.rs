@@ -7,18 +7,18 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 use std::path::Path;
-use std::sync::Once;
+use std::sync::OnceLock;
 
 static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 
+/// Registers the bundled font once; every call reports whether that succeeded.
 fn register() -> Result<()> {
-    static ONCE: Once = Once::new();
-    let mut result = Ok(());
-    ONCE.call_once(|| {
-        result = register_font("sans-serif", FontStyle::Normal, FONT)
-            .map_err(|_| anyhow!("the bundled font does not load"));
-    });
-    result
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    if *REGISTERED.get_or_init(|| register_font("sans-serif", FontStyle::Normal, FONT).is_ok()) {
+        Ok(())
+    } else {
+        Err(anyhow!("the bundled font does not load"))
+    }
 }
 
 /// What a series draws.
