@@ -21,7 +21,8 @@ fn case() -> (Gaussian, Mat<f64>, Col<f64>) {
     let mut sxx = &g * g.transpose() + Mat::<f64>::identity(n, n) * n as f64;
     vesta_linalg::symmetrize(sxx.as_mut()).expect("square");
     let h = Mat::from_fn(m, n, |_, _| draw());
-    let prior = Gaussian::new(Col::from_fn(n, |_| draw()), sxx).expect("SPD by construction");
+    let prior =
+        Gaussian::new((Col::from_fn(n, |_| draw())).as_ref(), sxx.as_ref()).expect("SPD by construction");
     let mut rng = StdRng::seed_from_u64(7);
     let x = prior.sample(&mut rng);
     let hx = &h * &x;

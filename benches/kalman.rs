@@ -9,24 +9,24 @@ use rand::SeedableRng;
 use rand::rngs::StdRng;
 use std::hint::black_box;
 use vesta_estimate::Gaussian;
-use vesta_kalman::{Control, FixedKalman, FixedSystem, KalmanFilter, LinearSystem};
+use vesta_kalman::{ConstantVelocity, FixedKalman, FixedSystem, KalmanFilter, LinearSystem};
 use vesta_linalg::faer::{Col, Mat};
 use vesta_linalg::small;
 
 /// The kit's model (`kalman_model` in `make_inputs.py`).
 fn kit_system() -> LinearSystem {
-    LinearSystem::constant_velocity(2, 0.1, 0.5, 0.25, Control::None).expect("valid model")
+    LinearSystem::constant_velocity(&ConstantVelocity::default()).expect("valid model")
 }
 
 /// The whole scenario on the fixed-size path: update with `y_0`, then predict and update.
-fn run_fixed(sys: FixedSystem<4, 2, 0>, ys: &[[f64; 2]]) -> [f64; 4] {
-    let mut kf = FixedKalman::new(sys, [0.0, 0.0, 1.0, 0.5], small::identity()).expect("valid prior");
+fn run_fixed(sys: &FixedSystem<4, 2, 0>, ys: &[[f64; 2]]) -> [f64; 4] {
+    let mut kf = FixedKalman::new([0.0, 0.0, 1.0, 0.5], small::identity()).expect("valid prior");
     let mut acc = [0.0; 4];
     for (k, y) in ys.iter().enumerate() {
         if k > 0 {
-            kf.predict(&[]);
+            kf.predict(sys, &[]).expect("finite");
         }
-        kf.update(y).expect("SPD innovation");
+        kf.update(sys, y).expect("SPD innovation");
         for i in 0..4 {
             acc[i] += kf.mean()[i];
         }
@@ -37,7 +37,8 @@ fn run_fixed(sys: FixedSystem<4, 2, 0>, ys: &[[f64; 2]]) -> [f64; 4] {
 fn kalman(c: &mut Criterion) {
     let sys = kit_system();
     let prior =
-        Gaussian::new(Col::from_fn(4, |i| [0.0, 0.0, 1.0, 0.5][i]), Mat::identity(4, 4)).expect("SPD");
+        Gaussian::new((Col::from_fn(4, |i| [0.0, 0.0, 1.0, 0.5][i])).as_ref(), Mat::identity(4, 4).as_ref())
+            .expect("SPD");
     let sim = sys.simulate(&prior, 100_000, |_| None, &mut StdRng::seed_from_u64(20240602)).expect("valid");
     let ys: Vec<[f64; 2]> = sim.measurements.iter().map(|y| [y[0], y[1]]).collect();
     let fixed = FixedSystem::<4, 2, 0>::try_from(&sys).expect("4 states, 2 measurements");
@@ -45,7 +46,7 @@ fn kalman(c: &mut Criterion) {
     let mut g = c.benchmark_group("kalman_cv_100k");
     g.throughput(Throughput::Elements(ys.len() as u64));
     g.sample_size(20);
-    g.bench_function("fixed_joseph", |b| b.iter(|| run_fixed(black_box(fixed), black_box(&ys))));
+    g.bench_function("fixed_joseph", |b| b.iter(|| run_fixed(black_box(&fixed), black_box(&ys))));
     g.throughput(Throughput::Elements(10_000));
     g.bench_function("general_joseph_first_10k", |b| {
         b.iter(|| {
@@ -77,8 +78,8 @@ fn kalman(c: &mut Criterion) {
     let cm = Mat::from_fn(m, n, |i, j| if j == 4 * i { 1.0 } else { 0.0 });
     let sw = Mat::from_fn(n, n, |i, j| if i == j { 1e-3 } else { 0.0 });
     let sv = Mat::from_fn(m, m, |i, j| if i == j { 0.1 } else { 0.0 });
-    let big = LinearSystem::new(a, None, cm, sw, sv).expect("valid");
-    let prior = Gaussian::new(Col::zeros(n), Mat::identity(n, n)).expect("SPD");
+    let big = LinearSystem::new(a.as_ref(), None, cm.as_ref(), sw.as_ref(), sv.as_ref()).expect("valid");
+    let prior = Gaussian::new(Col::zeros(n).as_ref(), Mat::identity(n, n).as_ref()).expect("SPD");
     let sim = big.simulate(&prior, 200, |_| None, &mut StdRng::seed_from_u64(64)).expect("valid");
     let mut g = c.benchmark_group("kalman_n64_m16");
     g.throughput(Throughput::Elements(sim.measurements.len() as u64));

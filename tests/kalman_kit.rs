@@ -6,7 +6,7 @@
 //! a seeded simulation.
 
 use std::path::PathBuf;
-use vesta_kalman::{Control, FixedKalman, FixedSystem, LinearSystem};
+use vesta_kalman::{ConstantVelocity, FixedKalman, FixedSystem, LinearSystem};
 use vesta_linalg::small;
 
 fn kit_dir() -> Option<PathBuf> {
@@ -35,19 +35,15 @@ fn kit_data_gives_filterpys_rmse() {
     let ys = read_csv(&dir.join("kalman_measurements.csv"), 2);
     let xs = read_csv(&dir.join("kalman_truth.csv"), 2);
     assert_eq!(ys.len(), xs.len());
-    let sys = LinearSystem::constant_velocity(2, 0.1, 0.5, 0.25, Control::None).unwrap();
-    let mut kf = FixedKalman::new(
-        FixedSystem::<4, 2, 0>::try_from(&sys).unwrap(),
-        [0.0, 0.0, 1.0, 0.5],
-        small::identity(),
-    )
-    .unwrap();
+    let sys = LinearSystem::constant_velocity(&ConstantVelocity::default()).unwrap();
+    let fsys = FixedSystem::<4, 2, 0>::try_from(&sys).unwrap();
+    let mut kf = FixedKalman::new([0.0, 0.0, 1.0, 0.5], small::identity()).unwrap();
     let (mut se, mut raw) = (0.0, 0.0);
     for (k, (y, x)) in ys.iter().zip(&xs).enumerate() {
         if k > 0 {
-            kf.predict(&[]);
+            kf.predict(&fsys, &[]).unwrap();
         }
-        kf.update(&[y[0], y[1]]).unwrap();
+        kf.update(&fsys, &[y[0], y[1]]).unwrap();
         se += (kf.mean()[0] - x[0]).powi(2) + (kf.mean()[1] - x[1]).powi(2);
         raw += (y[0] - x[0]).powi(2) + (y[1] - x[1]).powi(2);
     }

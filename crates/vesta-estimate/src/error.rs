@@ -6,20 +6,12 @@ use vesta_linalg::LinalgError;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum EstimateError {
-    /// A linear-algebra failure: a covariance that is not positive definite (naming the
-    /// failing pivot), not symmetric, not square, or not finite.
+    /// A matrix or vector argument is unusable: operands that disagree in size
+    /// ([`LinalgError::DimensionMismatch`]), a covariance that is not positive definite
+    /// (naming the failing pivot), not symmetric, not square, or not finite. Each names
+    /// the argument at fault (`"Σxx"`, `"H"`, `"measurement y"`).
     #[error(transparent)]
     Linalg(#[from] LinalgError),
-    /// Operands disagree in size.
-    #[error("dimension mismatch in {what}: expected {expected}, got {got}")]
-    DimensionMismatch {
-        /// Which operand.
-        what: &'static str,
-        /// The size needed.
-        expected: usize,
-        /// The size given.
-        got: usize,
-    },
     /// A covariance has a clearly negative eigenvalue.
     #[error("covariance is not positive semi-definite: smallest eigenvalue {min_eigenvalue:e}")]
     NotPositiveSemiDefinite {
@@ -47,5 +39,5 @@ pub enum EstimateError {
 pub type Result<T, E = EstimateError> = core::result::Result<T, E>;
 
 pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
-    if expected == got { Ok(()) } else { Err(EstimateError::DimensionMismatch { what, expected, got }) }
+    Ok(vesta_linalg::check_dim(what, expected, got)?)
 }

@@ -7,8 +7,8 @@ use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use vesta_linalg::faer::{Col, ColRef, Mat, MatRef, Side};
 use vesta_linalg::{
-    Cholesky, SYMMETRY_TOL, check_finite, check_square, check_symmetric, congruence, sample_covariance,
-    sample_mean, symmetrize,
+    Cholesky, Named, SYMMETRY_TOL, check_finite, check_square, check_symmetric, congruence,
+    sample_covariance, sample_mean, symmetrize,
 };
 
 /// A Gaussian random vector `X ~ N(μ, Σ)` of dimension `n`.
@@ -22,7 +22,7 @@ use vesta_linalg::{
 /// ```
 /// use vesta_estimate::Gaussian;
 /// use vesta_linalg::faer::{col, mat};
-/// let g = Gaussian::new(col![1.0, 2.0], mat![[4.0, 0.0], [0.0, 1.0]]).unwrap();
+/// let g = Gaussian::new(col![1.0, 2.0].as_ref(), mat![[4.0, 0.0], [0.0, 1.0]].as_ref()).unwrap();
 /// // Mahalanobis distance of (3, 2): (3 − 1)/2 = 1 standard deviation
 /// assert!((g.mahalanobis(col![3.0, 2.0].as_ref()).unwrap() - 1.0).abs() < 1e-15);
 /// ```
@@ -36,18 +36,25 @@ pub struct Gaussian {
 }
 
 impl Gaussian {
-    /// `N(mean, cov)`, validated as described above.
+    /// `N(mean, cov)`, validated as described above. Like every constructor of the
+    /// workspace it borrows its matrices (`MatRef`/`ColRef`: pass `m.as_ref()`) and owns
+    /// what it returns.
     ///
     /// # Errors
-    /// [`EstimateError::DimensionMismatch`]; [`EstimateError::Linalg`] for a covariance
-    /// that is not square, finite or symmetric (or a non-finite mean);
-    /// [`EstimateError::NotPositiveSemiDefinite`] for an eigenvalue below
-    /// `−n·10⁻¹²·max|λ|`.
-    pub fn new(mean: Col<f64>, cov: Mat<f64>) -> Result<Self> {
-        let n = check_square(cov.as_ref())?;
-        check_len("mean", n, mean.nrows())?;
-        check_finite(mean.as_ref().as_mat())?;
-        check_symmetric(cov.as_ref(), SYMMETRY_TOL)?;
+    /// [`EstimateError::Linalg`] for a covariance that is not square, finite or
+    /// symmetric, a non-finite mean, or a mean of the wrong length (each naming `"mean"`
+    /// or `"covariance"`); [`EstimateError::NotPositiveSemiDefinite`] for an eigenvalue
+    /// below `−n·10⁻¹²·max|λ|`.
+    pub fn new(mean: ColRef<'_, f64>, cov: MatRef<'_, f64>) -> Result<Self> {
+        Self::from_owned(mean.to_owned(), cov.to_owned())
+    }
+
+    /// [`Gaussian::new`] taking ownership (no copy), for this crate's own results.
+    pub(crate) fn from_owned(mean: Col<f64>, cov: Mat<f64>) -> Result<Self> {
+        let n = check_square(cov.as_ref()).named("covariance")?;
+        check_len("length of the mean", n, mean.nrows())?;
+        check_finite(mean.as_ref().as_mat()).named("mean")?;
+        check_symmetric(cov.as_ref(), SYMMETRY_TOL).named("covariance")?;
         let mut cov = cov;
         symmetrize(cov.as_mut())?;
         if let Ok(chol) = Cholesky::from_symmetric(cov.as_ref()) {
@@ -81,12 +88,12 @@ impl Gaussian {
     /// [`EstimateError::Linalg`] with `TooFewSamples` for fewer than two samples, or
     /// `NonFinite`.
     pub fn from_samples(samples: MatRef<'_, f64>) -> Result<Self> {
-        Self::new(sample_mean(samples)?, sample_covariance(samples)?)
+        Self::from_owned(sample_mean(samples)?, sample_covariance(samples)?)
     }
 
     /// The standard normal `N(0, I)` of dimension `n`.
     pub fn standard(n: usize) -> Self {
-        Self::new(Col::zeros(n), Mat::identity(n, n)).expect("the identity is a covariance")
+        Self::from_owned(Col::zeros(n), Mat::identity(n, n)).expect("the identity is a covariance")
     }
 
     /// Dimension `n`.
@@ -120,10 +127,11 @@ impl Gaussian {
     /// solve.
     ///
     /// # Errors
-    /// [`EstimateError::Singular`], [`EstimateError::DimensionMismatch`].
+    /// [`EstimateError::Singular`], [`EstimateError::Linalg`] with `DimensionMismatch`.
     pub fn mahalanobis_squared(&self, x: ColRef<'_, f64>) -> Result<f64> {
         let chol = self.chol.as_ref().ok_or(EstimateError::Singular)?;
-        check_len("point", self.dim(), x.nrows())?;
+        check_len("length of the point x", self.dim(), x.nrows())?;
+        check_finite(x.as_mat()).named("point x")?;
         let d = Col::from_fn(self.dim(), |i| x[i] - self.mean[i]);
         Ok(chol.inv_quad_form(d.as_ref())?)
     }
@@ -160,7 +168,7 @@ impl Gaussian {
             }
         }
         let k = idx.len();
-        Gaussian::new(
+        Gaussian::from_owned(
             Col::from_fn(k, |a| self.mean[idx[a]]),
             Mat::from_fn(k, k, |a, b| self.cov[(idx[a], idx[b])]),
         )
@@ -169,13 +177,15 @@ impl Gaussian {
     /// The affine image `A X + b ~ N(Aμ + b, A Σ Aᵀ)`.
     ///
     /// # Errors
-    /// [`EstimateError::DimensionMismatch`] unless `A` is `m × n` and `b` has length `m`.
+    /// [`EstimateError::Linalg`] with `DimensionMismatch` unless `A` is `m × n` and `b` has length `m`.
     pub fn affine(&self, a: MatRef<'_, f64>, b: ColRef<'_, f64>) -> Result<Gaussian> {
         check_len("columns of A", self.dim(), a.ncols())?;
-        check_len("offset b", a.nrows(), b.nrows())?;
+        check_len("length of the offset b", a.nrows(), b.nrows())?;
+        check_finite(a).named("A")?;
+        check_finite(b.as_mat()).named("offset b")?;
         let mean = Col::from_fn(a.nrows(), |i| {
             b[i] + (0..self.dim()).map(|j| a[(i, j)] * self.mean[j]).sum::<f64>()
         });
-        Gaussian::new(mean, congruence(a, self.cov.as_ref())?)
+        Gaussian::from_owned(mean, congruence(a, self.cov.as_ref())?)
     }
 }

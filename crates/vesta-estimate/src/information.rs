@@ -5,7 +5,7 @@ use crate::error::check_len;
 use crate::{EstimateError, Gaussian, Result};
 use std::borrow::Cow;
 use vesta_linalg::faer::{Col, ColRef, Mat, MatRef};
-use vesta_linalg::{Cholesky, check_finite, symmetrize, weighted_dot};
+use vesta_linalg::{Cholesky, Named, check_finite, symmetrize, weighted_dot};
 
 /// Accumulates the information matrix and vector of a state `X ~ N(μ₀, Σ₀)` observed
 /// through independent linear-Gaussian measurements `y_k = H_k X + v_k`,
@@ -22,7 +22,7 @@ use vesta_linalg::{Cholesky, check_finite, symmetrize, weighted_dot};
 /// use vesta_estimate::{Gaussian, InformationEstimator};
 /// use vesta_linalg::faer::{col, mat};
 /// // prior N(0, 4), two measurements of x with variance 1: precision 1/4 + 2
-/// let mut est = InformationEstimator::new(&Gaussian::new(col![0.0], mat![[4.0]]).unwrap()).unwrap();
+/// let mut est = InformationEstimator::new(&Gaussian::new(col![0.0].as_ref(), mat![[4.0]].as_ref()).unwrap()).unwrap();
 /// est.add_independent(mat![[1.0], [1.0]].as_ref(), &[1.0, 1.0], col![1.0, 2.0].as_ref()).unwrap();
 /// let post = est.estimate().unwrap();
 /// assert!((post.cov()[(0, 0)] - 1.0 / 2.25).abs() < 1e-15);
@@ -62,12 +62,12 @@ impl InformationEstimator {
     /// Adds `y = H X + v`, `v ~ N(0, R)` with a full `m × m` covariance `R`.
     ///
     /// # Errors
-    /// [`EstimateError::DimensionMismatch`]; [`EstimateError::Linalg`] for an `R` that is
+    /// [`EstimateError::Linalg`] with `DimensionMismatch`; [`EstimateError::Linalg`] for an `R` that is
     /// not symmetric positive definite (naming the pivot) or non-finite input.
     pub fn add(&mut self, h: MatRef<'_, f64>, r: MatRef<'_, f64>, y: ColRef<'_, f64>) -> Result<()> {
         self.check(h, y)?;
         check_len("rows of R", h.nrows(), r.nrows())?;
-        let chol = Cholesky::new(r)?;
+        let chol = Cholesky::new(r).named("R")?;
         let mut hw = h.to_owned();
         chol.solve_lower_in_place(hw.as_mut())?;
         let mut yw = y.to_owned();
@@ -80,7 +80,7 @@ impl InformationEstimator {
     /// (a diagonal `R`), in `O(m·n²)`.
     ///
     /// # Errors
-    /// [`EstimateError::DimensionMismatch`]; [`EstimateError::NotPositiveSemiDefinite`]
+    /// [`EstimateError::Linalg`] with `DimensionMismatch`; [`EstimateError::NotPositiveSemiDefinite`]
     /// for a variance that is not finite and positive; non-finite input.
     pub fn add_independent(
         &mut self,
@@ -99,9 +99,9 @@ impl InformationEstimator {
 
     fn check(&self, h: MatRef<'_, f64>, y: ColRef<'_, f64>) -> Result<()> {
         check_len("columns of H", self.dim(), h.ncols())?;
-        check_len("measurement y", h.nrows(), y.nrows())?;
-        check_finite(h)?;
-        check_finite(y.as_mat())?;
+        check_len("length of the measurement y", h.nrows(), y.nrows())?;
+        check_finite(h).named("H")?;
+        check_finite(y.as_mat()).named("measurement y")?;
         Ok(())
     }
 
@@ -143,12 +143,12 @@ impl InformationEstimator {
     /// [`EstimateError::Linalg`] if `Λ` has lost positive definiteness to rounding.
     pub fn estimate(&self) -> Result<Gaussian> {
         // Λ is exactly symmetric by construction (the lower triangle is mirrored)
-        let chol = Cholesky::from_symmetric(self.info.as_ref())?;
+        let chol = Cholesky::from_symmetric(self.info.as_ref()).named("information matrix Λ")?;
         let n = self.dim();
         let mean = chol.solve_vec(self.eta.as_ref())?;
         let mut cov = chol.solve(Mat::<f64>::identity(n, n).as_ref())?;
         symmetrize(cov.as_mut())?;
-        Gaussian::new(mean, cov)
+        Gaussian::from_owned(mean, cov)
     }
 }
 

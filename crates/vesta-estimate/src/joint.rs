@@ -4,7 +4,7 @@
 use crate::error::check_len;
 use crate::{Gaussian, Result};
 use vesta_linalg::faer::{Col, ColRef, Mat, MatRef};
-use vesta_linalg::{Cholesky, SYMMETRY_TOL, check_finite, check_symmetric, congruence, symmetrize};
+use vesta_linalg::{Cholesky, Named, SYMMETRY_TOL, check_finite, check_symmetric, congruence, symmetrize};
 
 /// A jointly Gaussian pair `(X, Y)`, `X ∈ ℝⁿ`, `Y ∈ ℝᵐ`:
 ///
@@ -26,8 +26,20 @@ impl JointGaussian {
     /// definiteness of `Σyy` is checked when conditioning, where it is needed.
     ///
     /// # Errors
-    /// [`crate::EstimateError::DimensionMismatch`], [`crate::EstimateError::Linalg`].
+    /// [`crate::EstimateError::Linalg`] naming the block at fault: a size mismatch, a
+    /// non-finite entry, a `Σxx` or `Σyy` that is not square or not symmetric.
     pub fn new(
+        mean_x: ColRef<'_, f64>,
+        mean_y: ColRef<'_, f64>,
+        sxx: MatRef<'_, f64>,
+        sxy: MatRef<'_, f64>,
+        syy: MatRef<'_, f64>,
+    ) -> Result<Self> {
+        Self::from_owned(mean_x.to_owned(), mean_y.to_owned(), sxx.to_owned(), sxy.to_owned(), syy.to_owned())
+    }
+
+    /// [`JointGaussian::new`] taking ownership.
+    fn from_owned(
         mean_x: Col<f64>,
         mean_y: Col<f64>,
         sxx: Mat<f64>,
@@ -35,17 +47,16 @@ impl JointGaussian {
         syy: Mat<f64>,
     ) -> Result<Self> {
         let (n, m) = (mean_x.nrows(), mean_y.nrows());
-        check_len("rows of Sxx", n, sxx.nrows())?;
-        check_len("rows of Syy", m, syy.nrows())?;
-        check_len("rows of Sxy", n, sxy.nrows())?;
-        check_len("columns of Sxy", m, sxy.ncols())?;
-        for v in [mean_x.as_ref(), mean_y.as_ref()] {
-            check_finite(v.as_mat())?;
-        }
-        check_finite(sxy.as_ref())?;
+        check_len("rows of Σxx", n, sxx.nrows())?;
+        check_len("rows of Σyy", m, syy.nrows())?;
+        check_len("rows of Σxy", n, sxy.nrows())?;
+        check_len("columns of Σxy", m, sxy.ncols())?;
+        check_finite(mean_x.as_ref().as_mat()).named("mean_x")?;
+        check_finite(mean_y.as_ref().as_mat()).named("mean_y")?;
+        check_finite(sxy.as_ref()).named("Σxy")?;
         let (mut sxx, mut syy) = (sxx, syy);
-        for s in [&mut sxx, &mut syy] {
-            check_symmetric(s.as_ref(), SYMMETRY_TOL)?;
+        for (what, s) in [("Σxx", &mut sxx), ("Σyy", &mut syy)] {
+            check_symmetric(s.as_ref(), SYMMETRY_TOL).named(what)?;
             symmetrize(s.as_mut())?;
         }
         Ok(Self { mean_x, mean_y, sxx, sxy, syy })
@@ -57,19 +68,19 @@ impl JointGaussian {
     /// $$ \mu_y = H\mu_x, \qquad \Sigma_{xy} = \Sigma_{xx} H^\top, \qquad \Sigma_{yy} = H \Sigma_{xx} H^\top + R. $$
     ///
     /// # Errors
-    /// [`crate::EstimateError::DimensionMismatch`] unless `H` is `m × n` and `R` is
+    /// [`crate::EstimateError::Linalg`] with `DimensionMismatch` unless `H` is `m × n` and `R` is
     /// `m × m`; [`crate::EstimateError::Linalg`] for a non-symmetric or non-finite `R`.
     pub fn from_linear(prior: &Gaussian, h: MatRef<'_, f64>, r: MatRef<'_, f64>) -> Result<Self> {
         let n = prior.dim();
         check_len("columns of H", n, h.ncols())?;
         check_len("rows of R", h.nrows(), r.nrows())?;
         check_len("columns of R", h.nrows(), r.ncols())?;
-        check_finite(h)?;
-        check_symmetric(r, SYMMETRY_TOL)?;
+        check_finite(h).named("H")?;
+        check_symmetric(r, SYMMETRY_TOL).named("R")?;
         let mean_y = h * prior.mean();
         let sxy = prior.cov() * h.transpose();
         let syy = congruence(h, prior.cov())? + r;
-        Self::new(prior.mean().to_owned(), mean_y, prior.cov().to_owned(), sxy, syy)
+        Self::from_owned(prior.mean().to_owned(), mean_y, prior.cov().to_owned(), sxy, syy)
     }
 
     /// Dimension `n` of `X`.
@@ -102,7 +113,7 @@ impl JointGaussian {
     /// # Errors
     /// [`crate::EstimateError::NotPositiveSemiDefinite`] if `Σxx` is not a covariance.
     pub fn marginal_x(&self) -> Result<Gaussian> {
-        Gaussian::new(self.mean_x.clone(), self.sxx.clone())
+        Gaussian::from_owned(self.mean_x.clone(), self.sxx.clone())
     }
 
     /// The distribution of `X` given `Y = y` (the homework's equation 16 and its
@@ -119,17 +130,18 @@ impl JointGaussian {
     /// use vesta_estimate::JointGaussian;
     /// use vesta_linalg::faer::{col, mat};
     /// // X ~ N(0, 1), Y = X + V with V ~ N(0, 1): E[X | Y = 2] = 1, Var = 1/2
-    /// let j = JointGaussian::new(col![0.0], col![0.0], mat![[1.0]], mat![[1.0]], mat![[2.0]]).unwrap();
+    /// let (zero, one, two) = (col![0.0], mat![[1.0]], mat![[2.0]]);
+    /// let j = JointGaussian::new(zero.as_ref(), zero.as_ref(), one.as_ref(), one.as_ref(), two.as_ref()).unwrap();
     /// let post = j.condition(col![2.0].as_ref()).unwrap();
     /// assert!((post.mean()[0] - 1.0).abs() < 1e-15 && (post.cov()[(0, 0)] - 0.5).abs() < 1e-15);
     /// ```
     ///
     /// # Errors
     /// [`crate::EstimateError::Linalg`] with `NotPositiveDefinite { index }` naming the
-    /// failing pivot of `Σyy`; a non-finite `y`; [`crate::EstimateError::DimensionMismatch`].
+    /// failing pivot of `Σyy`; a non-finite `y`; [`crate::EstimateError::Linalg`] with `DimensionMismatch`.
     pub fn condition(&self, y: ColRef<'_, f64>) -> Result<Gaussian> {
-        check_len("observation y", self.dim_y(), y.nrows())?;
-        check_finite(y.as_mat())?;
+        check_len("length of the observation y", self.dim_y(), y.nrows())?;
+        check_finite(y.as_mat()).named("observation y")?;
         let residual = Col::from_fn(self.dim_y(), |i| y[i] - self.mean_y[i]);
         // Σyy was validated and made exactly symmetric at construction
         let c = condition_blocks(
@@ -139,7 +151,7 @@ impl JointGaussian {
             self.syy.as_ref(),
             residual,
         )?;
-        Gaussian::new(c.mean, c.cov)
+        Gaussian::from_owned(c.mean, c.cov)
     }
 }
 
@@ -171,7 +183,7 @@ pub(crate) fn condition_blocks(
     syy: MatRef<'_, f64>,
     residual: Col<f64>,
 ) -> Result<Conditioned> {
-    let chol = Cholesky::from_symmetric(syy)?;
+    let chol = Cholesky::from_symmetric(syy).named("innovation covariance Σyy")?;
     let (n, m) = (sxy.nrows(), sxy.ncols());
     let mut rhs = Mat::from_fn(m, n + 1, |i, j| if j < n { sxy[(j, i)] } else { residual[i] });
     chol.solve_lower_in_place(rhs.as_mut())?;
@@ -219,6 +231,8 @@ pub struct LinearUpdate {
     pub nis: f64,
     /// `log N(y; H μ, S) = −½ (eᵀS⁻¹e + log det S + m log 2π)`.
     pub log_likelihood: f64,
+    /// `log det S`, from the Cholesky factor of `S`.
+    pub log_det: f64,
 }
 
 /// Conditions `X ~ N(μ, Σ)` on a linear-Gaussian measurement `Y = H X + V`,
@@ -241,7 +255,7 @@ pub struct LinearUpdate {
 /// ```
 ///
 /// # Errors
-/// [`crate::EstimateError::DimensionMismatch`]; a non-finite `y`;
+/// [`crate::EstimateError::Linalg`] with `DimensionMismatch`; a non-finite `y`;
 /// [`crate::EstimateError::Linalg`] with `NotPositiveDefinite { index }` for an
 /// innovation covariance that is not positive definite.
 pub fn condition_linear(
@@ -258,8 +272,10 @@ pub fn condition_linear(
     check_len("columns of H", n, h.ncols())?;
     check_len("rows of R", m, r.nrows())?;
     check_len("columns of R", m, r.ncols())?;
-    check_len("measurement y", m, y.nrows())?;
-    check_finite(y.as_mat())?;
+    check_len("length of the measurement y", m, y.nrows())?;
+    check_finite(mean.as_mat()).named("mean")?;
+    check_finite(h).named("H")?;
+    check_finite(y.as_mat()).named("measurement y")?;
     let sxy = cov * h.transpose();
     let mut syy = h * &sxy + r;
     symmetrize(syy.as_mut())?;
@@ -283,7 +299,8 @@ pub fn condition_linear(
         }
     };
     let nis = c.whitened.squared_norm_l2();
-    let log_likelihood = -0.5 * (nis + c.chol.log_det() + m as f64 * (2.0 * std::f64::consts::PI).ln());
+    let log_det = c.chol.log_det();
+    let log_likelihood = -0.5 * (nis + log_det + m as f64 * (2.0 * std::f64::consts::PI).ln());
     Ok(LinearUpdate {
         mean: c.mean,
         cov: cov_post,
@@ -292,5 +309,6 @@ pub fn condition_linear(
         gain,
         nis,
         log_likelihood,
+        log_det,
     })
 }

@@ -33,7 +33,7 @@
 //! use vesta_estimate::{stationary_car, Gaussian};
 //! use vesta_linalg::faer::{col, mat, Col};
 //! // a car on a 1-D track: prior N(0, 100), a sensor with noise variance 4
-//! let prior = Gaussian::new(col![0.0], mat![[100.0]]).unwrap();
+//! let prior = Gaussian::new(col![0.0].as_ref(), mat![[100.0]].as_ref()).unwrap();
 //! let ys: Vec<Col<f64>> = [5.2, 4.8, 5.1, 4.9].iter().map(|&y| col![y]).collect();
 //! let post = stationary_car(&prior, mat![[1.0]].as_ref(), mat![[4.0]].as_ref(), &ys).unwrap();
 //! // after k measurements the variance is 1 / (1/100 + k/4)

@@ -26,7 +26,7 @@ fn cond(m: &Mat<f64>) -> f64 {
 fn scalar_prior_and_k_measurements_is_the_precision_weighted_mean() {
     let (mu0, s0, r) = (1.5, 9.0, 2.0);
     let ys = [2.1, 1.7, 2.6, 1.9, 2.2];
-    let prior = Gaussian::new(col![mu0], mat![[s0]]).unwrap();
+    let prior = Gaussian::new(col![mu0].as_ref(), mat![[s0]].as_ref()).unwrap();
     let precision = 1.0 / s0 + ys.len() as f64 / r;
     let mean = (mu0 / s0 + ys.iter().sum::<f64>() / r) / precision;
     // dense: condition on the stacked vector of all five
@@ -53,7 +53,7 @@ fn scalar_prior_and_k_measurements_is_the_precision_weighted_mean() {
 #[test]
 fn independent_components_condition_independently() {
     // X = (X1, X2) independent, Y = (Y1, Y2) with Y_i measuring X_i only
-    let prior = Gaussian::new(col![1.0, -2.0], mat![[4.0, 0.0], [0.0, 9.0]]).unwrap();
+    let prior = Gaussian::new(col![1.0, -2.0].as_ref(), mat![[4.0, 0.0], [0.0, 9.0]].as_ref()).unwrap();
     let j = JointGaussian::from_linear(
         &prior,
         mat![[1.0, 0.0], [0.0, 1.0]].as_ref(),
@@ -75,9 +75,9 @@ fn car_estimate_converges() {
     // a 2-D car, sensor noise 0.5 I, 400 seeded measurements: the error shrinks like 1/√k
     let mut rng = StdRng::seed_from_u64(3);
     let truth = col![3.0, -1.0];
-    let prior = Gaussian::new(col![0.0, 0.0], mat![[25.0, 0.0], [0.0, 25.0]]).unwrap();
+    let prior = Gaussian::new(col![0.0, 0.0].as_ref(), mat![[25.0, 0.0], [0.0, 25.0]].as_ref()).unwrap();
     let r = mat![[0.5, 0.0], [0.0, 0.5]];
-    let noise = Gaussian::new(col![0.0, 0.0], r.clone()).unwrap();
+    let noise = Gaussian::new(col![0.0, 0.0].as_ref(), r.as_ref()).unwrap();
     let ys: Vec<Col<f64>> = (0..400).map(|_| &truth + noise.sample(&mut rng)).collect();
     let post = stationary_car(&prior, Mat::<f64>::identity(2, 2).as_ref(), r.as_ref(), &ys).unwrap();
     for w in post.windows(2) {
@@ -94,8 +94,11 @@ fn car_estimate_converges() {
 /// check that `z = E[X | Y = y]` beats every perturbed `z`.
 #[test]
 fn monte_carlo_equations_13_and_15() {
-    let prior =
-        Gaussian::new(col![1.0, 0.0, -1.0], mat![[2.0, 0.3, 0.0], [0.3, 1.0, 0.2], [0.0, 0.2, 1.5]]).unwrap();
+    let prior = Gaussian::new(
+        col![1.0, 0.0, -1.0].as_ref(),
+        mat![[2.0, 0.3, 0.0], [0.3, 1.0, 0.2], [0.0, 0.2, 1.5]].as_ref(),
+    )
+    .unwrap();
     let h = mat![[1.0, 1.0, 0.0], [0.0, 1.0, -1.0]];
     let post = JointGaussian::from_linear(&prior, h.as_ref(), mat![[0.5, 0.0], [0.0, 0.5]].as_ref())
         .unwrap()
@@ -133,7 +136,7 @@ fn monte_carlo_equations_13_and_15() {
 
 #[test]
 fn sampling_moments_match() {
-    let g = Gaussian::new(col![1.0, -2.0], mat![[2.0, 0.8], [0.8, 1.0]]).unwrap();
+    let g = Gaussian::new(col![1.0, -2.0].as_ref(), mat![[2.0, 0.8], [0.8, 1.0]].as_ref()).unwrap();
     let mut rng = StdRng::seed_from_u64(5);
     let xs = Mat::<f64>::from_fn(50_000, 2, |_, _| 0.0);
     let mut xs = xs;
@@ -154,7 +157,7 @@ fn sampling_moments_match() {
 
 #[test]
 fn density_marginal_affine() {
-    let g = Gaussian::new(col![0.0, 1.0], mat![[1.0, 0.0], [0.0, 4.0]]).unwrap();
+    let g = Gaussian::new(col![0.0, 1.0].as_ref(), mat![[1.0, 0.0], [0.0, 4.0]].as_ref()).unwrap();
     // log N(x; μ, Σ) at the mean = −½(2 log 2π + log 4)
     let lp = g.log_pdf(col![0.0, 1.0].as_ref()).unwrap();
     assert!((lp + 0.5 * (2.0 * (2.0 * std::f64::consts::PI).ln() + 4f64.ln())).abs() < 1e-14);
@@ -164,7 +167,7 @@ fn density_marginal_affine() {
     let s = g.affine(mat![[1.0, 1.0]].as_ref(), col![3.0].as_ref()).unwrap();
     assert_eq!((s.mean()[0], s.cov()[(0, 0)]), (4.0, 5.0));
     // a singular covariance is a Gaussian without a density
-    let d = Gaussian::new(col![0.0, 0.0], mat![[1.0, 1.0], [1.0, 1.0]]).unwrap();
+    let d = Gaussian::new(col![0.0, 0.0].as_ref(), mat![[1.0, 1.0], [1.0, 1.0]].as_ref()).unwrap();
     assert_eq!(d.log_pdf(col![0.0, 0.0].as_ref()).unwrap_err(), EstimateError::Singular);
     let mut rng = StdRng::seed_from_u64(1);
     let x = d.sample(&mut rng);
@@ -174,35 +177,41 @@ fn density_marginal_affine() {
 #[test]
 fn bad_input_is_typed() {
     assert!(matches!(
-        Gaussian::new(col![0.0], mat![[1.0, 0.0], [0.0, 1.0]]),
-        Err(EstimateError::DimensionMismatch { .. })
+        Gaussian::new(col![0.0].as_ref(), mat![[1.0, 0.0], [0.0, 1.0]].as_ref()),
+        Err(EstimateError::Linalg(vesta_linalg::LinalgError::DimensionMismatch { .. }))
     ));
     assert!(matches!(
-        Gaussian::new(col![f64::NAN], mat![[1.0]]),
+        Gaussian::new(col![f64::NAN].as_ref(), mat![[1.0]].as_ref()),
         Err(EstimateError::Linalg(LinalgError::NonFinite { .. }))
     ));
     assert!(matches!(
-        Gaussian::new(col![0.0, 0.0], mat![[1.0, 2.0], [2.0, 1.0]]),
+        Gaussian::new(col![0.0, 0.0].as_ref(), mat![[1.0, 2.0], [2.0, 1.0]].as_ref()),
         Err(EstimateError::NotPositiveSemiDefinite { .. })
     ));
     assert!(matches!(
-        Gaussian::new(col![0.0, 0.0], mat![[1.0, 0.5], [0.0, 1.0]]),
+        Gaussian::new(col![0.0, 0.0].as_ref(), mat![[1.0, 0.5], [0.0, 1.0]].as_ref()),
         Err(EstimateError::Linalg(LinalgError::NotSymmetric { .. }))
     ));
     // a Σyy that is not positive definite: the error names the pivot
     let j = JointGaussian::new(
-        col![0.0],
-        col![0.0, 0.0],
-        mat![[1.0]],
-        mat![[0.5, 0.5]],
-        mat![[1.0, 2.0], [2.0, 1.0]],
+        col![0.0].as_ref(),
+        col![0.0, 0.0].as_ref(),
+        mat![[1.0]].as_ref(),
+        mat![[0.5, 0.5]].as_ref(),
+        mat![[1.0, 2.0], [2.0, 1.0]].as_ref(),
     )
     .unwrap();
     assert_eq!(
         j.condition(col![1.0, 1.0].as_ref()).unwrap_err(),
-        EstimateError::Linalg(LinalgError::NotPositiveDefinite { index: 1 })
+        EstimateError::Linalg(LinalgError::NotPositiveDefinite {
+            what: "innovation covariance Σyy",
+            index: 1
+        })
     );
-    assert!(matches!(j.condition(col![1.0].as_ref()), Err(EstimateError::DimensionMismatch { .. })));
+    assert!(matches!(
+        j.condition(col![1.0].as_ref()),
+        Err(EstimateError::Linalg(vesta_linalg::LinalgError::DimensionMismatch { .. }))
+    ));
     assert!(matches!(
         j.condition(col![1.0, f64::NAN].as_ref()),
         Err(EstimateError::Linalg(LinalgError::NonFinite { .. }))
@@ -210,7 +219,7 @@ fn bad_input_is_typed() {
     let prior = Gaussian::standard(2);
     assert!(matches!(
         JointGaussian::from_linear(&prior, mat![[1.0, 0.0, 0.0]].as_ref(), mat![[1.0]].as_ref()),
-        Err(EstimateError::DimensionMismatch { .. })
+        Err(EstimateError::Linalg(vesta_linalg::LinalgError::DimensionMismatch { .. }))
     ));
     let mut est = InformationEstimator::new(&prior).unwrap();
     assert!(matches!(
@@ -248,11 +257,11 @@ fn split(n: usize, s: &Mat<f64>, mu: &Col<f64>) -> JointGaussian {
     let d = s.nrows();
     let m = d - n;
     JointGaussian::new(
-        Col::from_fn(n, |i| mu[i]),
-        Col::from_fn(m, |i| mu[n + i]),
-        Mat::from_fn(n, n, |i, j| s[(i, j)]),
-        Mat::from_fn(n, m, |i, j| s[(i, n + j)]),
-        Mat::from_fn(m, m, |i, j| s[(n + i, n + j)]),
+        (Col::from_fn(n, |i| mu[i])).as_ref(),
+        (Col::from_fn(m, |i| mu[n + i])).as_ref(),
+        (Mat::from_fn(n, n, |i, j| s[(i, j)])).as_ref(),
+        (Mat::from_fn(n, m, |i, j| s[(i, n + j)])).as_ref(),
+        (Mat::from_fn(m, m, |i, j| s[(n + i, n + j)])).as_ref(),
     )
     .unwrap()
 }
@@ -295,7 +304,7 @@ proptest! {
         let l = Mat::from_fn(n, n, |_, _| next());
         let mut sxx = &l * l.transpose() + Mat::<f64>::identity(n, n);
         vesta_linalg::symmetrize(sxx.as_mut()).unwrap();
-        let prior = Gaussian::new(Col::from_fn(n, |_| next()), sxx).unwrap();
+        let prior = Gaussian::new((Col::from_fn(n, |_| next())).as_ref(), sxx.as_ref()).unwrap();
         let h = Mat::from_fn(m, n, |_, _| next());
         let var: Vec<f64> = (0..m).map(|_| 0.2 + next().abs()).collect();
         let r = Mat::from_fn(m, m, |i, j| if i == j { var[i] } else { 0.0 });
@@ -313,7 +322,7 @@ proptest! {
             prop_assert!((dense.mean() - &u.mean).norm_max() <= 1e-9 * (1.0 + dense.mean().norm_max()));
             prop_assert!(max_abs_diff(&dense.cov().to_owned(), &u.cov) <= 1e-9 * prior.cov().norm_max());
             let joint = JointGaussian::from_linear(&prior, h.as_ref(), r.as_ref()).unwrap();
-            let marginal_y = Gaussian::new(joint.mean_y().to_owned(), joint.syy().to_owned()).unwrap();
+            let marginal_y = Gaussian::new(joint.mean_y().to_owned().as_ref(), joint.syy().to_owned().as_ref()).unwrap();
             let ll = marginal_y.log_pdf(y.as_ref()).unwrap();
             prop_assert!((u.log_likelihood - ll).abs() <= 1e-9 * (1.0 + ll.abs()));
             let nis = marginal_y.mahalanobis_squared(y.as_ref()).unwrap();
@@ -334,7 +343,7 @@ proptest! {
         let l = Mat::from_fn(n, n, |_, _| next());
         let mut sxx = &l * l.transpose() + Mat::<f64>::identity(n, n);
         vesta_linalg::symmetrize(sxx.as_mut()).unwrap();
-        let prior = Gaussian::new(Col::from_fn(n, |_| next()), sxx).unwrap();
+        let prior = Gaussian::new((Col::from_fn(n, |_| next())).as_ref(), sxx.as_ref()).unwrap();
         let (h1, h2) = (Mat::from_fn(2, n, |_, _| next()), Mat::from_fn(1, n, |_, _| next()));
         let (r1, r2) = (mat![[0.5, 0.1], [0.1, 0.4]], mat![[0.3]]);
         let (y1, y2) = (col![next(), next()], col![next()]);

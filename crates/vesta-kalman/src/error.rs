@@ -4,30 +4,25 @@ use vesta_estimate::EstimateError;
 use vesta_linalg::LinalgError;
 
 /// What can go wrong when building a system or filtering with it.
+///
+/// At most two levels deep: a matrix or vector problem is a [`KalmanError::Linalg`]
+/// naming the argument at fault (`"Σw"`, `"C"`, `"measurement y"`, `"innovation
+/// covariance S"`), whatever layer found it; a problem only a Gaussian has (a
+/// covariance with a negative eigenvalue) is a [`KalmanError::Estimate`].
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum KalmanError {
-    /// A covariance or a Gaussian was invalid, or conditioning failed (for example an
-    /// innovation covariance that is not positive definite, naming the failing pivot).
+    /// A matrix or vector is unusable: a size mismatch
+    /// ([`LinalgError::DimensionMismatch`]), a NaN or infinite entry
+    /// ([`LinalgError::NonFinite`]), a covariance that is not symmetric, or an
+    /// innovation or predicted covariance that is not positive definite (naming the
+    /// failing pivot).
     #[error(transparent)]
-    Estimate(#[from] EstimateError),
-    /// Operands disagree in size.
-    #[error("dimension mismatch in {what}: expected {expected}, got {got}")]
-    DimensionMismatch {
-        /// Which operand.
-        what: &'static str,
-        /// The size needed.
-        expected: usize,
-        /// The size given.
-        got: usize,
-    },
-    /// A matrix, input or measurement holds NaN or an infinity. (A missing measurement
-    /// is said explicitly, with `None`, never with NaN.)
-    #[error("{what} is not finite")]
-    NonFinite {
-        /// Which operand.
-        what: &'static str,
-    },
+    Linalg(LinalgError),
+    /// A covariance that is not positive semi-definite, or another failure particular to
+    /// Gaussians (never wraps a [`LinalgError`]: those are [`KalmanError::Linalg`]).
+    #[error(transparent)]
+    Estimate(EstimateError),
     /// A model parameter out of its range.
     #[error("invalid parameter {what}: {value}")]
     InvalidParameter {
@@ -46,7 +41,17 @@ pub enum KalmanError {
 
 impl From<LinalgError> for KalmanError {
     fn from(e: LinalgError) -> Self {
-        Self::Estimate(EstimateError::Linalg(e))
+        Self::Linalg(e)
+    }
+}
+
+impl From<EstimateError> for KalmanError {
+    /// Flattens `EstimateError::Linalg(e)` into `KalmanError::Linalg(e)`.
+    fn from(e: EstimateError) -> Self {
+        match e {
+            EstimateError::Linalg(e) => Self::Linalg(e),
+            other => Self::Estimate(other),
+        }
     }
 }
 
@@ -54,9 +59,13 @@ impl From<LinalgError> for KalmanError {
 pub type Result<T, E = KalmanError> = core::result::Result<T, E>;
 
 pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
-    if expected == got { Ok(()) } else { Err(KalmanError::DimensionMismatch { what, expected, got }) }
+    Ok(vesta_linalg::check_dim(what, expected, got)?)
 }
 
+/// Checks that every value of a vector is finite.
 pub(crate) fn check_finite(what: &'static str, x: impl IntoIterator<Item = f64>) -> Result<()> {
-    if x.into_iter().all(f64::is_finite) { Ok(()) } else { Err(KalmanError::NonFinite { what }) }
+    match x.into_iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(row) => Err(LinalgError::NonFinite { what, row, col: 0 }.into()),
+    }
 }

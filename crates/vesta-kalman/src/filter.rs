@@ -23,39 +23,58 @@ impl StateEstimate {
     /// # Errors
     /// [`crate::KalmanError::Estimate`] if `Σ` has lost positive semi-definiteness.
     pub fn to_gaussian(&self) -> Result<Gaussian> {
-        Ok(Gaussian::new(self.mean.clone(), self.cov.clone())?)
+        Ok(Gaussian::new(self.mean.as_ref(), self.cov.as_ref())?)
     }
 
     /// The normalised estimation error squared against a known true state,
     /// `(x − μ)ᵀ Σ⁻¹ (x − μ)`: `χ²(n)` distributed for a consistent filter.
     ///
     /// # Errors
-    /// [`crate::KalmanError::DimensionMismatch`]; [`crate::KalmanError::Estimate`] for a
+    /// [`crate::KalmanError::Linalg`] with `DimensionMismatch`; [`crate::KalmanError::Estimate`] for a
     /// singular `Σ`.
     pub fn nees(&self, truth: ColRef<'_, f64>) -> Result<f64> {
         check_len("true state", self.mean.nrows(), truth.nrows())?;
-        let chol = vesta_linalg::Cholesky::new(self.cov.as_ref())?;
+        crate::error::check_finite("true state", truth.iter().copied())?;
+        let chol = vesta_linalg::Cholesky::new(self.cov.as_ref()).map_err(|e| e.named("covariance Σ"))?;
         let e = truth - &self.mean;
         Ok(chol.inv_quad_form(e.as_ref())?)
     }
 }
 
-/// What an update learnt from its measurement.
+/// What an update learnt from its measurement: the same fields and methods as
+/// [`crate::FixedInnovation`] (`present`, `residual`, `nis`; `dim`, `log_det`,
+/// `log_likelihood`), plus the innovation covariance.
 #[derive(Clone, Debug)]
 pub struct Innovation {
-    /// The components of `y` that were present, in order (all of them for a whole
-    /// measurement).
-    pub components: Vec<usize>,
-    /// The innovation `e = y − C μ` (of the present components).
+    /// Which components of `y` were present (all of them for a whole measurement).
+    pub present: Vec<bool>,
+    /// The innovation `e = y − C μ`, one entry per component of `y` (0 for absent ones).
     pub residual: Col<f64>,
-    /// Its covariance `S = C Σ Cᵀ + Σv` (rows and columns of the present components).
+    /// Its covariance `S = C Σ Cᵀ + Σv`, over the present components only (`k × k`, in
+    /// the order of `y`).
     pub cov: Mat<f64>,
     /// The normalised innovation squared `eᵀ S⁻¹ e`, `χ²(k)` for `k` present components
     /// when the model is right.
     pub nis: f64,
+    log_det: f64,
+}
+
+impl Innovation {
+    /// Number of components present, `k`.
+    pub fn dim(&self) -> usize {
+        self.cov.nrows()
+    }
+
+    /// `log det S`, from the Cholesky factor of `S`.
+    pub fn log_det(&self) -> f64 {
+        self.log_det
+    }
+
     /// The log-likelihood of the measurement given the past ones,
-    /// `log N(y; C μ, S)`.
-    pub log_likelihood: f64,
+    /// `log N(y; C μ, S) = −½ (eᵀS⁻¹e + log det S + k log 2π)`.
+    pub fn log_likelihood(&self) -> f64 {
+        -0.5 * (self.nis + self.log_det + self.dim() as f64 * (2.0 * std::f64::consts::PI).ln())
+    }
 }
 
 /// The Kalman filter for a [`LinearSystem`], on the general path (faer matrices, any
@@ -69,11 +88,10 @@ pub struct Innovation {
 /// [`vesta_estimate::JointGaussian::condition`].
 ///
 /// ```
-/// use vesta_estimate::Gaussian;
-/// use vesta_kalman::{KalmanFilter, LinearSystem};
-/// use vesta_linalg::faer::{col, mat};
-/// let sys = LinearSystem::new(mat![[1.0]], None, mat![[1.0]], mat![[1.0]], mat![[1.0]]).unwrap();
-/// let mut kf = KalmanFilter::new(&Gaussian::new(col![0.0], mat![[1.0]]).unwrap());
+/// use vesta_kalman::faer::{col, mat};
+/// use vesta_kalman::{Gaussian, KalmanFilter, LinearSystem};
+/// let sys = LinearSystem::new(mat![[1.0]].as_ref(), None, mat![[1.0]].as_ref(), mat![[1.0]].as_ref(), mat![[1.0]].as_ref()).unwrap();
+/// let mut kf = KalmanFilter::new(&Gaussian::new(col![0.0].as_ref(), mat![[1.0]].as_ref()).unwrap());
 /// // gain 1/(1 + 1) = 1/2: the mean moves halfway to the measurement
 /// let inn = kf.update(&sys, col![2.0].as_ref()).unwrap();
 /// let near = |a: f64, b: f64| (a - b).abs() < 1e-15;
@@ -131,8 +149,8 @@ impl KalmanFilter {
     /// `u = None` means no input (`B u = 0`).
     ///
     /// # Errors
-    /// [`crate::KalmanError::DimensionMismatch`] for a system of another state size or an
-    /// input of the wrong size; [`crate::KalmanError::NonFinite`] for a NaN input.
+    /// [`crate::KalmanError::Linalg`] with `DimensionMismatch` for a system of another state size or an
+    /// input of the wrong size; `NonFinite` for a NaN input.
     pub fn predict(&mut self, system: &LinearSystem, u: Option<ColRef<'_, f64>>) -> Result<()> {
         check_len("state of the system", self.state.mean.nrows(), system.state_dim())?;
         system.check_input(u)?;
@@ -152,14 +170,13 @@ impl KalmanFilter {
     /// explicit inverse.
     ///
     /// # Errors
-    /// [`crate::KalmanError::DimensionMismatch`]; [`crate::KalmanError::NonFinite`] for a
+    /// [`crate::KalmanError::Linalg`] with `DimensionMismatch`; `NonFinite` for a
     /// NaN in `y` (say a missing component with [`KalmanFilter::update_partial`]);
     /// [`crate::KalmanError::Estimate`] if the innovation covariance is not positive
     /// definite (naming the pivot).
     pub fn update(&mut self, system: &LinearSystem, y: ColRef<'_, f64>) -> Result<Innovation> {
         check_len("measurement y", system.measurement_dim(), y.nrows())?;
-        let all: Vec<usize> = (0..y.nrows()).collect();
-        self.update_components(system, system.c(), system.measurement_cov(), y, all)
+        self.update_components(system, system.c(), system.measurement_cov(), y, vec![true; y.nrows()])
     }
 
     /// Update with a measurement of which some components may be absent (`None`): the
@@ -171,14 +188,15 @@ impl KalmanFilter {
     /// As [`KalmanFilter::update`].
     pub fn update_partial(&mut self, system: &LinearSystem, y: &[Option<f64>]) -> Result<Option<Innovation>> {
         check_len("measurement y", system.measurement_dim(), y.len())?;
-        let present: Vec<usize> = (0..y.len()).filter(|&i| y[i].is_some()).collect();
-        if present.is_empty() {
+        let idx: Vec<usize> = (0..y.len()).filter(|&i| y[i].is_some()).collect();
+        if idx.is_empty() {
             return Ok(None);
         }
-        let k = present.len();
-        let c = Mat::from_fn(k, system.state_dim(), |a, j| system.c()[(present[a], j)]);
-        let r = Mat::from_fn(k, k, |a, b| system.measurement_cov()[(present[a], present[b])]);
-        let yk = Col::from_fn(k, |a| y[present[a]].unwrap_or_default());
+        let k = idx.len();
+        let c = Mat::from_fn(k, system.state_dim(), |a, j| system.c()[(idx[a], j)]);
+        let r = Mat::from_fn(k, k, |a, b| system.measurement_cov()[(idx[a], idx[b])]);
+        let yk = Col::from_fn(k, |a| y[idx[a]].unwrap_or_default());
+        let present = y.iter().map(Option::is_some).collect();
         self.update_components(system, c.as_ref(), r.as_ref(), yk.as_ref(), present).map(Some)
     }
 
@@ -188,18 +206,17 @@ impl KalmanFilter {
         c: MatRef<'_, f64>,
         r: MatRef<'_, f64>,
         y: ColRef<'_, f64>,
-        components: Vec<usize>,
+        present: Vec<bool>,
     ) -> Result<Innovation> {
         check_len("state of the system", self.state.mean.nrows(), system.state_dim())?;
         check_finite("measurement y", y.iter().copied())?;
         let u = condition_linear(self.state.mean.as_ref(), self.state.cov.as_ref(), c, r, y, self.form)?;
         self.state = StateEstimate { mean: u.mean, cov: u.cov };
-        Ok(Innovation {
-            components,
-            residual: u.innovation,
-            cov: u.innovation_cov,
-            nis: u.nis,
-            log_likelihood: u.log_likelihood,
-        })
+        // the residual spread back over every component of y, 0 where absent
+        let mut residual = Col::zeros(present.len());
+        for (a, i) in (0..present.len()).filter(|&i| present[i]).enumerate() {
+            residual[i] = u.innovation[a];
+        }
+        Ok(Innovation { present, residual, cov: u.innovation_cov, nis: u.nis, log_det: u.log_det })
     }
 }

@@ -2,51 +2,91 @@
 //! const generics (`N` states, `M` measurement components, `P` inputs), no allocation and
 //! no per-call overhead, for the few-state systems of robotics.
 
+use crate::error::{check_finite, check_len};
 use crate::{KalmanError, LinearSystem, Result};
 use vesta_estimate::CovarianceForm;
+use vesta_linalg::LinalgError;
 use vesta_linalg::small::{
     SMat, SVec, add, cholesky_in_place, from_faer, inverse_diagonal, mul, mul_t, mul_t_symmetric, mul_vec,
-    solve_lower_in_place, solve_upper_t_in_place, symmetrize_in_place,
+    solve_lower_in_place, solve_upper_t_in_place, symmetrize_in_place, to_faer,
 };
 
 /// `log 2π`.
 const LOG_TAU: f64 = 1.837_877_066_409_345_5;
 
-/// A [`LinearSystem`] with its sizes fixed at compile time. Built from a validated
-/// `LinearSystem` (so validated the same way), with `P = 0` for no input.
+/// A [`LinearSystem`] with its sizes fixed at compile time (`P = 0` for no input). It
+/// can only be built validated, exactly as a `LinearSystem` is (shapes, finiteness, `Σw`
+/// and `Σv` symmetric positive semi-definite): from one, with `try_from`, or from
+/// arrays with [`FixedSystem::new`].
 ///
 /// ```
-/// use vesta_kalman::{FixedSystem, LinearSystem};
-/// use vesta_linalg::faer::mat;
-/// let sys = LinearSystem::new(mat![[1.0]], None, mat![[1.0]], mat![[0.1]], mat![[1.0]]).unwrap();
-/// let fixed = FixedSystem::<1, 1, 0>::try_from(&sys).unwrap();
-/// assert!(FixedSystem::<2, 1, 0>::try_from(&sys).is_err());
-/// # let _ = fixed;
+/// use vesta_kalman::{FixedSystem, KalmanError};
+/// let sys = FixedSystem::<1, 1, 0>::new([[1.0]], [[]], [[1.0]], [[0.1]], [[1.0]]).unwrap();
+/// assert_eq!(sys.process_cov(), &[[0.1]]);
+/// // a negative variance is not a covariance
+/// assert!(matches!(FixedSystem::<1, 1, 0>::new([[1.0]], [[]], [[1.0]], [[-0.1]], [[1.0]]),
+///     Err(KalmanError::Estimate(_))));
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FixedSystem<const N: usize, const M: usize, const P: usize> {
+    a: SMat<N, N>,
+    b: SMat<N, P>,
+    c: SMat<M, N>,
+    sw: SMat<N, N>,
+    sv: SMat<M, M>,
+}
+
+impl<const N: usize, const M: usize, const P: usize> FixedSystem<N, M, P> {
+    /// The system `(A, B, C, Σw, Σv)` from arrays, validated as [`LinearSystem::new`]
+    /// validates (`b = [[]; N]`, written `[[]]` for one state, when `P = 0`).
+    ///
+    /// # Errors
+    /// As [`LinearSystem::new`].
+    pub fn new(a: SMat<N, N>, b: SMat<N, P>, c: SMat<M, N>, sw: SMat<N, N>, sv: SMat<M, M>) -> Result<Self> {
+        let b = (P > 0).then(|| to_faer(&b));
+        let sys = LinearSystem::new(
+            to_faer(&a).as_ref(),
+            b.as_ref().map(|b| b.as_ref()),
+            to_faer(&c).as_ref(),
+            to_faer(&sw).as_ref(),
+            to_faer(&sv).as_ref(),
+        )?;
+        Self::try_from(&sys)
+    }
+
     /// `A`.
-    pub a: SMat<N, N>,
+    pub fn a(&self) -> &SMat<N, N> {
+        &self.a
+    }
+
     /// `B`.
-    pub b: SMat<N, P>,
+    pub fn b(&self) -> &SMat<N, P> {
+        &self.b
+    }
+
     /// `C`.
-    pub c: SMat<M, N>,
-    /// `Σw`.
-    pub sw: SMat<N, N>,
-    /// `Σv`.
-    pub sv: SMat<M, M>,
+    pub fn c(&self) -> &SMat<M, N> {
+        &self.c
+    }
+
+    /// `Σw`, exactly symmetric.
+    pub fn process_cov(&self) -> &SMat<N, N> {
+        &self.sw
+    }
+
+    /// `Σv`, exactly symmetric.
+    pub fn measurement_cov(&self) -> &SMat<M, M> {
+        &self.sv
+    }
 }
 
 impl<const N: usize, const M: usize, const P: usize> TryFrom<&LinearSystem> for FixedSystem<N, M, P> {
     type Error = KalmanError;
 
     fn try_from(s: &LinearSystem) -> Result<Self> {
-        let dims = |what, e, g| {
-            if e == g { Ok(()) } else { Err(KalmanError::DimensionMismatch { what, expected: e, got: g }) }
-        };
-        dims("state dimension", N, s.state_dim())?;
-        dims("measurement dimension", M, s.measurement_dim())?;
-        dims("input dimension", P, s.input_dim())?;
+        check_len("state dimension", N, s.state_dim())?;
+        check_len("measurement dimension", M, s.measurement_dim())?;
+        check_len("input dimension", P, s.input_dim())?;
         Ok(Self {
             a: from_faer(s.a())?,
             b: from_faer(s.b())?,
@@ -57,48 +97,58 @@ impl<const N: usize, const M: usize, const P: usize> TryFrom<&LinearSystem> for 
     }
 }
 
-/// What a [`FixedKalman`] update learnt; entries of absent components are 0.
+/// What a [`FixedKalman`] update learnt: the same fields and methods as
+/// [`crate::Innovation`], on arrays. Entries of absent components are 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FixedInnovation<const M: usize> {
     /// Which components were present.
     pub present: [bool; M],
-    /// `e = y − C μ` (present components).
+    /// `e = y − C μ` (0 for absent components).
     pub residual: SVec<M>,
-    /// `eᵀ S⁻¹ e`.
+    /// The normalised innovation squared `eᵀ S⁻¹ e`.
     pub nis: f64,
-    /// `det S` (the logarithm is taken only when [`FixedInnovation::log_likelihood`] is
-    /// asked for: it is the most expensive operation of a step).
-    pub det: f64,
+    /// The pivots `l_aa` of `S = L Lᵀ` (the present components first); the logarithms
+    /// are taken only when asked for, as they are the most expensive operation of a step.
+    pivots: SVec<M>,
 }
 
 impl<const M: usize> FixedInnovation<M> {
+    /// Number of components present.
+    pub fn dim(&self) -> usize {
+        self.present.iter().filter(|&&p| p).count()
+    }
+
+    /// `log det S = 2 Σ log l_aa`, from the Cholesky pivots (finite even where `det S`
+    /// itself would underflow).
+    pub fn log_det(&self) -> f64 {
+        2.0 * self.pivots[..self.dim()].iter().map(|l| l.ln()).sum::<f64>()
+    }
+
     /// `log N(y; C μ, S) = −½ (eᵀS⁻¹e + log det S + k log 2π)` for `k` present components.
     pub fn log_likelihood(&self) -> f64 {
-        let k = self.present.iter().filter(|&&p| p).count();
-        -0.5 * (self.nis + self.det.ln() + k as f64 * LOG_TAU)
+        -0.5 * (self.nis + self.log_det() + self.dim() as f64 * LOG_TAU)
     }
 }
 
 /// The Kalman filter on fixed-size arrays: the same equations (26–29), the same
-/// conventions and the same default (the Joseph form) as [`crate::KalmanFilter`],
-/// cross-checked against it in the tests. A step of a 4-state, 2-measurement system
-/// takes about 0.13 µs (the peer kit's 100,000 steps in 12–15 ms on the development
-/// machine).
+/// conventions, the same default (the Joseph form) and the same shape as
+/// [`crate::KalmanFilter`] (the system is passed to each call, so it may vary over
+/// time), cross-checked against it in the tests. A step of a 4-state, 2-measurement
+/// system takes about 0.13 µs (the peer kit's 100,000 steps in 12–15 ms on the
+/// development machine).
 ///
 /// ```
-/// use vesta_kalman::{FixedKalman, FixedSystem, LinearSystem};
-/// use vesta_linalg::faer::mat;
-/// let sys = LinearSystem::new(mat![[1.0]], None, mat![[1.0]], mat![[1.0]], mat![[1.0]]).unwrap();
-/// let mut kf = FixedKalman::new(FixedSystem::<1, 1, 0>::try_from(&sys).unwrap(), [0.0], [[1.0]]).unwrap();
-/// let inn = kf.update(&[2.0]).unwrap();
+/// use vesta_kalman::{FixedKalman, FixedSystem};
+/// let sys = FixedSystem::<1, 1, 0>::new([[1.0]], [[]], [[1.0]], [[1.0]], [[1.0]]).unwrap();
+/// let mut kf = FixedKalman::new([0.0], [[1.0]]).unwrap();
+/// let inn = kf.update(&sys, &[2.0]).unwrap();
 /// let near = |a: f64, b: f64| (a - b).abs() < 1e-15;
 /// assert!(near(kf.mean()[0], 1.0) && near(kf.cov()[0][0], 0.5) && near(inn.nis, 2.0));
-/// kf.predict(&[]);
+/// kf.predict(&sys, &[]).unwrap();
 /// assert!(near(kf.cov()[0][0], 1.5));
 /// ```
 #[derive(Clone, Copy, Debug)]
 pub struct FixedKalman<const N: usize, const M: usize, const P: usize> {
-    sys: FixedSystem<N, M, P>,
     mean: SVec<N>,
     cov: SMat<N, N>,
     form: CovarianceForm,
@@ -108,16 +158,17 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
     /// The filter from the prior `N(μ₀, Σ₀)`, with the Joseph form.
     ///
     /// # Errors
-    /// [`KalmanError::NonFinite`] for a non-finite prior; [`KalmanError::Estimate`] for a
-    /// prior covariance that is not symmetric positive semi-definite.
-    pub fn new(system: FixedSystem<N, M, P>, mean: SVec<N>, cov: SMat<N, N>) -> Result<Self> {
-        crate::error::check_finite("prior mean", mean)?;
+    /// [`KalmanError::Linalg`] for a non-finite or non-symmetric prior;
+    /// [`KalmanError::Estimate`] for a prior covariance that is not positive
+    /// semi-definite.
+    pub fn new(mean: SVec<N>, cov: SMat<N, N>) -> Result<Self> {
+        check_finite("prior mean", mean)?;
         let g = vesta_estimate::Gaussian::new(
-            vesta_linalg::faer::Col::from_fn(N, |i| mean[i]),
-            vesta_linalg::small::to_faer(&cov),
+            vesta_linalg::faer::Col::from_fn(N, |i| mean[i]).as_ref(),
+            to_faer(&cov).as_ref(),
         )?;
         let cov = from_faer(g.cov())?;
-        Ok(Self { sys: system, mean, cov, form: CovarianceForm::default() })
+        Ok(Self { mean, cov, form: CovarianceForm::default() })
     }
 
     /// The same filter with another covariance form.
@@ -125,6 +176,11 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
     pub fn with_form(mut self, form: CovarianceForm) -> Self {
         self.form = form;
         self
+    }
+
+    /// The covariance form in use.
+    pub fn form(&self) -> CovarianceForm {
+        self.form
     }
 
     /// The current mean.
@@ -137,29 +193,37 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
         &self.cov
     }
 
-    /// The system.
-    pub fn system(&self) -> &FixedSystem<N, M, P> {
-        &self.sys
-    }
-
     /// Prediction (equations 26 and 27) with the input `u` (`&[]` when `P = 0`; zeros for
-    /// no input). The input is not checked for NaN here: this is the fast path.
+    /// no input).
+    ///
+    /// # Errors
+    /// [`KalmanError::Linalg`] with `NonFinite` when the input is not finite or the
+    /// predicted mean or covariance overflows (the estimate is then left as it was).
     #[inline]
-    pub fn predict(&mut self, u: &SVec<P>) {
-        predict_in_place(&self.sys, &mut self.mean, &mut self.cov, u);
+    pub fn predict(&mut self, system: &FixedSystem<N, M, P>, u: &SVec<P>) -> Result<()> {
+        let (mut mean, mut cov) = (self.mean, self.cov);
+        predict_in_place(system, &mut mean, &mut cov, u);
+        // an overflow anywhere in a positive semi-definite Σ shows on its diagonal
+        // (|Σij| ≤ √(Σii Σjj)); a NaN input reaches the mean
+        if !(0..N).all(|i| mean[i].is_finite() && cov[i][i].is_finite()) {
+            check_finite("control input u", *u)?;
+            check_finite("predicted mean", mean)?;
+            check_finite("predicted covariance (diagonal)", (0..N).map(|i| cov[i][i]))?;
+        }
+        (self.mean, self.cov) = (mean, cov);
+        Ok(())
     }
 
     /// Update with a whole measurement (equations 28 and 29, or the Joseph form).
     ///
     /// # Errors
-    /// [`KalmanError::NonFinite`] for a NaN in `y`; [`KalmanError::Estimate`] for an
+    /// [`KalmanError::Linalg`]: `NonFinite` for a NaN in `y`, `NotPositiveDefinite` for an
     /// innovation covariance that is not positive definite.
     #[inline]
-    pub fn update(&mut self, y: &SVec<M>) -> Result<FixedInnovation<M>> {
-        crate::error::check_finite("measurement y", *y)?;
-        let (c, r) = (self.sys.c, self.sys.sv);
-        let (residual, nis, det) = self.apply(&c, &r, y, M)?;
-        Ok(FixedInnovation { present: [true; M], residual, nis, det })
+    pub fn update(&mut self, system: &FixedSystem<N, M, P>, y: &SVec<M>) -> Result<FixedInnovation<M>> {
+        check_finite("measurement y", *y)?;
+        let (residual, nis, pivots) = self.apply(&system.c, &system.sv, y, M)?;
+        Ok(FixedInnovation { present: [true; M], residual, nis, pivots })
     }
 
     /// Update with some components absent (`None`), as
@@ -167,7 +231,11 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
     ///
     /// # Errors
     /// As [`FixedKalman::update`].
-    pub fn update_partial(&mut self, y: &[Option<f64>; M]) -> Result<Option<FixedInnovation<M>>> {
+    pub fn update_partial(
+        &mut self,
+        system: &FixedSystem<N, M, P>,
+        y: &[Option<f64>; M],
+    ) -> Result<Option<FixedInnovation<M>>> {
         let present: [bool; M] = std::array::from_fn(|i| y[i].is_some());
         // idx[0..k]: the present components, gathered to the front
         let mut idx = [0usize; M];
@@ -175,7 +243,7 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
         for (i, v) in y.iter().enumerate() {
             if let Some(v) = v {
                 if !v.is_finite() {
-                    return Err(KalmanError::NonFinite { what: "measurement y" });
+                    return Err(LinalgError::NonFinite { what: "measurement y", row: i, col: 0 }.into());
                 }
                 idx[k] = i;
                 k += 1;
@@ -187,15 +255,15 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
         // the rows of C, the block of Σv and the entries of y that are present (rows past
         // k repeat the last one and are never read: the solves stop at k)
         let at = |a: usize| idx[a.min(k - 1)];
-        let c: SMat<M, N> = std::array::from_fn(|a| self.sys.c[at(a)]);
-        let r: SMat<M, M> = std::array::from_fn(|a| std::array::from_fn(|b| self.sys.sv[at(a)][at(b)]));
+        let c: SMat<M, N> = std::array::from_fn(|a| system.c[at(a)]);
+        let r: SMat<M, M> = std::array::from_fn(|a| std::array::from_fn(|b| system.sv[at(a)][at(b)]));
         let yk: SVec<M> = std::array::from_fn(|a| y[at(a)].unwrap_or(0.0));
-        let (e, nis, det) = self.apply(&c, &r, &yk, k)?;
+        let (e, nis, pivots) = self.apply(&c, &r, &yk, k)?;
         let mut residual = [0.0; M];
         for a in 0..k {
             residual[idx[a]] = e[a];
         }
-        Ok(Some(FixedInnovation { present, residual, nis, det }))
+        Ok(Some(FixedInnovation { present, residual, nis, pivots }))
     }
 
     #[inline(always)]
@@ -205,13 +273,13 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
         r: &SMat<M, M>,
         y: &SVec<M>,
         k: usize,
-    ) -> Result<(SVec<M>, f64, f64)> {
+    ) -> Result<(SVec<M>, f64, SVec<M>)> {
         update_in_place(&mut self.mean, &mut self.cov, self.form, c, r, y, k)
     }
 }
 
 /// The update with the leading `k` rows of `c`, block of `r` and entries of `y`;
-/// returns the residual, the NIS and `det S`. Always inlined: with the sizes known
+/// returns the residual, the NIS and the Cholesky pivots of `S`. Always inlined: with the sizes known
 /// (and `k = M` for a whole measurement) the loops unroll into straight-line code.
 #[inline(always)]
 fn update_in_place<const N: usize, const M: usize>(
@@ -222,20 +290,20 @@ fn update_in_place<const N: usize, const M: usize>(
     r: &SMat<M, M>,
     y: &SVec<M>,
     k: usize,
-) -> Result<(SVec<M>, f64, f64)> {
+) -> Result<(SVec<M>, f64, SVec<M>)> {
     // Σxy = Σ Cᵀ (N × k) and S = C Σ Cᵀ + Σv (k × k)
     let pct: SMat<N, M> = mul_t(&*cov, c);
     let cx = mul_vec(c, &*mean);
     let e: SVec<M> = std::array::from_fn(|a| if a < k { y[a] - cx[a] } else { 0.0 });
     let mut l = add(&mul(c, &pct), r);
-    cholesky_in_place(&mut l, k).map_err(KalmanError::from)?;
+    cholesky_in_place(&mut l, k).map_err(|e| KalmanError::from(e.named("innovation covariance S")))?;
     let d = inverse_diagonal(&l, k);
-    // α = S⁻¹ e; NIS = eᵀ α = ‖L⁻¹ e‖²; det S = (Π l_ii)²
+    // α = S⁻¹ e; NIS = eᵀ α = ‖L⁻¹ e‖²; log det S = 2 Σ log l_ii
     let mut alpha = e;
     solve_lower_in_place(&l, &d, k, &mut alpha);
     let nis: f64 = alpha[..k].iter().map(|z| z * z).sum();
     solve_upper_t_in_place(&l, &d, k, &mut alpha);
-    let root_det = (0..k).map(|a| l[a][a]).product::<f64>();
+    let pivots: SVec<M> = std::array::from_fn(|a| l[a][a]);
     // K = Σxy S⁻¹: row i of K solves S Kᵢᵀ = (row i of Σxy)ᵀ
     let mut gain: SMat<N, M> = pct;
     for row in &mut gain {
@@ -270,7 +338,7 @@ fn update_in_place<const N: usize, const M: usize>(
             p
         }
     };
-    Ok((e, nis, root_det * root_det))
+    Ok((e, nis, pivots))
 }
 
 /// Equations 26 and 27 on arrays; `(A Σ) Aᵀ` is symmetric, so half of it is computed,

@@ -43,19 +43,18 @@
 //! library's per-call overhead is most of the cost.
 //!
 //! ```
-//! use rand::{SeedableRng, rngs::StdRng};
-//! use vesta_estimate::Gaussian;
-//! use vesta_kalman::{filter, smooth, KalmanFilter, LinearSystem, Observation};
-//! use vesta_linalg::faer::{col, mat};
+//! use vesta_kalman::faer::{col, mat};
+//! use vesta_kalman::rand::{SeedableRng, rngs::StdRng};
+//! use vesta_kalman::{filter, rts_smooth, Gaussian, KalmanFilter, LinearSystem, Observation};
 //! // a 1-D constant-velocity target, position measured
 //! let dt = 0.1;
-//! let sys = LinearSystem::new(mat![[1.0, dt], [0.0, 1.0]], None, mat![[1.0, 0.0]],
-//!     mat![[1e-4, 0.0], [0.0, 1e-2]], mat![[0.25]]).unwrap();
-//! let prior = Gaussian::new(col![0.0, 1.0], mat![[1.0, 0.0], [0.0, 1.0]]).unwrap();
+//! let sys = LinearSystem::new(mat![[1.0, dt], [0.0, 1.0]].as_ref(), None, mat![[1.0, 0.0]].as_ref(),
+//!     mat![[1e-4, 0.0], [0.0, 1e-2]].as_ref(), mat![[0.25]].as_ref()).unwrap();
+//! let prior = Gaussian::new(col![0.0, 1.0].as_ref(), mat![[1.0, 0.0], [0.0, 1.0]].as_ref()).unwrap();
 //! let sim = sys.simulate(&prior, 50, |_| None, &mut StdRng::seed_from_u64(1)).unwrap();
 //! let obs: Vec<Observation> = sim.measurements.into_iter().map(Observation::Full).collect();
 //! let run = filter(KalmanFilter::new(&prior), |_| &sys, |_| None, &obs).unwrap();
-//! let smoothed = smooth(&run, |_| &sys).unwrap();
+//! let smoothed = rts_smooth(&run, |_| &sys).unwrap();
 //! // the smoother knows at least as much as the filter
 //! assert!(smoothed[10].cov[(0, 0)] <= run.filtered[10].cov[(0, 0)]);
 //! ```
@@ -69,9 +68,14 @@ mod system;
 pub use error::{KalmanError, Result};
 pub use filter::{Innovation, KalmanFilter, StateEstimate};
 pub use fixed::{FixedInnovation, FixedKalman, FixedSystem};
-pub use run::{FilterRun, Observation, filter, smooth};
-pub use system::{Control, LinearSystem, Simulation};
-pub use vesta_estimate::CovarianceForm;
+pub use run::{FilterRun, Observation, filter, rts_smooth};
+pub use system::{ConstantVelocity, Control, LinearSystem, Simulation};
+
+// What the public signatures use, so that this crate is the only dependency a user needs.
+pub use rand;
+pub use vesta_estimate::{CovarianceForm, EstimateError, Gaussian};
+pub use vesta_linalg::small::{SMat, SVec};
+pub use vesta_linalg::{LinalgError, faer};
 
 #[cfg(test)]
 mod tests;

@@ -3,7 +3,7 @@
 use crate::error::check_len;
 use crate::{Innovation, KalmanError, KalmanFilter, LinearSystem, Result, StateEstimate};
 use vesta_linalg::faer::{Col, Mat};
-use vesta_linalg::{Cholesky, congruence, symmetrize};
+use vesta_linalg::{Cholesky, Named, congruence, symmetrize};
 
 /// The measurement of one step.
 #[derive(Clone, Debug, PartialEq)]
@@ -62,7 +62,7 @@ pub fn filter<'s>(
             Observation::Partial(y) => kf.update_partial(sys, y)?,
             Observation::Missing => None,
         };
-        run.log_likelihood += innovation.as_ref().map_or(0.0, |i| i.log_likelihood);
+        run.log_likelihood += innovation.as_ref().map_or(0.0, Innovation::log_likelihood);
         run.innovations.push(innovation);
         run.filtered.push(kf.state().clone());
         if k + 1 < n {
@@ -82,9 +82,12 @@ pub fn filter<'s>(
 /// must be the one the run was filtered with.
 ///
 /// # Errors
-/// [`KalmanError::Estimate`] if a predicted covariance is singular (no smoother gain),
-/// [`KalmanError::DimensionMismatch`] for a system of another size.
-pub fn smooth<'s>(run: &FilterRun, system: impl Fn(usize) -> &'s LinearSystem) -> Result<Vec<StateEstimate>> {
+/// [`KalmanError::Linalg`]: `NotPositiveDefinite` if a predicted covariance is singular (no
+/// smoother gain), `DimensionMismatch` for a system of another size.
+pub fn rts_smooth<'s>(
+    run: &FilterRun,
+    system: impl Fn(usize) -> &'s LinearSystem,
+) -> Result<Vec<StateEstimate>> {
     let n = run.filtered.len();
     if n == 0 || run.predicted.len() != n {
         return Err(KalmanError::Sequence { what: "a filter run with as many predictions as steps" });
@@ -94,7 +97,7 @@ pub fn smooth<'s>(run: &FilterRun, system: impl Fn(usize) -> &'s LinearSystem) -
         let (f, p) = (&run.filtered[k], &run.predicted[k + 1]);
         let a = system(k).a();
         check_len("state of the system", f.mean.nrows(), a.nrows())?;
-        let chol = Cholesky::new(p.cov.as_ref())?;
+        let chol = Cholesky::new(p.cov.as_ref()).named("predicted covariance Σ_{k+1|k}")?;
         // G = Σf Aᵀ Σp⁻¹ = (Σp⁻¹ A Σf)ᵀ, Σf and Σp symmetric
         let g = chol.solve((a * &f.cov).as_ref())?.transpose().to_owned();
         let next = out.last().expect("at least the last step");

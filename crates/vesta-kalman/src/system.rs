@@ -5,6 +5,7 @@ use crate::error::{check_finite, check_len};
 use crate::{KalmanError, Result};
 use rand::Rng;
 use vesta_estimate::Gaussian;
+use vesta_linalg::Named;
 use vesta_linalg::faer::{Col, ColRef, Mat, MatRef};
 
 /// A discrete-time linear system with Gaussian noise (homework equations 17–19):
@@ -23,10 +24,10 @@ use vesta_linalg::faer::{Col, ColRef, Mat, MatRef};
 /// [`crate::KalmanFilter::update`].
 ///
 /// ```
-/// use vesta_kalman::LinearSystem;
-/// use vesta_linalg::faer::mat;
+/// use vesta_kalman::{faer::mat, LinearSystem};
 /// // a scalar random walk observed directly
-/// let sys = LinearSystem::new(mat![[1.0]], None, mat![[1.0]], mat![[0.1]], mat![[1.0]]).unwrap();
+/// let (one, q) = (mat![[1.0]], mat![[0.1]]);
+/// let sys = LinearSystem::new(one.as_ref(), None, one.as_ref(), q.as_ref(), one.as_ref()).unwrap();
 /// assert_eq!((sys.state_dim(), sys.input_dim(), sys.measurement_dim()), (1, 0, 1));
 /// ```
 #[derive(Clone, Debug)]
@@ -43,29 +44,44 @@ pub struct LinearSystem {
 }
 
 impl LinearSystem {
-    /// The system `(A, B, C, Σw, Σv)`; `b = None` for no control input.
+    /// The system `(A, B, C, Σw, Σv)`; `b = None` for no control input. The matrices are
+    /// borrowed (`m.as_ref()`) and copied, as everywhere in the workspace.
     ///
     /// # Errors
-    /// [`KalmanError::DimensionMismatch`] unless `A` is `n × n`, `B` is `n × p`, `C` is
-    /// `m × n`, `Σw` is `n × n` and `Σv` is `m × m`; [`KalmanError::NonFinite`];
-    /// [`KalmanError::Estimate`] for a noise covariance that is not symmetric positive
-    /// semi-definite.
-    pub fn new(a: Mat<f64>, b: Option<Mat<f64>>, c: Mat<f64>, sw: Mat<f64>, sv: Mat<f64>) -> Result<Self> {
+    /// [`KalmanError::Linalg`] naming the matrix at fault: `DimensionMismatch` unless `A`
+    /// is `n × n`, `B` is `n × p`, `C` is `m × n`, `Σw` is `n × n` and `Σv` is `m × m`;
+    /// `NonFinite`; `NotSymmetric` for a noise covariance. [`KalmanError::Estimate`] for
+    /// a noise covariance that is not positive semi-definite.
+    pub fn new(
+        a: MatRef<'_, f64>,
+        b: Option<MatRef<'_, f64>>,
+        c: MatRef<'_, f64>,
+        sw: MatRef<'_, f64>,
+        sv: MatRef<'_, f64>,
+    ) -> Result<Self> {
         let n = a.nrows();
-        let b = b.unwrap_or_else(|| Mat::zeros(n, 0));
+        let b = b.map_or_else(|| Mat::zeros(n, 0), |b| b.to_owned());
         let m = c.nrows();
         check_len("columns of A", n, a.ncols())?;
         check_len("rows of B", n, b.nrows())?;
         check_len("columns of C", n, c.ncols())?;
         check_len("rows of Σw", n, sw.nrows())?;
+        check_len("columns of Σw", n, sw.ncols())?;
         check_len("rows of Σv", m, sv.nrows())?;
-        for (what, mat) in [("A", &a), ("B", &b), ("C", &c)] {
-            vesta_linalg::check_finite(mat.as_ref()).map_err(|_| KalmanError::NonFinite { what })?;
+        check_len("columns of Σv", m, sv.ncols())?;
+        for (what, mat) in [("A", a), ("B", b.as_ref()), ("C", c)] {
+            vesta_linalg::check_finite(mat).named(what)?;
         }
-        let process = Gaussian::new(Col::zeros(n), sw)?;
-        let measurement = Gaussian::new(Col::zeros(m), sv)?;
+        let named = |what: &'static str| {
+            move |e: vesta_estimate::EstimateError| match e {
+                vesta_estimate::EstimateError::Linalg(e) => KalmanError::Linalg(e.named(what)),
+                other => KalmanError::Estimate(other),
+            }
+        };
+        let process = Gaussian::new(Col::zeros(n).as_ref(), sw).map_err(named("Σw"))?;
+        let measurement = Gaussian::new(Col::zeros(m).as_ref(), sv).map_err(named("Σv"))?;
         let (sw, sv) = (process.cov().to_owned(), measurement.cov().to_owned());
-        Ok(Self { a, b, c, sw, sv, process, measurement })
+        Ok(Self { a: a.to_owned(), b, c: c.to_owned(), sw, sv, process, measurement })
     }
 
     /// The white-noise-acceleration ("constant velocity") model of `axes` independent
@@ -73,22 +89,25 @@ impl LinearSystem {
     ///
     /// $$ A = \begin{bmatrix} I & \Delta t\, I \\ 0 & I \end{bmatrix}, \quad C = \begin{bmatrix} I & 0 \end{bmatrix}, \quad \Sigma_w = q \begin{bmatrix} \Delta t^3/3\, I & \Delta t^2/2\, I \\ \Delta t^2/2\, I & \Delta t\, I \end{bmatrix}, \quad \Sigma_v = r I, $$
     ///
-    /// `q` the acceleration noise's spectral density and `r` the measurement variance.
+    /// `q` the acceleration noise's spectral density and `r` the measurement variance
+    /// (the fields of [`ConstantVelocity`], named so that they cannot be swapped).
     /// With [`Control::Acceleration`] a known acceleration drives it,
     /// `B = [Δt²/2 I; Δt I]` (`p = axes`); with [`Control::None`] there is no input.
-    /// (The peer kit's scenario is `constant_velocity(2, 0.1, 0.5, 0.25, Control::None)`.)
     ///
     /// ```
-    /// use vesta_kalman::{Control, LinearSystem};
-    /// let sys = LinearSystem::constant_velocity(2, 0.1, 0.5, 0.25, Control::None).unwrap();
+    /// use vesta_kalman::{ConstantVelocity, LinearSystem};
+    /// // the peer kit's scenario (also ConstantVelocity::default())
+    /// let cv = ConstantVelocity { axes: 2, dt: 0.1, accel_psd: 0.5, meas_var: 0.25, ..Default::default() };
+    /// let sys = LinearSystem::constant_velocity(&cv).unwrap();
     /// assert_eq!((sys.state_dim(), sys.measurement_dim(), sys.input_dim()), (4, 2, 0));
     /// assert_eq!(sys.a()[(0, 2)], 0.1);
     /// ```
     ///
     /// # Errors
-    /// [`KalmanError::InvalidParameter`] unless `axes ≥ 1`, `Δt > 0`, `q ≥ 0` and `r > 0`
-    /// (all finite).
-    pub fn constant_velocity(axes: usize, dt: f64, q: f64, r: f64, control: Control) -> Result<Self> {
+    /// [`KalmanError::InvalidParameter`] unless `axes ≥ 1`, `dt > 0`, `accel_psd ≥ 0` and
+    /// `meas_var > 0` (all finite).
+    pub fn constant_velocity(params: &ConstantVelocity) -> Result<Self> {
+        let ConstantVelocity { axes, dt, accel_psd: q, meas_var: r, control } = *params;
         let bad = |what, value| Err(KalmanError::InvalidParameter { what, value });
         if axes == 0 {
             return bad("axes", 0.0);
@@ -97,10 +116,10 @@ impl LinearSystem {
             return bad("dt", dt);
         }
         if !(q.is_finite() && q >= 0.0) {
-            return bad("q", q);
+            return bad("accel_psd", q);
         }
         if !(r.is_finite() && r > 0.0) {
-            return bad("r", r);
+            return bad("meas_var", r);
         }
         let n = 2 * axes;
         // block (a, b) of a 2x2 block matrix of axes × axes identities
@@ -123,7 +142,7 @@ impl LinearSystem {
                 }
             })),
         };
-        Self::new(a, b, c, sw, sv)
+        Self::new(a.as_ref(), b.as_ref().map(|b| b.as_ref()), c.as_ref(), sw.as_ref(), sv.as_ref())
     }
 
     /// State dimension `n`.
@@ -190,7 +209,8 @@ impl LinearSystem {
     /// (`x₀`, then per step `v_k` and `w_k`), so a seed gives the same run, bit for bit.
     ///
     /// # Errors
-    /// [`KalmanError::DimensionMismatch`] for an `initial` or an input of the wrong size.
+    /// [`KalmanError::Linalg`] with `DimensionMismatch` for an `initial` or an input of
+    /// the wrong size, `NonFinite` for a non-finite input.
     pub fn simulate<R: Rng + ?Sized>(
         &self,
         initial: &Gaussian,
@@ -224,10 +244,33 @@ pub struct Simulation {
     pub measurements: Vec<Col<f64>>,
 }
 
+/// The parameters of [`LinearSystem::constant_velocity`]. The default is the peer kit's
+/// scenario: two axes, `dt = 0.1`, `accel_psd = 0.5`, `meas_var = 0.25`, no control.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConstantVelocity {
+    /// Number of independent axes (the state has `2·axes` entries). Default: 2.
+    pub axes: usize,
+    /// Time step `Δt`, finite and positive. Default: 0.1.
+    pub dt: f64,
+    /// Spectral density `q` of the white acceleration noise, finite and `≥ 0`. Default: 0.5.
+    pub accel_psd: f64,
+    /// Variance `r` of each position measurement, finite and positive. Default: 0.25.
+    pub meas_var: f64,
+    /// The control input. Default: [`Control::None`].
+    pub control: Control,
+}
+
+impl Default for ConstantVelocity {
+    fn default() -> Self {
+        Self { axes: 2, dt: 0.1, accel_psd: 0.5, meas_var: 0.25, control: Control::None }
+    }
+}
+
 /// The input of [`LinearSystem::constant_velocity`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Control {
-    /// No control input (`p = 0`).
+    /// No control input (`p = 0`). Default.
+    #[default]
     None,
     /// A known acceleration per axis.
     Acceleration,

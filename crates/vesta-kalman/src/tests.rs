@@ -8,6 +8,7 @@ use proptest::prelude::*;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use vesta_estimate::{CovarianceForm, Gaussian, InformationEstimator, JointGaussian};
+use vesta_linalg::LinalgError;
 use vesta_linalg::faer::{Col, Mat, Side, col, mat};
 use vesta_linalg::small::{self, SMat};
 
@@ -23,18 +24,25 @@ fn max_diff(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
 fn cv_system(q: f64, r: f64) -> LinearSystem {
     let dt = 0.5;
     LinearSystem::new(
-        mat![[1.0, dt], [0.0, 1.0]],
-        Some(mat![[0.5 * dt * dt], [dt]]),
-        mat![[1.0, 0.0]],
-        mat![[q * dt * dt * dt / 3.0, q * dt * dt / 2.0], [q * dt * dt / 2.0, q * dt]],
-        mat![[r]],
+        mat![[1.0, dt], [0.0, 1.0]].as_ref(),
+        Some((mat![[0.5 * dt * dt], [dt]]).as_ref()),
+        mat![[1.0, 0.0]].as_ref(),
+        (mat![[q * dt * dt * dt / 3.0, q * dt * dt / 2.0], [q * dt * dt / 2.0, q * dt]]).as_ref(),
+        mat![[r]].as_ref(),
     )
     .unwrap()
 }
 
 /// The peer kit's scenario: 2-D constant velocity, dt 0.1, q 0.5, r 0.25.
 fn kit_system() -> LinearSystem {
-    LinearSystem::constant_velocity(2, 0.1, 0.5, 0.25, Control::None).unwrap()
+    LinearSystem::constant_velocity(&ConstantVelocity {
+        axes: 2,
+        dt: 0.1,
+        accel_psd: 0.5,
+        meas_var: 0.25,
+        control: Control::None,
+    })
+    .unwrap()
 }
 
 #[test]
@@ -53,42 +61,70 @@ fn constant_velocity_is_the_kits_model() {
         mat![[q11, 0.0, q12, 0.0], [0.0, q11, 0.0, q12], [q12, 0.0, q22, 0.0], [0.0, q12, 0.0, q22]]
     );
     assert_eq!(sys.measurement_cov(), mat![[0.25, 0.0], [0.0, 0.25]]);
-    let with = LinearSystem::constant_velocity(2, dt, q, 0.25, Control::Acceleration).unwrap();
+    let with = LinearSystem::constant_velocity(&ConstantVelocity {
+        axes: 2,
+        dt,
+        accel_psd: q,
+        meas_var: 0.25,
+        control: Control::Acceleration,
+    })
+    .unwrap();
     let h = 0.5 * dt * dt;
     assert_eq!(with.b(), mat![[h, 0.0], [0.0, h], [dt, 0.0], [0.0, dt]]);
     for (dt, q, r) in [(0.0, 1.0, 1.0), (f64::NAN, 1.0, 1.0), (1.0, -1.0, 1.0), (1.0, 1.0, 0.0)] {
         assert!(matches!(
-            LinearSystem::constant_velocity(1, dt, q, r, Control::None),
+            LinearSystem::constant_velocity(&ConstantVelocity {
+                axes: 1,
+                dt,
+                accel_psd: q,
+                meas_var: r,
+                control: Control::None
+            }),
             Err(KalmanError::InvalidParameter { .. })
         ));
     }
-    assert!(LinearSystem::constant_velocity(0, 1.0, 1.0, 1.0, Control::None).is_err());
+    assert!(
+        LinearSystem::constant_velocity(&ConstantVelocity {
+            axes: 0,
+            dt: 1.0,
+            accel_psd: 1.0,
+            meas_var: 1.0,
+            control: Control::None
+        })
+        .is_err()
+    );
 }
 
 #[test]
 fn scalar_filter_matches_hand_computed_gains() {
     // P₀ = 2, q = 0.5, r = 1: K₀ = 2/3, P₀|₀ = 2/3; P₁|₀ = 7/6, K₁ = 7/13, P₁|₁ = 7/13
-    let sys = LinearSystem::new(mat![[1.0]], None, mat![[1.0]], mat![[0.5]], mat![[1.0]]).unwrap();
-    let prior = Gaussian::new(col![0.0], mat![[2.0]]).unwrap();
+    let sys = LinearSystem::new(
+        mat![[1.0]].as_ref(),
+        None,
+        mat![[1.0]].as_ref(),
+        mat![[0.5]].as_ref(),
+        mat![[1.0]].as_ref(),
+    )
+    .unwrap();
+    let prior = Gaussian::new(col![0.0].as_ref(), mat![[2.0]].as_ref()).unwrap();
     for form in [CovarianceForm::Joseph, CovarianceForm::Conditioning] {
         let mut kf = KalmanFilter::new(&prior).with_form(form);
-        let mut fx = FixedKalman::new(FixedSystem::<1, 1, 0>::try_from(&sys).unwrap(), [0.0], [[2.0]])
-            .unwrap()
-            .with_form(form);
+        let fsys = FixedSystem::<1, 1, 0>::try_from(&sys).unwrap();
+        let mut fx = FixedKalman::new([0.0], [[2.0]]).unwrap().with_form(form);
         kf.update(&sys, col![3.0].as_ref()).unwrap();
-        fx.update(&[3.0]).unwrap();
+        fx.update(&fsys, &[3.0]).unwrap();
         assert!(close(kf.mean()[0], 2.0, 1e-15) && close(kf.cov()[(0, 0)], 2.0 / 3.0, 1e-15));
         kf.predict(&sys, None).unwrap();
-        fx.predict(&[]);
+        fx.predict(&fsys, &[]).unwrap();
         assert!(close(kf.cov()[(0, 0)], 7.0 / 6.0, 1e-15));
         let inn = kf.update(&sys, col![1.0].as_ref()).unwrap();
-        fx.update(&[1.0]).unwrap();
+        fx.update(&fsys, &[1.0]).unwrap();
         // μ = 2 + 7/13·(1 − 2); S = 13/6
         assert!(close(kf.mean()[0], 2.0 - 7.0 / 13.0, 1e-15), "{}", kf.mean()[0]);
         assert!(close(kf.cov()[(0, 0)], 7.0 / 13.0, 1e-15));
         assert!(close(inn.cov[(0, 0)], 13.0 / 6.0, 1e-15) && close(inn.nis, 6.0 / 13.0, 1e-15));
         let ll = -0.5 * (6.0 / 13.0 + (13.0f64 / 6.0).ln() + (2.0 * std::f64::consts::PI).ln());
-        assert!(close(inn.log_likelihood, ll, 1e-14));
+        assert!(close(inn.log_likelihood(), ll, 1e-14));
         assert!(close(fx.mean()[0], kf.mean()[0], 1e-15) && close(fx.cov()[0][0], kf.cov()[(0, 0)], 1e-15));
     }
 }
@@ -97,8 +133,15 @@ fn scalar_filter_matches_hand_computed_gains() {
 fn random_walk_gain_reaches_the_riccati_root() {
     // predicted variance P satisfies P = P r / (P + r) + q: P = (q + √(q² + 4 q r)) / 2
     let (q, r) = (0.3, 2.0);
-    let sys = LinearSystem::new(mat![[1.0]], None, mat![[1.0]], mat![[q]], mat![[r]]).unwrap();
-    let mut kf = KalmanFilter::new(&Gaussian::new(col![0.0], mat![[50.0]]).unwrap());
+    let sys = LinearSystem::new(
+        mat![[1.0]].as_ref(),
+        None,
+        mat![[1.0]].as_ref(),
+        mat![[q]].as_ref(),
+        mat![[r]].as_ref(),
+    )
+    .unwrap();
+    let mut kf = KalmanFilter::new(&Gaussian::new(col![0.0].as_ref(), mat![[50.0]].as_ref()).unwrap());
     for _ in 0..200 {
         kf.update(&sys, col![0.0].as_ref()).unwrap();
         kf.predict(&sys, None).unwrap();
@@ -140,7 +183,7 @@ fn stacked_joint(sys: &LinearSystem, prior: &Gaussian, inputs: &[Col<f64>], k: u
             }
         }
     }
-    let z = Gaussian::new(mz, sz).unwrap();
+    let z = Gaussian::new(mz.as_ref(), sz.as_ref()).unwrap();
     // x_s = T_s z + c_s, starting from T_0 = [I 0 …], c_0 = 0
     let mut t = Mat::<f64>::zeros(n, nz);
     for i in 0..n {
@@ -183,7 +226,7 @@ fn stacked_joint(sys: &LinearSystem, prior: &Gaussian, inputs: &[Col<f64>], k: u
 #[test]
 fn filter_equals_conditioning_the_stacked_trajectory() {
     let sys = cv_system(0.8, 0.3);
-    let prior = Gaussian::new(col![1.0, -0.5], mat![[2.0, 0.3], [0.3, 0.7]]).unwrap();
+    let prior = Gaussian::new(col![1.0, -0.5].as_ref(), mat![[2.0, 0.3], [0.3, 0.7]].as_ref()).unwrap();
     let inputs: Vec<Col<f64>> = [0.4, -1.0, 0.2, 0.0, 0.7].iter().map(|&u| col![u]).collect();
     let sim = sys.simulate(&prior, 5, |k| Some(inputs[k].clone()), &mut StdRng::seed_from_u64(3)).unwrap();
     let obs: Vec<Observation> = sim.measurements.iter().cloned().map(Observation::Full).collect();
@@ -199,11 +242,11 @@ fn filter_equals_conditioning_the_stacked_trajectory() {
             let cov = joint.cov();
             let pick = |r: &[usize], c: &[usize]| Mat::from_fn(r.len(), c.len(), |i, j| cov[(r[i], c[j])]);
             let j = JointGaussian::new(
-                Col::from_fn(n, |i| joint.mean()[i]),
-                Col::from_fn(dim - n, |i| joint.mean()[n + i]),
-                pick(&idx_x, &idx_x),
-                pick(&idx_x, &idx_y),
-                pick(&idx_y, &idx_y),
+                (Col::from_fn(n, |i| joint.mean()[i])).as_ref(),
+                (Col::from_fn(dim - n, |i| joint.mean()[n + i])).as_ref(),
+                (pick(&idx_x, &idx_x)).as_ref(),
+                (pick(&idx_x, &idx_y)).as_ref(),
+                (pick(&idx_y, &idx_y)).as_ref(),
             )
             .unwrap();
             let y = Col::from_fn(dim - n, |i| sim.measurements[i][0]);
@@ -225,14 +268,14 @@ fn filter_equals_conditioning_the_stacked_trajectory() {
 #[test]
 fn monte_carlo_equations_22_and_25() {
     let sys = cv_system(0.6, 0.4);
-    let prior = Gaussian::new(col![0.5, 1.0], mat![[1.0, 0.2], [0.2, 0.5]]).unwrap();
+    let prior = Gaussian::new(col![0.5, 1.0].as_ref(), mat![[1.0, 0.2], [0.2, 0.5]].as_ref()).unwrap();
     let mut kf = KalmanFilter::new(&prior);
     kf.update(&sys, col![0.8].as_ref()).unwrap();
     let post = kf.state().to_gaussian().unwrap();
     let u = col![0.3];
     kf.predict(&sys, Some(u.as_ref())).unwrap();
     // X₀ ~ N(μ₀|₀, Σ₀|₀), W₀ ~ N(0, Σw), X₁ = A X₀ + B u₀ + W₀
-    let noise = Gaussian::new(Col::zeros(2), sys.process_cov().to_owned()).unwrap();
+    let noise = Gaussian::new(Col::zeros(2).as_ref(), sys.process_cov().to_owned().as_ref()).unwrap();
     let mut rng = StdRng::seed_from_u64(22);
     let samples = 200_000;
     let xs = Mat::from_fn(samples, 2, |_, _| 0.0);
@@ -267,7 +310,7 @@ fn chi2_quantile(d: f64, z: f64) -> f64 {
 #[test]
 fn nees_and_nis_are_inside_their_chi_square_bounds() {
     let sys = cv_system(0.5, 0.2);
-    let prior = Gaussian::new(col![0.0, 1.0], mat![[1.0, 0.0], [0.0, 1.0]]).unwrap();
+    let prior = Gaussian::new(col![0.0, 1.0].as_ref(), mat![[1.0, 0.0], [0.0, 1.0]].as_ref()).unwrap();
     let (runs, steps) = (100usize, 40);
     let mut nees = vec![0.0; steps];
     let mut nis = vec![0.0; steps];
@@ -297,42 +340,43 @@ fn nees_and_nis_are_inside_their_chi_square_bounds() {
 #[test]
 fn missing_components_condition_on_the_others_only() {
     let sys = LinearSystem::new(
-        mat![[1.0, 0.1, 0.0], [0.0, 1.0, 0.1], [0.0, 0.0, 1.0]],
+        mat![[1.0, 0.1, 0.0], [0.0, 1.0, 0.1], [0.0, 0.0, 1.0]].as_ref(),
         None,
-        mat![[1.0, 0.0, 0.0], [0.0, 1.0, 0.5], [0.3, 0.0, 1.0]],
-        mat![[0.01, 0.0, 0.0], [0.0, 0.02, 0.0], [0.0, 0.0, 0.03]],
-        mat![[0.5, 0.1, 0.0], [0.1, 0.4, 0.05], [0.0, 0.05, 0.3]],
+        mat![[1.0, 0.0, 0.0], [0.0, 1.0, 0.5], [0.3, 0.0, 1.0]].as_ref(),
+        mat![[0.01, 0.0, 0.0], [0.0, 0.02, 0.0], [0.0, 0.0, 0.03]].as_ref(),
+        mat![[0.5, 0.1, 0.0], [0.1, 0.4, 0.05], [0.0, 0.05, 0.3]].as_ref(),
     )
     .unwrap();
-    let prior =
-        Gaussian::new(col![0.2, -0.1, 0.4], mat![[1.0, 0.1, 0.0], [0.1, 2.0, 0.3], [0.0, 0.3, 1.5]]).unwrap();
+    let prior = Gaussian::new(
+        col![0.2, -0.1, 0.4].as_ref(),
+        mat![[1.0, 0.1, 0.0], [0.1, 2.0, 0.3], [0.0, 0.3, 1.5]].as_ref(),
+    )
+    .unwrap();
     // the same update on the system with row 1 (and Σv's row and column 1) removed
     let reduced = LinearSystem::new(
-        sys.a().to_owned(),
+        sys.a().to_owned().as_ref(),
         None,
-        mat![[1.0, 0.0, 0.0], [0.3, 0.0, 1.0]],
-        sys.process_cov().to_owned(),
-        mat![[0.5, 0.0], [0.0, 0.3]],
+        mat![[1.0, 0.0, 0.0], [0.3, 0.0, 1.0]].as_ref(),
+        sys.process_cov().to_owned().as_ref(),
+        mat![[0.5, 0.0], [0.0, 0.3]].as_ref(),
     )
     .unwrap();
     let mut partial = KalmanFilter::new(&prior);
     let mut by_hand = KalmanFilter::new(&prior);
     let inn = partial.update_partial(&sys, &[Some(1.2), None, Some(-0.4)]).unwrap().unwrap();
     let inn2 = by_hand.update(&reduced, col![1.2, -0.4].as_ref()).unwrap();
-    assert_eq!(inn.components, vec![0, 2]);
+    assert_eq!(inn.present, vec![true, false, true]);
+    assert_eq!((inn.dim(), inn.residual.nrows(), inn.residual[1]), (2, 3, 0.0));
     assert!((partial.mean() - by_hand.mean()).norm_max() < 1e-15);
     assert!(max_diff(&partial.cov().to_owned(), &by_hand.cov().to_owned()) < 1e-15);
-    assert!(close(inn.log_likelihood, inn2.log_likelihood, 1e-15));
+    assert!(close(inn.log_likelihood(), inn2.log_likelihood(), 1e-15));
     // the fixed path agrees
-    let mut fx = FixedKalman::new(
-        FixedSystem::<3, 3, 0>::try_from(&sys).unwrap(),
-        [0.2, -0.1, 0.4],
-        small::from_faer(prior.cov()).unwrap(),
-    )
-    .unwrap();
-    let finn = fx.update_partial(&[Some(1.2), None, Some(-0.4)]).unwrap().unwrap();
+    let fsys = FixedSystem::<3, 3, 0>::try_from(&sys).unwrap();
+    let mut fx = FixedKalman::new([0.2, -0.1, 0.4], small::from_faer(prior.cov()).unwrap()).unwrap();
+    let finn = fx.update_partial(&fsys, &[Some(1.2), None, Some(-0.4)]).unwrap().unwrap();
     assert_eq!(finn.present, [true, false, true]);
-    assert!(close(finn.log_likelihood(), inn.log_likelihood, 1e-13) && finn.residual[1] == 0.0);
+    assert!(close(finn.log_likelihood(), inn.log_likelihood(), 1e-13) && finn.residual[1] == 0.0);
+    assert!(close(finn.log_det(), inn.log_det(), 1e-13) && finn.residual[0] == inn.residual[0]);
     for i in 0..3 {
         assert!((fx.mean()[i] - partial.mean()[i]).abs() < 1e-14);
         for j in 0..3 {
@@ -348,7 +392,7 @@ fn missing_components_condition_on_the_others_only() {
     let mut none = KalmanFilter::new(&prior);
     assert!(none.update_partial(&sys, &[None, None, None]).unwrap().is_none());
     assert_eq!(none.cov(), prior.cov());
-    assert!(fx.update_partial(&[None, None, None]).unwrap().is_none());
+    assert!(fx.update_partial(&fsys, &[None, None, None]).unwrap().is_none());
 }
 
 #[test]
@@ -356,19 +400,19 @@ fn smoother_without_process_noise_is_batch_least_squares() {
     // Σw = 0: every state is A^k x₀, so the smoothed x_k is A^k times the least-squares
     // estimate of x₀ from all the measurements, y_k = (C A^k) x₀ + v_k
     let sys = LinearSystem::new(
-        mat![[1.0, 0.2], [-0.1, 0.98]],
+        mat![[1.0, 0.2], [-0.1, 0.98]].as_ref(),
         None,
-        mat![[1.0, 0.5]],
-        Mat::zeros(2, 2),
-        mat![[0.3]],
+        mat![[1.0, 0.5]].as_ref(),
+        Mat::zeros(2, 2).as_ref(),
+        mat![[0.3]].as_ref(),
     )
     .unwrap();
-    let prior = Gaussian::new(col![1.0, 0.0], mat![[4.0, 0.5], [0.5, 2.0]]).unwrap();
+    let prior = Gaussian::new(col![1.0, 0.0].as_ref(), mat![[4.0, 0.5], [0.5, 2.0]].as_ref()).unwrap();
     let steps = 20;
     let sim = sys.simulate(&prior, steps, |_| None, &mut StdRng::seed_from_u64(9)).unwrap();
     let obs: Vec<Observation> = sim.measurements.iter().cloned().map(Observation::Full).collect();
     let run = filter(KalmanFilter::new(&prior), |_| &sys, |_| None, &obs).unwrap();
-    let smoothed = smooth(&run, |_| &sys).unwrap();
+    let smoothed = rts_smooth(&run, |_| &sys).unwrap();
     let mut est = InformationEstimator::new(&prior).unwrap();
     let mut ak = Mat::<f64>::identity(2, 2);
     let mut powers = vec![];
@@ -391,17 +435,17 @@ fn smoother_without_process_noise_is_batch_least_squares() {
 #[test]
 fn fixed_path_matches_the_general_path() {
     let sys = cv_system(0.7, 0.2);
-    let prior = Gaussian::new(col![0.0, 1.0], mat![[1.0, 0.2], [0.2, 0.5]]).unwrap();
+    let prior = Gaussian::new(col![0.0, 1.0].as_ref(), mat![[1.0, 0.2], [0.2, 0.5]].as_ref()).unwrap();
     let fsys = FixedSystem::<2, 1, 1>::try_from(&sys).unwrap();
     let sim =
         sys.simulate(&prior, 300, |k| Some(col![(k as f64).cos()]), &mut StdRng::seed_from_u64(5)).unwrap();
     for form in [CovarianceForm::Joseph, CovarianceForm::Conditioning] {
         let mut kf = KalmanFilter::new(&prior).with_form(form);
-        let mut fx = FixedKalman::new(fsys, [0.0, 1.0], [[1.0, 0.2], [0.2, 0.5]]).unwrap().with_form(form);
+        let mut fx = FixedKalman::new([0.0, 1.0], [[1.0, 0.2], [0.2, 0.5]]).unwrap().with_form(form);
         for (k, y) in sim.measurements.iter().enumerate() {
             let a = kf.update(&sys, y.as_ref()).unwrap();
-            let b = fx.update(&[y[0]]).unwrap();
-            assert!(close(a.nis, b.nis, 1e-9) && close(a.log_likelihood, b.log_likelihood(), 1e-10));
+            let b = fx.update(&fsys, &[y[0]]).unwrap();
+            assert!(close(a.nis, b.nis, 1e-9) && close(a.log_likelihood(), b.log_likelihood(), 1e-10));
             for i in 0..2 {
                 assert!(close(fx.mean()[i], kf.mean()[i], 1e-11), "step {k}");
                 for j in 0..2 {
@@ -410,7 +454,7 @@ fn fixed_path_matches_the_general_path() {
             }
             let u = (k as f64).cos();
             kf.predict(&sys, Some(col![u].as_ref())).unwrap();
-            fx.predict(&[u]);
+            fx.predict(&fsys, &[u]).unwrap();
         }
     }
 }
@@ -422,16 +466,16 @@ fn kit_scenario_reaches_filterpys_rmse() {
     let sys = kit_system();
     let fsys = FixedSystem::<4, 2, 0>::try_from(&sys).unwrap();
     let eye: SMat<4, 4> = small::identity();
-    let mut kf = FixedKalman::new(fsys, [0.0, 0.0, 1.0, 0.5], eye).unwrap();
-    let prior = Gaussian::new(col![0.0, 0.0, 1.0, 0.5], Mat::identity(4, 4)).unwrap();
+    let mut kf = FixedKalman::new([0.0, 0.0, 1.0, 0.5], eye).unwrap();
+    let prior = Gaussian::new(col![0.0, 0.0, 1.0, 0.5].as_ref(), Mat::identity(4, 4).as_ref()).unwrap();
     let steps = 100_000;
     let sim = sys.simulate(&prior, steps, |_| None, &mut StdRng::seed_from_u64(20240602)).unwrap();
     let (mut se, mut raw) = (0.0, 0.0);
     for (k, (x, y)) in sim.states.iter().zip(&sim.measurements).enumerate() {
         if k > 0 {
-            kf.predict(&[]);
+            kf.predict(&fsys, &[]).unwrap();
         }
-        kf.update(&[y[0], y[1]]).unwrap();
+        kf.update(&fsys, &[y[0], y[1]]).unwrap();
         se += (kf.mean()[0] - x[0]).powi(2) + (kf.mean()[1] - x[1]).powi(2);
         raw += (y[0] - x[0]).powi(2) + (y[1] - x[1]).powi(2);
     }
@@ -451,55 +495,93 @@ fn bad_input_is_typed() {
     let ok = || (mat![[1.0, 0.1], [0.0, 1.0]], mat![[1.0, 0.0]], mat![[0.1, 0.0], [0.0, 0.1]], mat![[1.0]]);
     let (a, _, sw, sv) = ok();
     assert!(matches!(
-        LinearSystem::new(a, None, mat![[1.0, 0.0, 0.0]], sw, sv),
-        Err(KalmanError::DimensionMismatch { what: "columns of C", .. })
+        LinearSystem::new(a.as_ref(), None, mat![[1.0, 0.0, 0.0]].as_ref(), sw.as_ref(), sv.as_ref()),
+        Err(KalmanError::Linalg(LinalgError::DimensionMismatch { what: "columns of C", .. }))
     ));
     let (a, c, _, sv) = ok();
     let skew = mat![[0.1, 0.05], [0.0, 0.1]];
-    assert!(matches!(LinearSystem::new(a, None, c, skew, sv), Err(KalmanError::Estimate(_))));
+    assert!(matches!(
+        LinearSystem::new(a.as_ref(), None, c.as_ref(), skew.as_ref(), sv.as_ref()),
+        Err(KalmanError::Linalg(LinalgError::NotSymmetric { what: "Σw", .. }))
+    ));
     let (a, c, sw, _) = ok();
     assert!(matches!(
-        LinearSystem::new(a, None, c, sw, mat![[-1.0]]),
+        LinearSystem::new(a.as_ref(), None, c.as_ref(), sw.as_ref(), mat![[-1.0]].as_ref()),
         Err(KalmanError::Estimate(vesta_estimate::EstimateError::NotPositiveSemiDefinite { .. }))
     ));
     let (_, c, sw, sv) = ok();
     assert_eq!(
-        LinearSystem::new(mat![[1.0, f64::NAN], [0.0, 1.0]], None, c, sw, sv).unwrap_err(),
-        KalmanError::NonFinite { what: "A" }
+        LinearSystem::new(
+            mat![[1.0, f64::NAN], [0.0, 1.0]].as_ref(),
+            None,
+            c.as_ref(),
+            sw.as_ref(),
+            sv.as_ref()
+        )
+        .unwrap_err(),
+        KalmanError::Linalg(LinalgError::NonFinite { what: "A", row: 0, col: 1 })
     );
     let (a, c, sw, sv) = ok();
-    let sys = LinearSystem::new(a, Some(mat![[0.0], [1.0]]), c, sw, sv).unwrap();
-    let mut kf = KalmanFilter::new(&Gaussian::new(col![0.0, 0.0], Mat::identity(2, 2)).unwrap());
+    let sys = LinearSystem::new(
+        a.as_ref(),
+        Some(mat![[0.0], [1.0]].as_ref()),
+        c.as_ref(),
+        sw.as_ref(),
+        sv.as_ref(),
+    )
+    .unwrap();
+    let mut kf =
+        KalmanFilter::new(&Gaussian::new(col![0.0, 0.0].as_ref(), Mat::identity(2, 2).as_ref()).unwrap());
     assert_eq!(
         kf.update(&sys, col![f64::NAN].as_ref()).unwrap_err(),
-        KalmanError::NonFinite { what: "measurement y" }
+        KalmanError::Linalg(LinalgError::NonFinite { what: "measurement y", row: 0, col: 0 })
     );
-    assert!(matches!(kf.update(&sys, col![1.0, 2.0].as_ref()), Err(KalmanError::DimensionMismatch { .. })));
+    assert!(matches!(
+        kf.update(&sys, col![1.0, 2.0].as_ref()),
+        Err(KalmanError::Linalg(LinalgError::DimensionMismatch { .. }))
+    ));
     assert!(matches!(
         kf.predict(&sys, Some(col![1.0, 2.0].as_ref())),
-        Err(KalmanError::DimensionMismatch { .. })
+        Err(KalmanError::Linalg(LinalgError::DimensionMismatch { .. }))
     ));
     assert_eq!(
         kf.predict(&sys, Some(col![f64::INFINITY].as_ref())).unwrap_err(),
-        KalmanError::NonFinite { what: "control input u" }
+        KalmanError::Linalg(LinalgError::NonFinite { what: "control input u", row: 0, col: 0 })
     );
-    let mut fx =
-        FixedKalman::new(FixedSystem::<2, 1, 1>::try_from(&sys).unwrap(), [0.0; 2], small::identity())
-            .unwrap();
-    assert!(fx.update(&[f64::NAN]).is_err());
-    assert!(fx.update_partial(&[Some(f64::NAN)]).is_err());
-    assert!(
-        FixedKalman::new(FixedSystem::<2, 1, 1>::try_from(&sys).unwrap(), [0.0; 2], [[1.0, 2.0], [2.0, 1.0]])
-            .is_err()
-    );
+    let fsys = FixedSystem::<2, 1, 1>::try_from(&sys).unwrap();
+    let mut fx = FixedKalman::new([0.0; 2], small::identity()).unwrap();
+    assert!(fx.update(&fsys, &[f64::NAN]).is_err());
+    assert!(fx.update_partial(&fsys, &[Some(f64::NAN)]).is_err());
+    assert!(matches!(
+        fx.predict(&fsys, &[f64::NAN]),
+        Err(KalmanError::Linalg(LinalgError::NonFinite { what: "control input u", .. }))
+    ));
+    assert_eq!(fx.mean(), &[0.0; 2], "a failed predict leaves the estimate as it was");
+    assert!(FixedKalman::<2, 1, 1>::new([0.0; 2], [[1.0, 2.0], [2.0, 1.0]]).is_err());
+    // a fixed system is validated like a general one: a negative variance is refused
+    assert!(matches!(
+        FixedSystem::<1, 1, 0>::new([[1.0]], [[]], [[1.0]], [[-0.1]], [[1.0]]),
+        Err(KalmanError::Estimate(vesta_estimate::EstimateError::NotPositiveSemiDefinite { .. }))
+    ));
+    assert!(matches!(
+        FixedSystem::<1, 1, 0>::new([[1.0]], [[]], [[1.0]], [[0.1]], [[f64::NAN]]),
+        Err(KalmanError::Linalg(LinalgError::NonFinite { what: "Σv", .. }))
+    ));
     // an exactly known state measured without noise: S = 0 names pivot 0
-    let exact = LinearSystem::new(mat![[1.0]], None, mat![[1.0]], mat![[0.0]], mat![[0.0]]).unwrap();
-    let mut kf = KalmanFilter::new(&Gaussian::new(col![1.0], mat![[0.0]]).unwrap());
+    let exact = LinearSystem::new(
+        mat![[1.0]].as_ref(),
+        None,
+        mat![[1.0]].as_ref(),
+        mat![[0.0]].as_ref(),
+        mat![[0.0]].as_ref(),
+    )
+    .unwrap();
+    let mut kf = KalmanFilter::new(&Gaussian::new(col![1.0].as_ref(), mat![[0.0]].as_ref()).unwrap());
     assert_eq!(
         kf.update(&exact, col![1.0].as_ref()).unwrap_err(),
-        KalmanError::Estimate(vesta_estimate::EstimateError::Linalg(
-            vesta_linalg::LinalgError::NotPositiveDefinite { index: 0 }
-        ))
+        KalmanError::Linalg(LinalgError::NotPositiveDefinite {
+            what: "innovation covariance Σyy", index: 0
+        })
     );
     assert!(matches!(
         filter(KalmanFilter::new(&Gaussian::standard(1)), |_| &exact, |_| None, &[]),
@@ -523,7 +605,8 @@ fn random_system(seed: u64) -> FixedSystem<4, 2, 0> {
     let mut sv = sv;
     vesta_linalg::symmetrize(sw.as_mut()).unwrap();
     vesta_linalg::symmetrize(sv.as_mut()).unwrap();
-    FixedSystem::try_from(&LinearSystem::new(a, None, c, sw, sv).unwrap()).unwrap()
+    FixedSystem::try_from(&LinearSystem::new(a.as_ref(), None, c.as_ref(), sw.as_ref(), sv.as_ref()).unwrap())
+        .unwrap()
 }
 
 proptest! {
@@ -532,12 +615,12 @@ proptest! {
     #[test]
     fn joseph_keeps_the_covariance_psd_over_a_million_steps(seed in any::<u64>()) {
         let sys = random_system(seed);
-        let mut kf = FixedKalman::new(sys, [0.0; 4], small::identity()).unwrap();
+        let mut kf = FixedKalman::new([0.0; 4], small::identity()).unwrap();
         let mut rng = StdRng::seed_from_u64(seed ^ 0x5eed);
         for step in 0..1_000_000 {
-            kf.predict(&[]);
+            kf.predict(&sys, &[]).unwrap();
             let y = [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)];
-            kf.update(&y).unwrap();
+            kf.update(&sys, &y).unwrap();
             if step % 50_000 == 0 || step == 999_999 {
                 let p = small::to_faer(kf.cov());
                 prop_assert_eq!(&p, &p.transpose().to_owned());

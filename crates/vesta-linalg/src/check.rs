@@ -19,7 +19,7 @@ pub fn check_square(a: MatRef<'_, f64>) -> Result<usize> {
     if a.nrows() == a.ncols() {
         Ok(a.nrows())
     } else {
-        Err(LinalgError::NotSquare { rows: a.nrows(), cols: a.ncols() })
+        Err(LinalgError::NotSquare { what: "matrix", rows: a.nrows(), cols: a.ncols() })
     }
 }
 
@@ -48,7 +48,7 @@ pub fn check_finite(a: MatRef<'_, f64>) -> Result<()> {
     }
     match first {
         None => Ok(()),
-        Some((row, col)) => Err(LinalgError::NonFinite { row, col }),
+        Some((row, col)) => Err(LinalgError::NonFinite { what: "matrix", row, col }),
     }
 }
 
@@ -104,7 +104,13 @@ pub fn check_symmetric(a: MatRef<'_, f64>, rel_tol: f64) -> Result<()> {
     }
     let tolerance = rel_tol * max;
     if worst.2 > tolerance {
-        return Err(LinalgError::NotSymmetric { row: worst.0, col: worst.1, asymmetry: worst.2, tolerance });
+        return Err(LinalgError::NotSymmetric {
+            what: "matrix",
+            row: worst.0,
+            col: worst.1,
+            asymmetry: worst.2,
+            tolerance,
+        });
     }
     Ok(())
 }

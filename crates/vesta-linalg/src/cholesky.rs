@@ -70,7 +70,9 @@ impl Cholesky {
             Default::default(),
         )
         .map_err(|e| match e {
-            LltError::NonPositivePivot { index } => LinalgError::NotPositiveDefinite { index },
+            LltError::NonPositivePivot { index } => {
+                LinalgError::NotPositiveDefinite { what: "matrix", index }
+            }
         })?;
         for j in 1..n {
             for v in &mut l
@@ -208,17 +210,29 @@ mod tests {
     fn indefinite_names_pivot() {
         // leading 1x1 block is fine, 2x2 block has det 1 − 4 < 0
         let a = mat![[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-        assert_eq!(Cholesky::new(a.as_ref()).unwrap_err(), LinalgError::NotPositiveDefinite { index: 1 });
+        assert_eq!(
+            Cholesky::new(a.as_ref()).unwrap_err(),
+            LinalgError::NotPositiveDefinite { what: "matrix", index: 1 }
+        );
         let z = mat![[0.0, 0.0], [0.0, 1.0]];
-        assert_eq!(Cholesky::new(z.as_ref()).unwrap_err(), LinalgError::NotPositiveDefinite { index: 0 });
+        assert_eq!(
+            Cholesky::new(z.as_ref()).unwrap_err(),
+            LinalgError::NotPositiveDefinite { what: "matrix", index: 0 }
+        );
     }
 
     #[test]
     fn bad_input_is_typed() {
         let r = Mat::<f64>::zeros(2, 3);
-        assert_eq!(Cholesky::new(r.as_ref()).unwrap_err(), LinalgError::NotSquare { rows: 2, cols: 3 });
+        assert_eq!(
+            Cholesky::new(r.as_ref()).unwrap_err(),
+            LinalgError::NotSquare { what: "matrix", rows: 2, cols: 3 }
+        );
         let nan = mat![[1.0, 0.0], [f64::NAN, 1.0]];
-        assert_eq!(Cholesky::new(nan.as_ref()).unwrap_err(), LinalgError::NonFinite { row: 1, col: 0 });
+        assert_eq!(
+            Cholesky::new(nan.as_ref()).unwrap_err(),
+            LinalgError::NonFinite { what: "matrix", row: 1, col: 0 }
+        );
         let asym = mat![[1.0, 0.5], [0.0, 1.0]];
         assert!(matches!(
             Cholesky::new(asym.as_ref()).unwrap_err(),

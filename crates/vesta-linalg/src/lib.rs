@@ -37,7 +37,7 @@ mod stats;
 
 pub use check::{SYMMETRY_TOL, check_dim, check_finite, check_square, check_symmetric, max_abs};
 pub use cholesky::{Cholesky, spd_solve};
-pub use error::{LinalgError, Result};
+pub use error::{LinalgError, Named, Result};
 pub use kernels::{dot, first_non_finite, weighted_dot};
 pub use ops::{congruence, quad_form, symmetrize};
 pub use stats::{sample_covariance, sample_mean};

@@ -117,9 +117,15 @@ fn check_finite_reports_the_first_entry_in_row_major_order() {
     let mut a = Mat::<f64>::zeros(40, 3);
     a[(30, 0)] = f64::NAN;
     a[(2, 2)] = f64::INFINITY;
-    assert_eq!(crate::check_finite(a.as_ref()), Err(crate::LinalgError::NonFinite { row: 2, col: 2 }));
+    assert_eq!(
+        crate::check_finite(a.as_ref()),
+        Err(crate::LinalgError::NonFinite { what: "matrix", row: 2, col: 2 })
+    );
     // a strided view (a transpose) takes the copying path
-    assert_eq!(crate::check_finite(a.transpose()), Err(crate::LinalgError::NonFinite { row: 0, col: 30 }));
+    assert_eq!(
+        crate::check_finite(a.transpose()),
+        Err(crate::LinalgError::NonFinite { what: "matrix", row: 0, col: 30 })
+    );
 }
 
 proptest! {

@@ -151,7 +151,7 @@ pub fn cholesky_in_place<const N: usize>(a: &mut SMat<N, N>, k: usize) -> Result
         }
         // a NaN pivot fails too
         if d.is_nan() || d <= 0.0 {
-            return Err(LinalgError::NotPositiveDefinite { index: j });
+            return Err(LinalgError::NotPositiveDefinite { what: "matrix", index: j });
         }
         let d = d.sqrt();
         a[j][j] = d;
@@ -258,9 +258,15 @@ mod tests {
         solve_upper_t_in_place(&l2, &d2, 2, &mut y);
         assert!((4.0 * y[0] + 2.0 * y[1] - 1.0).abs() < 1e-15 && y[2] == 99.0);
         let mut bad: SMat<2, 2> = [[1.0, 2.0], [2.0, 1.0]];
-        assert_eq!(cholesky_in_place(&mut bad, 2), Err(LinalgError::NotPositiveDefinite { index: 1 }));
+        assert_eq!(
+            cholesky_in_place(&mut bad, 2),
+            Err(LinalgError::NotPositiveDefinite { what: "matrix", index: 1 })
+        );
         let mut nan: SMat<1, 1> = [[f64::NAN]];
-        assert_eq!(cholesky_in_place(&mut nan, 1), Err(LinalgError::NotPositiveDefinite { index: 0 }));
+        assert_eq!(
+            cholesky_in_place(&mut nan, 1),
+            Err(LinalgError::NotPositiveDefinite { what: "matrix", index: 0 })
+        );
         assert!(cholesky_in_place(&mut nan, 2).is_err());
     }
 }

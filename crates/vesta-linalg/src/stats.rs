@@ -13,7 +13,7 @@ use faer::{Col, Mat, MatRef};
 pub fn sample_mean(samples: MatRef<'_, f64>) -> Result<Col<f64>> {
     let k = samples.nrows();
     if k == 0 {
-        return Err(LinalgError::TooFewSamples { needed: 1, got: 0 });
+        return Err(LinalgError::TooFewSamples { what: "samples", needed: 1, got: 0 });
     }
     check_finite(samples)?;
     Ok(Col::from_fn(samples.ncols(), |j| (0..k).map(|s| samples[(s, j)]).sum::<f64>() / k as f64))
@@ -32,7 +32,7 @@ pub fn sample_mean(samples: MatRef<'_, f64>) -> Result<Col<f64>> {
 pub fn sample_covariance(samples: MatRef<'_, f64>) -> Result<Mat<f64>> {
     let k = samples.nrows();
     if k < 2 {
-        return Err(LinalgError::TooFewSamples { needed: 2, got: k });
+        return Err(LinalgError::TooFewSamples { what: "samples", needed: 2, got: k });
     }
     let mean = sample_mean(samples)?;
     let n = samples.ncols();
@@ -66,11 +66,11 @@ mod tests {
     fn too_few() {
         assert_eq!(
             sample_covariance(mat![[1.0, 2.0]].as_ref()).unwrap_err(),
-            LinalgError::TooFewSamples { needed: 2, got: 1 }
+            LinalgError::TooFewSamples { what: "samples", needed: 2, got: 1 }
         );
         assert_eq!(
             sample_mean(Mat::<f64>::zeros(0, 3).as_ref()).unwrap_err(),
-            LinalgError::TooFewSamples { needed: 1, got: 0 }
+            LinalgError::TooFewSamples { what: "samples", needed: 1, got: 0 }
         );
     }
 }

@@ -32,7 +32,7 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     ));
     b.push(math("\\mathbb{E}[\\|X - z\\|^2 \\mid Y = y] = \\underbrace{\\mathbb{E}[X^T X \\mid Y = y] - \\mu^T \\mu}_{\\operatorname{tr} \\operatorname{Cov}[X \\mid Y = y]} + \\|z - \\mu\\|^2 \\ \\ge\\ \\operatorname{tr} \\operatorname{Cov}[X \\mid Y = y]"));
     // Monte Carlo: a 2-D car, three measurements; sample X from its conditional law
-    let prior = Gaussian::new(col![1.0, -2.0], mat![[9.0, 1.5], [1.5, 4.0]])?;
+    let prior = Gaussian::new(col![1.0, -2.0].as_ref(), mat![[9.0, 1.5], [1.5, 4.0]].as_ref())?;
     let h = Mat::from_fn(6, 2, |i, j| if i % 2 == j { 1.0 } else { 0.0 });
     let r = Mat::from_fn(6, 6, |i, j| {
         if i == j {
@@ -117,12 +117,12 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
 
 fn car(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     b.push(heading(3, "Q3. The stationary car, measurement after measurement"));
-    let prior = Gaussian::new(col![0.0, 0.0], mat![[25.0, 0.0], [0.0, 25.0]])?;
+    let prior = Gaussian::new(col![0.0, 0.0].as_ref(), mat![[25.0, 0.0], [0.0, 25.0]].as_ref())?;
     let r = mat![[4.0, 1.0], [1.0, 2.0]];
     let h = Mat::<f64>::identity(2, 2);
     let mut rng = StdRng::seed_from_u64(ctx.seed ^ 0x32);
     let truth = prior.sample(&mut rng);
-    let noise = Gaussian::new(col![0.0, 0.0], r.clone())?;
+    let noise = Gaussian::new(col![0.0, 0.0].as_ref(), r.as_ref())?;
     let k = 60;
     let ys: Vec<Col<f64>> = (0..k).map(|_| &truth + noise.sample(&mut rng)).collect();
     let posts = stationary_car(&prior, h.as_ref(), r.as_ref(), &ys)?;

@@ -7,7 +7,7 @@ use anyhow::Result;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use vesta_estimate::Gaussian;
-use vesta_kalman::{Control, KalmanFilter, LinearSystem, Observation, filter, smooth};
+use vesta_kalman::{ConstantVelocity, Control, KalmanFilter, LinearSystem, Observation, filter, rts_smooth};
 use vesta_linalg::faer::{Col, Mat, col, mat};
 
 pub(crate) fn run(ctx: &mut Ctx) -> Result<Vec<Block>> {
@@ -25,11 +25,11 @@ pub(crate) fn run(ctx: &mut Ctx) -> Result<Vec<Block>> {
 /// Position and velocity along one axis, a force input, position measured.
 fn cv1(dt: f64, q: f64, r: f64) -> Result<LinearSystem> {
     Ok(LinearSystem::new(
-        mat![[1.0, dt], [0.0, 1.0]],
-        Some(mat![[0.5 * dt * dt], [dt]]),
-        mat![[1.0, 0.0]],
-        mat![[q * dt * dt * dt / 3.0, q * dt * dt / 2.0], [q * dt * dt / 2.0, q * dt]],
-        mat![[r]],
+        mat![[1.0, dt], [0.0, 1.0]].as_ref(),
+        Some((mat![[0.5 * dt * dt], [dt]]).as_ref()),
+        mat![[1.0, 0.0]].as_ref(),
+        (mat![[q * dt * dt * dt / 3.0, q * dt * dt / 2.0], [q * dt * dt / 2.0, q * dt]]).as_ref(),
+        mat![[r]].as_ref(),
     )?)
 }
 
@@ -56,13 +56,13 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     ));
     // Monte Carlo of 22 and 25
     let sys = cv1(0.5, 0.6, 0.4)?;
-    let prior = Gaussian::new(col![0.5, 1.0], mat![[1.0, 0.2], [0.2, 0.5]])?;
+    let prior = Gaussian::new(col![0.5, 1.0].as_ref(), mat![[1.0, 0.2], [0.2, 0.5]].as_ref())?;
     let mut kf = KalmanFilter::new(&prior);
     kf.update(&sys, col![0.8].as_ref())?;
     let post = kf.state().to_gaussian()?;
     let u = col![0.3];
     kf.predict(&sys, Some(u.as_ref()))?;
-    let noise = Gaussian::new(Col::zeros(2), sys.process_cov().to_owned())?;
+    let noise = Gaussian::new(Col::zeros(2).as_ref(), sys.process_cov().to_owned().as_ref())?;
     let mut rng = StdRng::seed_from_u64(ctx.seed ^ 0x41);
     let n: usize = 200_000;
     let xs = Mat::from_fn(n, 2, |_, _| 0.0);
@@ -116,10 +116,16 @@ fn chi2_quantile(d: f64, z: f64) -> f64 {
 fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     b.push(heading(3, "Q3. The filter on a moving target"));
     let (dt, q, r) = (0.1, 0.5, 0.3);
-    let sys = LinearSystem::constant_velocity(2, dt, q, r * r, Control::Acceleration)?;
+    let sys = LinearSystem::constant_velocity(&ConstantVelocity {
+        axes: 2,
+        dt,
+        accel_psd: q,
+        meas_var: r * r,
+        control: Control::Acceleration,
+    })?;
     let steps = 300usize;
     let input = |k: usize| Some(col![0.8 * (0.04 * k as f64).cos(), 0.8 * (0.025 * k as f64).sin()]);
-    let prior = Gaussian::new(col![0.0, 0.0, 1.0, 0.0], Mat::<f64>::identity(4, 4))?;
+    let prior = Gaussian::new(col![0.0, 0.0, 1.0, 0.0].as_ref(), (Mat::<f64>::identity(4, 4)).as_ref())?;
     let mut rng = StdRng::seed_from_u64(ctx.seed ^ 0x42);
     let sim = sys.simulate(&prior, steps, input, &mut rng)?;
     // some readings missing altogether, a stretch with only x measured
@@ -134,7 +140,7 @@ fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     };
     let obs: Vec<Observation> = sim.measurements.iter().enumerate().map(|(k, y)| observe(k, y)).collect();
     let run = filter(KalmanFilter::new(&prior), |_| &sys, input, &obs)?;
-    let smoothed = smooth(&run, |_| &sys)?;
+    let smoothed = rts_smooth(&run, |_| &sys)?;
     // over the steps where both coordinates were read (the raw measurement exists there)
     let full: Vec<usize> = (0..steps).filter(|&k| matches!(obs[k], Observation::Full(_))).collect();
     let rmse = |est: &dyn Fn(usize) -> (f64, f64)| {
@@ -204,7 +210,7 @@ fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     let mut nis_count = 0usize;
     for (k, inn) in run.innovations.iter().enumerate() {
         if let Some(inn) = inn {
-            let d = inn.components.len() as f64;
+            let d = inn.dim() as f64;
             let (lo, hi) = (chi2_quantile(d, -1.96).max(0.0), chi2_quantile(d, 1.96));
             nis_count += 1;
             nis_inside += usize::from((lo..=hi).contains(&inn.nis));
