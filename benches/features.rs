@@ -8,8 +8,8 @@ use std::hint::black_box;
 use vesta_benches::{SIZES, camera, resize_bilinear};
 use vesta_conv::{Border, Image};
 use vesta_features::{
-    CornerParams, HarrisParams, Smoothing, Window, detect_corners, gradient_magnitude_into, harris_response,
-    smooth_into,
+    CornerParams, HarrisParams, Refinement, Smoothing, Window, detect_corners, gradient_magnitude_into,
+    harris_response, smooth_into,
 };
 
 fn features(c: &mut Criterion) {
@@ -49,8 +49,13 @@ fn features(c: &mut Criterion) {
         g.sample_size(15);
         g.bench_function(BenchmarkId::from_parameter(label), |b| {
             b.iter(|| {
-                detect_corners(black_box(&img), &gauss1, &CornerParams::default(), Border::Zero)
-                    .expect("valid")
+                // the parabola refinement, the cheap one, as corner_peaks has none
+                let params = CornerParams {
+                    harris: gauss1,
+                    refinement: Refinement::Parabola,
+                    ..CornerParams::default()
+                };
+                detect_corners(black_box(&img), &params, Border::Zero).expect("valid")
             });
         });
         g.finish();

@@ -1,18 +1,19 @@
 //! Regression: the strongest Harris corners of the two sample photographs, pinned.
-//! Defaults throughout (Gaussian σ = 1 window, k = 0.04, 1 % quality, 5 px apart,
-//! parabola refinement) with OpenCV's default border, `Reflect101`.
+//! The default response and selection (Gaussian σ = 1 window, k = 0.04, 1 % quality, 5 px
+//! apart), with the parabola refinement and no margin (the defaults before the gradient
+//! refinement and the detector's margin became the defaults), and OpenCV's default
+//! border, `Reflect101`. `default_corners_avoid_the_frame` checks today's defaults.
 //! A change here is a change of behaviour: explain it in the commit that updates them
 //! (`VESTA_PRINT_GOLDEN=1 cargo test -p vesta-tests corners -- --nocapture` prints the
 //! current values; nothing is rewritten automatically).
 
-use vesta_conv::Border;
-use vesta_features::{CornerParams, HarrisParams, detect_corners};
+use vesta_features::{Border, CornerParams, Refinement, detect_corners};
 use vesta_tests::load;
 
 fn strongest(name: &str, n: usize) -> Vec<(f32, f32, f32)> {
     let img = load(name);
-    let corners =
-        detect_corners(&img, &HarrisParams::default(), &CornerParams::default(), Border::Reflect101).unwrap();
+    let params = CornerParams::default().with_refinement(Refinement::Parabola).with_margin(0);
+    let corners = detect_corners(&img, &params, Border::Reflect101).unwrap();
     corners.iter().take(n).map(|k| (k.row, k.col, k.response)).collect()
 }
 
@@ -56,5 +57,23 @@ fn text_strongest_corners() {
             (50.264347, 427.23276, 0.39872068),
             (66.00307, 43.37745, 0.3781461),
         ],
+    );
+}
+
+#[test]
+fn default_corners_avoid_the_frame() {
+    // the documented defaults, border included (zero padding): no corner is made of the
+    // image frame, while with no margin the frame's corners are found
+    let img = load("camera.png");
+    let (rows, cols) = (img.rows() as f32, img.cols() as f32);
+    let near_frame =
+        |k: &vesta_features::Corner| k.row < 5.0 || k.col < 5.0 || k.row > rows - 6.0 || k.col > cols - 6.0;
+    let found = detect_corners(&img, &CornerParams::default(), Border::default()).unwrap();
+    assert!(found.len() > 50, "{} corners", found.len());
+    assert!(!found.iter().any(near_frame), "{:?}", found.iter().find(|k| near_frame(k)));
+    let unguarded = detect_corners(&img, &CornerParams::default().with_margin(0), Border::Zero).unwrap();
+    assert!(
+        unguarded.iter().filter(|k| near_frame(k)).count() >= 3,
+        "the frame's corners appear without the margin"
     );
 }

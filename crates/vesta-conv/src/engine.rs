@@ -13,7 +13,7 @@
 //! `+ w[r]·p[r]`.
 
 use crate::border::{Border, Source};
-use crate::image::ImageView;
+use crate::images::ImageView;
 use crate::rows::{RowRing, RowsView};
 use multiversion::multiversion;
 use std::ops::Range;

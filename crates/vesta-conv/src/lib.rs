@@ -2,9 +2,19 @@
 //! correlation: the filtering layer of vesta (the homework's Problem 1, Q1).
 //!
 //! # Conventions
-//! - A pixel is `(x, y)` with `x` the **row** and `y` the **column**, as in the
-//!   homework; images are row-major `f32` ([`Image`], [`ImageView`], [`ImageViewMut`]).
-//! - [`convolve`] is a true convolution, the homework's equation (3):
+//! One coordinate convention holds in every vesta crate:
+//!
+//! | where | a position is | so the pixel at row `r`, column `c` is |
+//! |---|---|---|
+//! | vesta images, kernels, corners (`Image::get`, `img[(row, col)]`, `Corner { row, col }`) | `(row, col)`: `row` down from 0 at the top, `col` right from 0 at the left, pixel centres at integers | `(r, c)` |
+//! | the homework's `I(x, y)` and `F(i, j)` | `x` (and `i`) the row, `y` (and `j`) the column | `I(r, c)` |
+//! | geometry (`glam` points, from `vesta_features::Corner::to_point` and `edge_points`) | `DVec2 { x: col, y: row }`: `x` right, `y` down | `(c, r)` |
+//! | OpenCV (`cv::Point`, `cols × rows`) and the `image` crate (`get_pixel(x, y)`, `width × height`) | `x` the column, `y` the row | `(c, r)` |
+//!
+//! So the homework's `(x, y)` is our `(row, col)`, and OpenCV's `(x, y)` is our point
+//! `(x, y)`. Images are row-major `f32` ([`Image`], [`ImageView`], [`ImageViewMut`]).
+//! - [`convolve`] is a true convolution, the homework's equation (3) (with `x` the row
+//!   and `y` the column):
 //!   $$ (F * I)(x, y) = \sum_{i=-M}^{M} \sum_{j=-N}^{N} F(i, j)\, I(x - i,\, y - j), $$
 //!   the kernel flipped. [`correlate`] is the same sum with `I(x + i, y + j)`: what
 //!   `cv2.filter2D` computes.
@@ -40,17 +50,21 @@ mod border;
 mod engine;
 mod error;
 mod filter;
-mod image;
+mod images;
 mod kernel;
 pub mod kernels;
 #[cfg(feature = "rayon")]
 pub mod par;
 mod rows;
 
+/// The `image` crate, re-exported: [`Image::from_luma8`] and friends take its buffers,
+/// so this crate is the only dependency a user needs.
+pub use ::image;
+
 pub use border::Border;
 pub use error::{ConvError, Result};
 pub use filter::{Filter, convolve, convolve_into, correlate, correlate_into};
-pub use image::{Gray16Image, Gray32FImage, Image, ImageView, ImageViewMut};
+pub use images::{Gray16Image, Gray32FImage, Image, ImageView, ImageViewMut};
 pub use kernel::{Kernel, SEPARABLE_TOL, SeparableKernel};
 pub use rows::{BorderedRows, RowRing, RowsView, combine_rows, filter_row};
 

@@ -16,9 +16,11 @@
 use crate::gradient::gradients;
 use crate::harris::{HarrisParams, harris_response};
 use crate::{FeaturesError, Result};
+use glam::DVec2;
 use vesta_conv::{Border, ImageView};
 
-/// A detected corner.
+/// A detected corner, in the workspace's `(row, col)` convention (pixel centres at
+/// integers; see the crate docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Corner {
     /// Row, sub-pixel (pixel centres at integers).
@@ -29,65 +31,90 @@ pub struct Corner {
     pub response: f32,
 }
 
-/// How a corner's integer peak is refined. An axis at the image edge is not refined.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+impl Corner {
+    /// The corner as a point of the plane, `DVec2 { x: col, y: row }` (`x` to the right,
+    /// `y` down: OpenCV's `(x, y)`), ready for `vesta-ransac` or any geometry.
+    ///
+    /// ```
+    /// use vesta_features::Corner;
+    /// let p = Corner { row: 2.5, col: 7.25, response: 1.0 }.to_point();
+    /// assert_eq!((p.x, p.y), (7.25, 2.5));
+    /// ```
+    pub fn to_point(&self) -> DVec2 {
+        DVec2::new(f64::from(self.col), f64::from(self.row))
+    }
+}
+
+/// How a corner's integer peak is refined. Every variant is accepted wherever a
+/// `Refinement` is taken ([`CornerParams::refinement`], [`refine_corners`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Refinement {
     /// Report the integer peak.
     None,
-    /// Along each axis, the vertex of the parabola through the peak and its two
+    /// Along each axis, the vertex of the parabola through the response peak and its two
     /// neighbours, `d = (R₋ − R₊) / (2(R₋ − 2R₀ + R₊))`, clamped to `±½`. Exact for a
-    /// response symmetric about its true peak (the X-junction of a checkerboard) and for
-    /// any quadratic without a cross term. Default.
-    #[default]
+    /// response symmetric about its true peak and for any quadratic without a cross
+    /// term; not at an X-junction seen through a wide window, whose response has four
+    /// peaks around the corner. An axis at the image edge is not refined.
     Parabola,
     /// Fit `R ≈ R₀ + gᵀd + ½ dᵀHd` with central differences over the 3x3 neighbourhood
-    /// and move to `d = −H⁻¹g` (exact for any quadratic, cross term included) when `H` is
-    /// negative definite and `|d| ≤ 1`; otherwise fall back to [`Refinement::Parabola`].
+    /// of the response and move to `d = −H⁻¹g` (exact for any quadratic, cross term
+    /// included) when `H` is negative definite and `|d| ≤ 1`; otherwise fall back to
+    /// [`Refinement::Parabola`].
     Quadratic,
     /// The gradient-orthogonality method of OpenCV's `cornerSubPix`, on the image rather
     /// than the response (see [`refine_corners`]): the point `q` that every image gradient
     /// in a Gaussian-weighted window of this radius is most nearly orthogonal to. The most
-    /// accurate on blurred and noisy corners. Needs the image, so only
-    /// [`detect_corners`] and [`refine_corners`] take it.
+    /// accurate on blurred and noisy corners, and the default.
     Gradient {
         /// Half-side of the window, in pixels (at least 1).
         radius: usize,
     },
 }
 
-/// Parameters of corner selection. Every field is checked by [`CornerParams::validate`].
+impl Default for Refinement {
+    /// `Gradient { radius: 5 }`, the 11x11 window of the usual `cornerSubPix(winSize =
+    /// (5, 5))`: the integer peak of a Harris response can sit a pixel or more off an
+    /// X-junction (a σ = 1 window puts four response peaks around it), and only the
+    /// image's own gradients bring it back. A wider window averages more noise away (on a
+    /// board blurred by σ = 1.2 with 3 % noise the median error is 0.23 px at radius 3,
+    /// 0.11 at 5 and 0.07 at 7) but must not reach the next corner: radius 5 suits
+    /// squares of 7 px and more.
+    fn default() -> Self {
+        Refinement::Gradient { radius: 5 }
+    }
+}
+
+/// How local maxima of a response are selected, as `goodFeaturesToTrack` does it.
+/// Every field is checked by [`Selection::validate`].
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CornerParams {
+pub struct Selection {
     /// Radius `r` of the non-maximum suppression neighbourhood `(2r+1)²`. Default: `1`.
     pub nms_radius: usize,
     /// Fraction of the strongest response below which pixels are ignored, in `[0, 1]`.
     /// Default: `0.01` (as is usual with `goodFeaturesToTrack`).
-    pub quality_level: f32,
+    pub quality_level: f64,
     /// Minimum Euclidean distance between two corners, in pixels (finite, `≥ 0`).
     /// Default: `5.0`.
-    pub min_distance: f32,
+    pub min_distance: f64,
     /// Keep at most this many corners (`None`: all). Default: `None`.
     pub max_corners: Option<usize>,
-    /// Ignore pixels closer than this to the image edge. Default: `0`.
-    pub margin: usize,
-    /// Sub-pixel refinement. Default: [`Refinement::Parabola`].
-    pub refinement: Refinement,
+    /// Ignore pixels closer than this to the image edge. `None` (the default) means the
+    /// detector's own support in [`detect_corners`] (1 for the Sobel stencil plus the
+    /// window's radius: 5 px for the default σ = 1 window), so that no corner is made of
+    /// the border rule's extension of the image (with [`Border::Zero`] the image frame is
+    /// an edge, and its four corners would be corners); `0` in [`select_corners`], which
+    /// knows no detector.
+    pub margin: Option<usize>,
 }
 
-impl Default for CornerParams {
+impl Default for Selection {
     fn default() -> Self {
-        Self {
-            nms_radius: 1,
-            quality_level: 0.01,
-            min_distance: 5.0,
-            max_corners: None,
-            margin: 0,
-            refinement: Refinement::Parabola,
-        }
+        Self { nms_radius: 1, quality_level: 0.01, min_distance: 5.0, max_corners: None, margin: None }
     }
 }
 
-impl CornerParams {
+impl Selection {
     /// Checks the ranges stated on each field.
     ///
     /// # Errors
@@ -97,54 +124,145 @@ impl CornerParams {
             return Err(FeaturesError::InvalidParameter {
                 name: "quality_level",
                 expected: "in [0, 1]",
-                value: f64::from(self.quality_level),
+                value: self.quality_level,
             });
         }
         if !(self.min_distance.is_finite() && self.min_distance >= 0.0) {
             return Err(FeaturesError::InvalidParameter {
                 name: "min_distance",
                 expected: "finite and >= 0",
-                value: f64::from(self.min_distance),
-            });
-        }
-        if self.refinement == (Refinement::Gradient { radius: 0 }) {
-            return Err(FeaturesError::InvalidParameter {
-                name: "refinement radius",
-                expected: ">= 1",
-                value: 0.0,
+                value: self.min_distance,
             });
         }
         Ok(())
     }
 }
 
-/// Selects corners from a response image (Harris, Shi–Tomasi, or any other), strongest
-/// first. An empty image, or one with no positive response, yields no corners.
+/// Everything [`detect_corners`] needs: the Harris response, the selection of its
+/// maxima and the refinement, each defaulted as documented on its field, with one
+/// builder method per setting.
 ///
-/// [`Refinement::Gradient`] needs the image and is an error here: use [`detect_corners`],
-/// or select with [`Refinement::None`] and call [`refine_corners`].
-///
-/// # Errors
-/// [`FeaturesError::InvalidParameter`] from [`CornerParams::validate`], or for
-/// [`Refinement::Gradient`].
-pub fn select_corners(response: ImageView<'_>, params: &CornerParams) -> Result<Vec<Corner>> {
-    params.validate()?;
-    if let Refinement::Gradient { radius } = params.refinement {
+/// ```
+/// use vesta_features::{CornerParams, Refinement, Window};
+/// let p = CornerParams::default().with_max_corners(100).with_window(Window::Box { side: 3 });
+/// assert_eq!(p.selection.max_corners, Some(100));
+/// assert_eq!(p.refinement, Refinement::Gradient { radius: 5 });
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CornerParams {
+    /// The response. Default: a Gaussian window of σ = 1, `k = 0.04`.
+    pub harris: HarrisParams,
+    /// The selection of its maxima. Default: see [`Selection`].
+    pub selection: Selection,
+    /// The sub-pixel refinement. Default: [`Refinement::Gradient`] of radius 5.
+    pub refinement: Refinement,
+}
+
+impl CornerParams {
+    /// The Harris window.
+    #[must_use]
+    pub fn with_window(mut self, window: crate::Window) -> Self {
+        self.harris.window = window;
+        self
+    }
+
+    /// The Harris constant `k`.
+    #[must_use]
+    pub fn with_k(mut self, k: f64) -> Self {
+        self.harris.k = k;
+        self
+    }
+
+    /// The non-maximum suppression radius.
+    #[must_use]
+    pub fn with_nms_radius(mut self, r: usize) -> Self {
+        self.selection.nms_radius = r;
+        self
+    }
+
+    /// The quality level.
+    #[must_use]
+    pub fn with_quality_level(mut self, q: f64) -> Self {
+        self.selection.quality_level = q;
+        self
+    }
+
+    /// The minimum distance between corners.
+    #[must_use]
+    pub fn with_min_distance(mut self, d: f64) -> Self {
+        self.selection.min_distance = d;
+        self
+    }
+
+    /// At most `n` corners.
+    #[must_use]
+    pub fn with_max_corners(mut self, n: usize) -> Self {
+        self.selection.max_corners = Some(n);
+        self
+    }
+
+    /// The margin (see [`Selection::margin`]).
+    #[must_use]
+    pub fn with_margin(mut self, margin: usize) -> Self {
+        self.selection.margin = Some(margin);
+        self
+    }
+
+    /// The refinement.
+    #[must_use]
+    pub fn with_refinement(mut self, refinement: Refinement) -> Self {
+        self.refinement = refinement;
+        self
+    }
+
+    /// Checks every part.
+    ///
+    /// # Errors
+    /// Those of [`HarrisParams::validate`] and [`Selection::validate`], and
+    /// [`FeaturesError::InvalidParameter`] for a gradient refinement of radius 0.
+    pub fn validate(&self) -> Result<()> {
+        self.harris.validate()?;
+        self.selection.validate()?;
+        check_refinement(self.refinement)
+    }
+}
+
+fn check_refinement(refinement: Refinement) -> Result<()> {
+    if refinement == (Refinement::Gradient { radius: 0 }) {
         return Err(FeaturesError::InvalidParameter {
-            name: "refinement",
-            expected: "not Gradient without the image (use detect_corners or refine_corners)",
-            value: radius as f64,
+            name: "refinement radius",
+            expected: ">= 1",
+            value: 0.0,
         });
     }
+    Ok(())
+}
+
+/// Selects corners from a response image (Harris, Shi–Tomasi, or any other), strongest
+/// first, at their integer peaks (refine them with [`refine_corners`]). An empty image,
+/// or one with no positive response, yields no corners.
+///
+/// # Errors
+/// [`FeaturesError::InvalidParameter`] from [`Selection::validate`].
+pub fn select_corners(response: ImageView<'_>, selection: &Selection) -> Result<Vec<Corner>> {
+    selection.validate()?;
+    Ok(peaks(response, selection, selection.margin.unwrap_or(0))
+        .into_iter()
+        .map(|(v, x, y)| Corner { row: x as f32, col: y as f32, response: v })
+        .collect())
+}
+
+/// The selected integer peaks `(response, row, col)`, strongest first.
+fn peaks(response: ImageView<'_>, params: &Selection, margin: usize) -> Vec<(f32, usize, usize)> {
     let (rows, cols) = (response.rows(), response.cols());
     let r = response.data();
     let max = max_response(r);
     if max <= 0.0 || rows == 0 || cols == 0 {
-        return Ok(Vec::new());
+        return Vec::new();
     }
     // quality_level ≥ 0, so anything above the threshold is also positive
-    let threshold = params.quality_level * max;
-    let m = params.margin;
+    let threshold = (params.quality_level * f64::from(max)) as f32;
+    let m = margin;
     let nr = params.nms_radius;
     let mut candidates = Vec::new();
     for x in m..rows.saturating_sub(m) {
@@ -157,20 +275,7 @@ pub fn select_corners(response: ImageView<'_>, params: &CornerParams) -> Result<
         }
     }
     candidates.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    let kept =
-        space_out(&candidates, params.min_distance, params.max_corners.unwrap_or(usize::MAX), rows, cols);
-    Ok(kept
-        .into_iter()
-        .map(|(v, x, y)| {
-            let (dx, dy) = match params.refinement {
-                Refinement::None => (0.0, 0.0),
-                Refinement::Parabola => refine(r, rows, cols, x, y, false),
-                Refinement::Quadratic => refine(r, rows, cols, x, y, true),
-                Refinement::Gradient { .. } => unreachable!("rejected above"),
-            };
-            Corner { row: x as f32 + dx, col: y as f32 + dy, response: v }
-        })
-        .collect())
+    space_out(&candidates, params.min_distance, params.max_corners.unwrap_or(usize::MAX), rows, cols)
 }
 
 /// The largest finite response (0 if none is positive), sixteen lanes at a time; a NaN
@@ -222,7 +327,7 @@ fn is_peak(r: &[f32], rows: usize, cols: usize, x: usize, y: usize, nr: usize) -
 /// of cells `min_distance` wide so that each check looks at nine cells only.
 fn space_out(
     candidates: &[(f32, usize, usize)],
-    min_distance: f32,
+    min_distance: f64,
     max: usize,
     rows: usize,
     cols: usize,
@@ -232,10 +337,10 @@ fn space_out(
         kept.extend(candidates.iter().take(max));
         return kept;
     }
-    let cell = f64::from(min_distance).max(1.0);
+    let cell = min_distance.max(1.0);
     let (gr, gc) = ((rows as f64 / cell).ceil() as usize + 1, (cols as f64 / cell).ceil() as usize + 1);
     let mut grid: Vec<Vec<(usize, usize)>> = vec![Vec::new(); gr * gc];
-    let d2 = f64::from(min_distance) * f64::from(min_distance);
+    let d2 = min_distance * min_distance;
     for &(v, x, y) in candidates {
         if kept.len() >= max {
             break;
@@ -288,47 +393,55 @@ fn refine(r: &[f32], rows: usize, cols: usize, x: usize, y: usize, hessian: bool
     (dx as f32, dy as f32)
 }
 
-/// Harris response then corner selection, in one call. An empty image has no corners
-/// (an empty list, not an error).
+/// The Harris response, the selection of its maxima and the refinement, in one call
+/// (OpenCV's `goodFeaturesToTrack` followed by `cornerSubPix`). An empty image has no
+/// corners (an empty list, not an error).
+///
+/// With the defaults of [`CornerParams`] the corners of a blurred, noisy, rotated
+/// checkerboard come out well under 0.1 px from the truth (a test measures it), and no
+/// corner is made of the image frame whatever the border rule (see [`Selection::margin`]).
 ///
 /// ```
-/// use vesta_conv::{Border, Image};
-/// use vesta_features::{detect_corners, CornerParams, HarrisParams};
-/// // one bright square: four corners, near its four corner pixels' outer edges
-/// let img = Image::from_fn(40, 40, |x, y| if (10..30).contains(&x) && (10..30).contains(&y) { 1.0 } else { 0.0 });
-/// let corners = detect_corners(&img, &HarrisParams::default(), &CornerParams::default(), Border::Replicate).unwrap();
+/// use vesta_features::{detect_corners, Border, CornerParams, Image};
+/// // one bright square: four corners, at its corner pixels' outer edges
+/// let img = Image::from_fn(40, 40, |row, col| if (10..30).contains(&row) && (10..30).contains(&col) { 1.0 } else { 0.0 });
+/// let corners = detect_corners(&img, &CornerParams::default(), Border::default()).unwrap();
 /// assert_eq!(corners.len(), 4);
 /// ```
 ///
 /// # Errors
-/// The errors of [`harris_response`] for a non-empty image, and of [`CornerParams::validate`].
+/// The errors of [`CornerParams::validate`], and of [`harris_response`] for a non-empty
+/// image.
 pub fn detect_corners<'a>(
     image: impl Into<ImageView<'a>>,
-    harris: &HarrisParams,
     params: &CornerParams,
     border: Border,
 ) -> Result<Vec<Corner>> {
     let image = image.into();
-    harris.validate()?;
+    let taps = params.harris.validate()?;
     params.validate()?;
     if image.is_empty() {
         return Ok(Vec::new());
     }
-    let response = harris_response(image, harris, border)?;
-    match params.refinement {
-        Refinement::Gradient { radius } => {
-            let integer =
-                select_corners(response.view(), &CornerParams { refinement: Refinement::None, ..*params })?;
-            refine_corners(image, &integer, radius, border)
-        }
-        _ => select_corners(response.view(), params),
-    }
+    let response = harris_response(image, &params.harris, border)?;
+    let support = 1 + taps.len() / 2;
+    let margin = params.selection.margin.unwrap_or(support);
+    let integer: Vec<Corner> = peaks(response.view(), &params.selection, margin)
+        .into_iter()
+        .map(|(v, x, y)| Corner { row: x as f32, col: y as f32, response: v })
+        .collect();
+    refine_corners(image, response.view(), &integer, params.refinement, border)
 }
 
-/// Refines corners to sub-pixel accuracy by the gradient-orthogonality method of
-/// OpenCV's `cornerSubPix` (Förstner's operator): for the true corner `q`, every
-/// image gradient `g(p)` near it is orthogonal to `q − p` (on a flat patch `g = 0`, on an
-/// edge through `q` the gradient is normal to the edge). So `q` minimises
+/// Refines corners to sub-pixel positions. [`Refinement::Parabola`] and
+/// [`Refinement::Quadratic`] fit the `response` around each corner's integer peak (the
+/// corners' positions are rounded to find it); [`Refinement::Gradient`] works on the
+/// `image`'s gradients. The two images must have the same shape.
+///
+/// The gradient method is that of OpenCV's `cornerSubPix` (Förstner's operator): for
+/// the true corner `q`, every image gradient `g(p)` near it is orthogonal to `q − p` (on a
+/// flat patch `g = 0`, on an edge through `q` the gradient is normal to the edge). So `q`
+/// minimises
 ///
 /// $$ \sum_p w(p)\, \big(g(p)^{\mathsf T} (q - p)\big)^2, \qquad\text{that is}\qquad \Big(\sum_p w\, g g^{\mathsf T}\Big) q = \sum_p w\, g g^{\mathsf T} p , $$
 ///
@@ -339,19 +452,46 @@ pub fn detect_corners<'a>(
 /// gradients of [`crate::gradients`] under `border`. The response is kept as is.
 ///
 /// # Errors
-/// Empty image or non-finite border constant; [`FeaturesError::InvalidParameter`] for
-/// `radius = 0`.
+/// Empty image or non-finite border constant; [`FeaturesError::InvalidParameter`] for a
+/// gradient refinement of radius 0 or a response of another shape than the image.
 pub fn refine_corners<'a>(
     image: impl Into<ImageView<'a>>,
+    response: ImageView<'_>,
     corners: &[Corner],
-    radius: usize,
+    refinement: Refinement,
     border: Border,
 ) -> Result<Vec<Corner>> {
-    if radius == 0 {
-        return Err(FeaturesError::InvalidParameter { name: "radius", expected: ">= 1", value: 0.0 });
+    let image = image.into();
+    check_refinement(refinement)?;
+    if (response.rows(), response.cols()) != (image.rows(), image.cols()) {
+        return Err(FeaturesError::InvalidParameter {
+            name: "response",
+            expected: "the image's shape",
+            value: response.rows() as f64,
+        });
     }
+    let (rows, cols) = (image.rows(), image.cols());
+    let integer = |k: &Corner| {
+        let clamp = |v: f32, n: usize| (v.round().max(0.0) as usize).min(n.saturating_sub(1));
+        (clamp(k.row, rows), clamp(k.col, cols))
+    };
+    let on_response = |hessian: bool| {
+        corners
+            .iter()
+            .map(|k| {
+                let (x, y) = integer(k);
+                let (dx, dy) = refine(response.data(), rows, cols, x, y, hessian);
+                Corner { row: x as f32 + dx, col: y as f32 + dy, response: k.response }
+            })
+            .collect()
+    };
+    let radius = match refinement {
+        Refinement::None => return Ok(corners.to_vec()),
+        Refinement::Parabola => return Ok(on_response(false)),
+        Refinement::Quadratic => return Ok(on_response(true)),
+        Refinement::Gradient { radius } => radius,
+    };
     let g = gradients(image, border)?;
-    let (rows, cols) = (g.h.rows(), g.h.cols());
     let rad = radius as isize;
     let inv2s2 = 2.0 / (radius as f64 * radius as f64); // 1 / (2σ²) with σ = radius / 2
     Ok(corners

@@ -6,15 +6,11 @@ use vesta_conv::ConvError;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum FeaturesError {
-    /// An error of the filtering layer (empty image, bad border constant, …).
+    /// An error of the filtering layer: an empty image, a bad border constant, or a
+    /// Gaussian σ out of range (`ConvError::InvalidSigma`: σ is validated in one place,
+    /// `vesta_conv::kernels::gaussian`, for smoothing and Harris windows alike).
     #[error(transparent)]
     Conv(#[from] ConvError),
-    /// A Gaussian's standard deviation must be finite and positive.
-    #[error("sigma must be finite and positive, got {sigma}")]
-    InvalidSigma {
-        /// The value given.
-        sigma: f64,
-    },
     /// A window must have at least one pixel and an odd side.
     #[error("window side must be odd and at least 1, got {side}")]
     InvalidWindow {
@@ -26,7 +22,7 @@ pub enum FeaturesError {
     #[error("harris k must be in (0, 0.25), got {k}")]
     InvalidK {
         /// The value given.
-        k: f32,
+        k: f64,
     },
     /// A parameter outside its documented range.
     #[error("parameter `{name}` must be {expected}, got {value}")]
@@ -35,7 +31,7 @@ pub enum FeaturesError {
         name: &'static str,
         /// The range it must lie in, in words.
         expected: &'static str,
-        /// The value given.
+        /// The value given (for a non-numeric argument, its first size).
         value: f64,
     },
 }

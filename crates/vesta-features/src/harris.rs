@@ -58,7 +58,7 @@ impl Window {
     ///
     /// # Errors
     /// [`FeaturesError::InvalidWindow`] for an even or zero side,
-    /// [`FeaturesError::InvalidSigma`] for a σ that is not finite and positive.
+    /// [`FeaturesError::Conv`] with `InvalidSigma` for a σ out of range.
     pub fn taps(self) -> Result<Vec<f32>> {
         match self {
             Window::Box { side } => {
@@ -68,9 +68,6 @@ impl Window {
                 Ok(vec![1.0 / side as f32; side])
             }
             Window::Gaussian { sigma } => {
-                if !(sigma.is_finite() && sigma > 0.0) {
-                    return Err(FeaturesError::InvalidSigma { sigma });
-                }
                 let g = kernels::gaussian(sigma)?;
                 Ok(g.row().to_vec())
             }
@@ -83,8 +80,9 @@ impl Window {
 pub struct HarrisParams {
     /// The window of the structure tensor. Default: `Window::Gaussian { sigma: 1.0 }`.
     pub window: Window,
-    /// The Harris constant `k` in `det M − k (tr M)²`, in `(0, 0.25)`. Default: `0.04`.
-    pub k: f32,
+    /// The Harris constant `k` in `det M − k (tr M)²`, in `(0, 0.25)`. Default: `0.04`
+    /// (the value of Harris and Stephens, and of OpenCV's and scikit-image's examples).
+    pub k: f64,
 }
 
 impl Default for HarrisParams {
@@ -277,15 +275,16 @@ fn response(image: ImageView<'_>, taps: &[f32], border: Border, finish: Finish) 
 /// ```
 ///
 /// # Errors
-/// [`FeaturesError::InvalidK`], [`FeaturesError::InvalidWindow`],
-/// [`FeaturesError::InvalidSigma`]; empty image or non-finite border constant.
+/// [`FeaturesError::InvalidK`], [`FeaturesError::InvalidWindow`], and
+/// [`FeaturesError::Conv`] for an invalid σ, an empty image or a non-finite border
+/// constant.
 pub fn harris_response<'a>(
     image: impl Into<ImageView<'a>>,
     params: &HarrisParams,
     border: Border,
 ) -> Result<Image> {
     let taps = params.validate()?;
-    response(image.into(), &taps, border, Finish::Harris(params.k))
+    response(image.into(), &taps, border, Finish::Harris(params.k as f32))
 }
 
 /// The Shi–Tomasi response `λ_min(M)` at every pixel, in one fused pass.

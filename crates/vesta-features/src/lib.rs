@@ -8,7 +8,8 @@
 //! - [`structure_tensor`], [`harris_response`], [`shi_tomasi_response`] in one fused pass.
 //! - [`select_corners`] and [`detect_corners`]: OpenCV's `goodFeaturesToTrack` selection
 //!   (non-maximum suppression, quality level, minimum distance, maximum count) with
-//!   sub-pixel refinement.
+//!   sub-pixel refinement ([`refine_corners`]).
+//! - [`edge_points`] and [`Corner::to_point`]: image results as points for `vesta-ransac`.
 //!
 //! # Why the smoothing kernels sum to 1 (the homework's Problem 1, Q2)
 //! Smoothing should remove noise, not change brightness. A kernel that sums to `s` maps
@@ -25,9 +26,14 @@
 //! both separable and rotation-invariant, and it has no ringing.) Both claims are
 //! checked numerically by the tests of this crate.
 //!
+//! # Conventions
+//! Images are addressed `(row, col)`, as in every vesta crate; the homework's `I(x, y)`
+//! has `x` the row. Corners are `Corner { row, col }`; as geometry
+//! ([`Corner::to_point`], [`edge_points`]) a pixel is the point `DVec2 { x: col, y: row }`,
+//! OpenCV's `(x, y)`. The table in `vesta_conv`'s crate docs has the whole mapping.
+//!
 //! ```
-//! use vesta_conv::{Border, Image};
-//! use vesta_features::{smooth, Smoothing};
+//! use vesta_features::{smooth, Border, Image, Smoothing};
 //! // a flat image stays flat under both kernels, away from the border and, with a
 //! // replicating border, everywhere
 //! let flat = Image::filled(8, 8, 0.5);
@@ -41,15 +47,24 @@ mod corners;
 mod error;
 mod gradient;
 mod harris;
+mod points;
 mod smooth;
 
-pub use corners::{Corner, CornerParams, Refinement, detect_corners, refine_corners, select_corners};
+pub use corners::{
+    Corner, CornerParams, Refinement, Selection, detect_corners, refine_corners, select_corners,
+};
 pub use error::{FeaturesError, Result};
 pub use gradient::{Gradients, gradient_magnitude, gradient_magnitude_into, gradient_orientation, gradients};
 pub use harris::{
     HarrisParams, StructureTensor, Window, harris_response, shi_tomasi_response, structure_tensor,
 };
+pub use points::{EdgeThreshold, edge_points};
 pub use smooth::{Smoothing, smooth, smooth_into};
+
+// What the public signatures use, so that this crate is the only dependency a user needs.
+pub use glam;
+pub use vesta_conv;
+pub use vesta_conv::{Border, ConvError, Image, ImageView, ImageViewMut, image};
 
 #[cfg(test)]
 mod tests;

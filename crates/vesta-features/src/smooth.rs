@@ -1,6 +1,6 @@
 //! Smoothing with the homework's 3x3 kernels (its equation 4) or a Gaussian of any σ.
 
-use crate::{FeaturesError, Result};
+use crate::Result;
 use vesta_conv::{
     Border, Image, ImageView, ImageViewMut, Kernel, SeparableKernel, convolve, convolve_into, kernels,
 };
@@ -24,17 +24,13 @@ impl Smoothing {
     /// Radius of the kernel: 1 for the 3x3 kernels, `⌊4σ + ½⌋` for a Gaussian.
     ///
     /// # Errors
-    /// [`FeaturesError::InvalidSigma`] for a σ that is not finite and positive.
+    /// [`crate::FeaturesError::Conv`] with `InvalidSigma` for a σ out of range.
     pub fn radius(self) -> Result<usize> {
         match self {
             Smoothing::Gaussian3 | Smoothing::Average3 => Ok(1),
-            Smoothing::Gaussian { sigma } => Ok(kernels::gaussian_radius(check_sigma(sigma)?)?),
+            Smoothing::Gaussian { sigma } => Ok(kernels::gaussian_radius(sigma)?),
         }
     }
-}
-
-fn check_sigma(sigma: f64) -> Result<f64> {
-    if sigma.is_finite() && sigma > 0.0 { Ok(sigma) } else { Err(FeaturesError::InvalidSigma { sigma }) }
 }
 
 /// The filter a smoothing applies: the homework's 3x3 matrices as they are (one 2-D
@@ -48,7 +44,7 @@ fn taps(smoothing: Smoothing) -> Result<Taps> {
     Ok(match smoothing {
         Smoothing::Gaussian3 => Taps::Full(kernels::gaussian3()),
         Smoothing::Average3 => Taps::Full(kernels::average3()),
-        Smoothing::Gaussian { sigma } => Taps::Separable(kernels::gaussian(check_sigma(sigma)?)?),
+        Smoothing::Gaussian { sigma } => Taps::Separable(kernels::gaussian(sigma)?),
     })
 }
 
@@ -65,8 +61,8 @@ fn taps(smoothing: Smoothing) -> Result<Taps> {
 /// ```
 ///
 /// # Errors
-/// [`FeaturesError::InvalidSigma`], and the filtering errors (empty image, non-finite
-/// border constant) as [`FeaturesError::Conv`].
+/// The filtering errors as [`crate::FeaturesError::Conv`]: an invalid σ, an empty
+/// image, a non-finite border constant.
 pub fn smooth<'a>(image: impl Into<ImageView<'a>>, smoothing: Smoothing, border: Border) -> Result<Image> {
     Ok(match taps(smoothing)? {
         Taps::Full(k) => convolve(image, &k, border)?,

@@ -6,7 +6,7 @@ use proptest::prelude::*;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, Normal};
-use vesta_conv::{Border, Image, convolve, kernels};
+use vesta_conv::{convolve, kernels};
 
 fn noisy(img: &Image, sigma: f32, seed: u64) -> Image {
     let mut rng = StdRng::seed_from_u64(seed);
@@ -192,7 +192,7 @@ fn box_window_matches_its_definition() {
 fn checkerboard_corners_are_found_to_a_quarter_pixel() {
     let (n, s) = (8, 10);
     let want = interior_corners(n, s);
-    let params = CornerParams { min_distance: 4.0, ..CornerParams::default() };
+    let params = CornerParams::default().with_min_distance(4.0).with_refinement(Refinement::Parabola);
     let blurred = smooth(&checkerboard(n, s), Smoothing::Gaussian { sigma: 1.0 }, Border::Replicate).unwrap();
     let gauss = |sigma| HarrisParams { window: Window::Gaussian { sigma }, k: 0.04 };
     let box3 = HarrisParams { window: Window::Box { side: 3 }, k: 0.05 };
@@ -212,7 +212,8 @@ fn checkerboard_corners_are_found_to_a_quarter_pixel() {
     for (name, img, windows, selections) in cases {
         for harris in windows {
             for select in &selections {
-                let found = detect_corners(&img, &harris, select, Border::Replicate).unwrap();
+                let found =
+                    detect_corners(&img, &CornerParams { harris, ..*select }, Border::Replicate).unwrap();
                 assert_eq!(found.len(), want.len(), "{name} {harris:?} {select:?}");
                 assert_matches(&found, &want, 0.25);
             }
@@ -225,10 +226,9 @@ fn rotating_the_board_rotates_the_corners() {
     // a board with unequal squares so that the rotation is not a symmetry
     let img = Image::from_fn(60, 84, |x, y| ((x / 12 + y / 14) % 2) as f32);
     let rot = Image::from_fn(84, 60, |x, y| img[(59 - y, x)]); // 90° clockwise: (x, y) ← (59 − y, x)
-    let p = CornerParams { min_distance: 4.0, ..CornerParams::default() };
-    let h = HarrisParams::default();
-    let a = detect_corners(&img, &h, &p, Border::Replicate).unwrap();
-    let b = detect_corners(&rot, &h, &p, Border::Replicate).unwrap();
+    let p = CornerParams::default().with_min_distance(4.0);
+    let a = detect_corners(&img, &p, Border::Replicate).unwrap();
+    let b = detect_corners(&rot, &p, Border::Replicate).unwrap();
     assert_eq!(a.len(), 4 * 5);
     // (r, c) in the original is (c, 59 − r) in the rotated image
     let mapped: Vec<(f32, f32)> = a.iter().map(|k| (k.col, 59.0 - k.row)).collect();
@@ -238,10 +238,9 @@ fn rotating_the_board_rotates_the_corners() {
 #[test]
 fn empty_and_constant_images_have_no_corners() {
     let p = CornerParams::default();
-    let h = HarrisParams::default();
-    assert!(detect_corners(&Image::zeros(0, 0), &h, &p, Border::Zero).unwrap().is_empty());
-    assert!(detect_corners(&Image::filled(30, 30, 0.4), &h, &p, Border::Replicate).unwrap().is_empty());
-    assert!(select_corners(Image::zeros(0, 7).view(), &p).unwrap().is_empty());
+    assert!(detect_corners(&Image::zeros(0, 0), &p, Border::Zero).unwrap().is_empty());
+    assert!(detect_corners(&Image::filled(30, 30, 0.4), &p, Border::Replicate).unwrap().is_empty());
+    assert!(select_corners(Image::zeros(0, 7).view(), &p.selection).unwrap().is_empty());
 }
 
 #[test]
@@ -253,19 +252,19 @@ fn selection_rules() {
     r[(15, 15)] = 0.05; // below 1 % of the maximum
     r[(12, 3)] = 4.0;
     r[(12, 4)] = 4.0; // plateau: the first in raster order wins
-    let none = CornerParams { refinement: Refinement::None, min_distance: 0.0, ..CornerParams::default() };
+    let none = Selection { min_distance: 0.0, ..Selection::default() };
     let got: Vec<(f32, f32)> =
         select_corners(r.view(), &none).unwrap().iter().map(|k| (k.row, k.col)).collect();
     assert_eq!(got, [(5.0, 5.0), (5.0, 8.0), (12.0, 3.0)]);
-    let spaced = CornerParams { min_distance: 4.0, ..none };
+    let spaced = Selection { min_distance: 4.0, ..none };
     let got: Vec<(f32, f32)> =
         select_corners(r.view(), &spaced).unwrap().iter().map(|k| (k.row, k.col)).collect();
     assert_eq!(got, [(5.0, 5.0), (12.0, 3.0)]);
-    let one = CornerParams { max_corners: Some(1), ..none };
+    let one = Selection { max_corners: Some(1), ..none };
     assert_eq!(select_corners(r.view(), &one).unwrap().len(), 1);
     // the margin excludes candidates, not neighbours: (12, 3) is excluded and still
     // suppresses its plateau twin (12, 4)
-    let margin = CornerParams { margin: 4, ..none };
+    let margin = Selection { margin: Some(4), ..none };
     let got: Vec<(f32, f32)> =
         select_corners(r.view(), &margin).unwrap().iter().map(|k| (k.row, k.col)).collect();
     assert_eq!(got, [(5.0, 5.0), (5.0, 8.0)]);
@@ -281,8 +280,8 @@ fn refinements_find_the_vertex() {
         })
     };
     let at = |img: &Image, refinement| {
-        let k =
-            select_corners(img.view(), &CornerParams { refinement, ..CornerParams::default() }).unwrap()[0];
+        let peak = select_corners(img.view(), &Selection::default()).unwrap();
+        let k = refine_corners(img, img.view(), &peak, refinement, Border::Zero).unwrap()[0];
         (k.row, k.col)
     };
     let near = |(r, c): (f32, f32)| (r - 7.3).abs() < 1e-4 && (c - 4.6).abs() < 1e-4;
@@ -307,12 +306,12 @@ fn bad_input_is_typed() {
     for sigma in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         assert!(matches!(
             smooth(&img, Smoothing::Gaussian { sigma }, Border::Zero).unwrap_err(),
-            FeaturesError::InvalidSigma { .. }
+            FeaturesError::Conv(ConvError::InvalidSigma { .. })
         ));
         let h = HarrisParams { window: Window::Gaussian { sigma }, k: 0.04 };
         assert!(matches!(
             harris_response(&img, &h, Border::Zero).unwrap_err(),
-            FeaturesError::InvalidSigma { .. }
+            FeaturesError::Conv(ConvError::InvalidSigma { .. })
         ));
     }
     for side in [0, 2, 4] {
@@ -322,19 +321,18 @@ fn bad_input_is_typed() {
             FeaturesError::InvalidWindow { side }
         );
     }
-    for k in [0.0, -0.1, 0.25, 1.0, f32::NAN] {
-        let h = HarrisParams { k, ..HarrisParams::default() };
+    for k in [0.0, -0.1, 0.25, 1.0, f64::NAN] {
         assert!(matches!(
-            detect_corners(&img, &h, &CornerParams::default(), Border::Zero).unwrap_err(),
+            detect_corners(&img, &CornerParams::default().with_k(k), Border::Zero).unwrap_err(),
             FeaturesError::InvalidK { .. }
         ));
     }
-    let q = CornerParams { quality_level: 1.5, ..CornerParams::default() };
+    let q = Selection { quality_level: 1.5, ..Selection::default() };
     assert!(matches!(
         select_corners(img.view(), &q).unwrap_err(),
         FeaturesError::InvalidParameter { name: "quality_level", .. }
     ));
-    let d = CornerParams { min_distance: f32::NAN, ..CornerParams::default() };
+    let d = Selection { min_distance: f64::NAN, ..Selection::default() };
     assert!(matches!(
         select_corners(img.view(), &d).unwrap_err(),
         FeaturesError::InvalidParameter { name: "min_distance", .. }
@@ -378,4 +376,111 @@ proptest! {
             prop_assert!((rd.data()[p] - 16.0 * r.data()[p]).abs() <= 16.0 * 1e-5 * scale);
         }
     }
+}
+
+/// A checkerboard of `s`-pixel squares rotated by `theta` about the image centre,
+/// rendered by averaging 8x8 samples per pixel (pixel `(r, c)` covers
+/// `[r − ½, r + ½] × [c − ½, c + ½]`), values 0.2 and 0.8; with its inner corners, the
+/// grid points `(k·s, l·s)` of the board mapped into the image, that lie at least
+/// `inset` pixels inside it.
+fn rotated_board(size: usize, s: f64, theta: f64, inset: f64) -> (Image, Vec<(f32, f32)>) {
+    let (sin, cos) = theta.sin_cos();
+    let centre = (size as f64 - 1.0) / 2.0;
+    let value = |r: f64, c: f64| {
+        // board coordinates: the inverse rotation of the offset from the centre
+        let (u, v) = (cos * (r - centre) + sin * (c - centre), -sin * (r - centre) + cos * (c - centre));
+        if ((u / s).floor() + (v / s).floor()).rem_euclid(2.0) == 0.0 { 0.8 } else { 0.2 }
+    };
+    let n = 8;
+    let img = Image::from_fn(size, size, |r, c| {
+        let mut sum = 0.0;
+        for a in 0..n {
+            for b in 0..n {
+                let (dr, dc) = ((a as f64 + 0.5) / n as f64 - 0.5, (b as f64 + 0.5) / n as f64 - 0.5);
+                sum += value(r as f64 + dr, c as f64 + dc);
+            }
+        }
+        (sum / (n * n) as f64) as f32
+    });
+    let mut corners = Vec::new();
+    let k_max = (size as f64 / s).ceil() as i64 + 1;
+    for k in -k_max..=k_max {
+        for l in -k_max..=k_max {
+            let (u, v) = (k as f64 * s, l as f64 * s);
+            let (r, c) = (centre + cos * u - sin * v, centre + sin * u + cos * v);
+            let inside = |p: f64| p >= inset && p <= size as f64 - 1.0 - inset;
+            if inside(r) && inside(c) {
+                corners.push((r as f32, c as f32));
+            }
+        }
+    }
+    (img, corners)
+}
+
+#[test]
+fn defaults_find_blurred_noisy_rotated_corners_to_a_tenth_of_a_pixel() {
+    // 16 px squares at 20°, a blur of σ = 1, noise of σ = 0.01 (1.7 % of the 0.6
+    // contrast), and nothing but the defaults
+    let (sharp, want) = rotated_board(160, 16.0, 20f64.to_radians(), 12.0);
+    assert!(want.len() >= 50, "{} corners in the test image", want.len());
+    let blurred = smooth(&sharp, Smoothing::Gaussian { sigma: 1.0 }, Border::Replicate).unwrap();
+    let img = noisy(&blurred, 0.01, 2024);
+    let found = detect_corners(&img, &CornerParams::default(), Border::default()).unwrap();
+    let mut errors: Vec<f32> = want
+        .iter()
+        .filter_map(|&(r, c)| found.iter().map(|k| (k.row - r).hypot(k.col - c)).min_by(f32::total_cmp))
+        .filter(|&d| d < 2.0)
+        .collect();
+    assert_eq!(errors.len(), want.len(), "every inner corner is found");
+    errors.sort_by(f32::total_cmp);
+    let median = errors[errors.len() / 2];
+    eprintln!("defaults on the rotated board: median {median} px, worst {}", errors[errors.len() - 1]);
+    assert!(median < 0.1, "median error {median} px (worst {})", errors[errors.len() - 1]);
+    // the old default, a parabola through the response, is nowhere near: this test can fail
+    let parabola = CornerParams::default().with_refinement(Refinement::Parabola);
+    let found = detect_corners(&img, &parabola, Border::default()).unwrap();
+    let mut old: Vec<f32> = want
+        .iter()
+        .filter_map(|&(r, c)| found.iter().map(|k| (k.row - r).hypot(k.col - c)).min_by(f32::total_cmp))
+        .collect();
+    old.sort_by(f32::total_cmp);
+    assert!(old[old.len() / 2] > 0.3, "parabola median {}", old[old.len() / 2]);
+}
+
+#[test]
+fn the_default_margin_keeps_the_frame_out() {
+    // a bright image under zero padding: its frame is an edge and its four image
+    // corners are Harris corners of the zero-extended plane
+    let img = Image::filled(40, 50, 0.8);
+    let with_frame = detect_corners(&img, &CornerParams::default().with_margin(0), Border::Zero).unwrap();
+    assert_eq!(with_frame.len(), 4, "{with_frame:?}");
+    assert!(detect_corners(&img, &CornerParams::default(), Border::Zero).unwrap().is_empty());
+}
+
+#[test]
+fn edge_points_are_col_row_points() {
+    let g = Image::from_fn(6, 7, |r, c| (r * 7 + c) as f32);
+    // the top 3 of 42 values (39, 40, 41: row 5, columns 4..7) lie above the 39/42 quantile
+    let top = edge_points(g.view(), EdgeThreshold::Quantile(39.0 / 42.0), 0).unwrap();
+    assert_eq!(top, vec![glam::DVec2::new(4.0, 5.0), glam::DVec2::new(5.0, 5.0), glam::DVec2::new(6.0, 5.0)]);
+    assert_eq!(
+        edge_points(g.view(), EdgeThreshold::Absolute(41.0), 0).unwrap(),
+        vec![glam::DVec2::new(6.0, 5.0)]
+    );
+    // the margin drops the outer ring
+    assert!(
+        edge_points(g.view(), EdgeThreshold::Absolute(0.0), 1)
+            .unwrap()
+            .iter()
+            .all(|p| p.x >= 1.0 && p.y <= 4.0)
+    );
+    assert_eq!(edge_points(g.view(), EdgeThreshold::Quantile(0.0), 0).unwrap().len(), 41);
+    for bad in
+        [EdgeThreshold::Quantile(1.5), EdgeThreshold::Quantile(f64::NAN), EdgeThreshold::Absolute(-1.0)]
+    {
+        assert!(matches!(edge_points(g.view(), bad, 0), Err(FeaturesError::InvalidParameter { .. })));
+    }
+    // a corner is the same point
+    let k = Corner { row: 5.0, col: 6.0, response: 1.0 };
+    assert_eq!(k.to_point(), glam::DVec2::new(6.0, 5.0));
 }

@@ -93,6 +93,13 @@ impl Ctx {
         Ok(())
     }
 
+    /// Writes a grey image as PNG scaled to its own range (`Image::to_luma8_scaled`).
+    fn gray_scaled(&mut self, img: &Image, name: &str) -> Result<()> {
+        img.to_luma8_scaled().save(self.dir.join(name)).with_context(|| format!("writing {name}"))?;
+        self.wrote(name);
+        Ok(())
+    }
+
     /// Writes an RGB image as PNG.
     fn rgb(&mut self, img: &image::RgbImage, name: &str) -> Result<()> {
         img.save(self.dir.join(name)).with_context(|| format!("writing {name}"))?;

@@ -8,7 +8,7 @@ use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, Normal};
 use vesta_conv::{Border, Image, Kernel, convolve, kernels};
-use vesta_features::{CornerParams, HarrisParams, Smoothing, detect_corners, gradient_magnitude, smooth};
+use vesta_features::{CornerParams, Smoothing, detect_corners, gradient_magnitude, smooth};
 
 /// The photographs Problem 1 runs on: a name (for the report) and the image.
 pub(crate) struct Photo {
@@ -260,12 +260,6 @@ fn q2(ctx: &mut Ctx, b: &mut Vec<Block>, photo: &Photo) -> Result<()> {
     Ok(())
 }
 
-fn normalised(img: &Image) -> Image {
-    let max = img.data().iter().fold(0.0f32, |m, v| m.max(*v));
-    let scale = if max > 0.0 { 1.0 / max } else { 1.0 };
-    Image::from_fn(img.rows(), img.cols(), |x, y| img.get(x, y).unwrap_or(0.0) * scale)
-}
-
 fn q3(ctx: &mut Ctx, b: &mut Vec<Block>, main: &Photo, second: &Photo) -> Result<()> {
     b.push(heading(3, "Q3. The gradient magnitude"));
     b.push(math("G_h = \\begin{bmatrix} -1 & 0 & 1 \\\\ -2 & 0 & 2 \\\\ -1 & 0 & 1 \\end{bmatrix}, \\quad G_v = \\begin{bmatrix} -1 & -2 & -1 \\\\ 0 & 0 & 0 \\\\ 1 & 2 & 1 \\end{bmatrix}, \\quad \\|\\nabla I(x, y)\\| = \\sqrt{\\nabla_h(x, y)^2 + \\nabla_v(x, y)^2}"));
@@ -287,12 +281,13 @@ fn q3(ctx: &mut Ctx, b: &mut Vec<Block>, main: &Photo, second: &Photo) -> Result
     for (photo, tag) in [(main, ""), (second, "_2")] {
         let g = gradient_magnitude(&photo.image, Border::Reflect101)?;
         let name = format!("p1q3_gradient_magnitude{tag}_{}.png", photo.stem);
-        ctx.gray(&normalised(&g), &name)?;
+        ctx.gray_scaled(&g, &name)?;
         let max = g.data().iter().fold(0.0f32, |m, v| m.max(*v));
+        let min = g.data().iter().fold(f32::INFINITY, |m, v| m.min(*v));
         b.push(figure(
             &name,
             format!(
-                "Gradient magnitude of the {} (scaled so that the largest, {max:.2}, is white)",
+                "Gradient magnitude of the {} (scaled to its range: the smallest, {min:.2}, black, the largest, {max:.2}, white)",
                 photo.name
             ),
         ));
@@ -327,16 +322,16 @@ fn q4(ctx: &mut Ctx, b: &mut Vec<Block>, main: &Photo, second: &Photo) -> Result
          of the gradients in a window: on a flat patch both eigenvalues are small, on an edge one is large, at a corner \
          both are. The response $R = \\det M - k\\,(\\operatorname{tr} M)^2$ ($k = 0.04$, a Gaussian window of σ = 1) \
          is large and positive only at corners; corners are its local maxima above 1 % of the strongest, at least \
-         5 px apart, refined to sub-pixel positions by a parabola through the neighbours.",
+         5 px apart and at least the detector's reach (5 px) from the frame, refined to sub-pixel positions by \
+         the gradient method of OpenCV's `cornerSubPix` (the point every image gradient in an 11x11 window is most \
+         nearly orthogonal to): the library's defaults.",
     ));
     // a known answer: a blurred checkerboard's inner grid points
     let sq = 16usize;
     let board = Image::from_fn(8 * sq, 8 * sq, |x, y| if (x / sq + y / sq) % 2 == 0 { 0.9 } else { 0.1 });
     let board = smooth(&board, Smoothing::Gaussian { sigma: 1.0 }, Border::Reflect101)?;
-    let harris =
-        HarrisParams { window: vesta_features::Window::Gaussian { sigma: 2.0 }, ..HarrisParams::default() };
-    let params = CornerParams { margin: 4, ..CornerParams::default() };
-    let found = detect_corners(&board, &harris, &params, Border::Reflect101)?;
+    let params = CornerParams::default().with_window(vesta_features::Window::Gaussian { sigma: 2.0 });
+    let found = detect_corners(&board, &params, Border::Reflect101)?;
     let mut worst = 0.0f32;
     let mut matched = 0;
     for gx in 1..8 {
@@ -372,8 +367,8 @@ fn q4(ctx: &mut Ctx, b: &mut Vec<Block>, main: &Photo, second: &Photo) -> Result
         found.len()
     )));
     for (photo, tag) in [(main, ""), (second, "_2")] {
-        let params = CornerParams { max_corners: Some(150), margin: 3, ..CornerParams::default() };
-        let corners = detect_corners(&photo.image, &HarrisParams::default(), &params, Border::Reflect101)?;
+        let params = CornerParams::default().with_max_corners(150);
+        let corners = detect_corners(&photo.image, &params, Border::Reflect101)?;
         let pts: Vec<(f32, f32)> = corners.iter().map(|c| (c.row, c.col)).collect();
         let name = format!("p1q4_corners{tag}_{}.png", photo.stem);
         ctx.rgb(&draw_corners(&photo.image, &pts), &name)?;

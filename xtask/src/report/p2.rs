@@ -11,7 +11,7 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use vesta_conv::Border;
-use vesta_features::gradient_magnitude;
+use vesta_features::{EdgeThreshold, edge_points, gradient_magnitude};
 use vesta_ransac::{
     Line2, LineEstimator, Model, RansacParams, ransac, sequential, slope_form_point,
     slope_form_squared_distance,
@@ -311,17 +311,8 @@ fn draw_line(img: &mut RgbImage, l: &Line2, color: Rgb<u8>) {
 fn edge_lines(ctx: &mut Ctx, b: &mut Vec<Block>, photo: &Photo) -> Result<()> {
     b.push(heading(3, "Sequential RANSAC on the edge pixels of a photograph"));
     let g = gradient_magnitude(&photo.image, Border::Reflect101)?;
-    let mut sorted: Vec<f32> = g.data().to_vec();
-    sorted.sort_by(f32::total_cmp);
-    let cut = sorted[(sorted.len() as f64 * 0.96) as usize];
-    let mut edges: Vec<DVec2> = Vec::new();
-    for x in 2..g.rows().saturating_sub(2) {
-        for y in 2..g.cols().saturating_sub(2) {
-            if g.get(x, y).unwrap_or(0.0) > cut {
-                edges.push(DVec2::new(y as f64, x as f64));
-            }
-        }
-    }
+    // the strongest 4 % of the edge pixels, as (x = column, y = row) points
+    let edges = edge_points(g.view(), EdgeThreshold::Quantile(0.96), 2)?;
     let min_inliers = (edges.len() / 60).max(30);
     let params = RansacParams::new(1.0, 3000).with_refit(true).with_min_inliers(min_inliers);
     let fits = if edges.len() >= 2 {

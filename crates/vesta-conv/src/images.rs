@@ -1,10 +1,11 @@
 //! Grey `f32` images: an owned [`Image`] and borrowed views, with zero-copy interop with
 //! `image::ImageBuffer<Luma<f32>, _>` and conversions from and to 8- and 16-bit grey images.
 //!
-//! Convention (the homework's): a pixel is addressed `(x, y)` with `x` the **row**
-//! (0 at the top) and `y` the **column** (0 at the left). Storage is row-major and
-//! contiguous: pixel `(x, y)` is `data[x * cols + y]`. An `image::ImageBuffer` has
-//! `width = cols` and `height = rows`.
+//! Convention (the workspace's, see the crate docs): a pixel is addressed `(row, col)`,
+//! `row` counted from 0 at the top and `col` from 0 at the left; the homework's `I(x, y)`
+//! is our `(row = x, col = y)`. Storage is row-major and contiguous: pixel `(row, col)` is
+//! `data[row * cols + col]`. An `image::ImageBuffer` has `width = cols` and
+//! `height = rows`, and its `get_pixel(x, y)` is our `(row = y, col = x)`.
 
 use crate::{ConvError, Result};
 use image::{GrayImage, ImageBuffer, Luma};
@@ -33,7 +34,7 @@ fn first_non_finite(cols: usize, data: &[f32]) -> Option<(usize, usize)> {
 ///
 /// ```
 /// use vesta_conv::Image;
-/// let img = Image::from_fn(2, 3, |x, y| (10 * x + y) as f32);
+/// let img = Image::from_fn(2, 3, |row, col| (10 * row + col) as f32);
 /// assert_eq!((img.rows(), img.cols()), (2, 3));
 /// assert_eq!(img[(1, 2)], 12.0);
 /// assert_eq!(img.row(1), &[10.0, 11.0, 12.0]);
@@ -65,12 +66,12 @@ impl Image {
         Self { rows, cols, data: vec![value; rows * cols] }
     }
 
-    /// An image whose pixel `(x, y)` is `f(x, y)` (`x` the row, `y` the column).
+    /// An image whose pixel `(row, col)` is `f(row, col)`.
     pub fn from_fn(rows: usize, cols: usize, mut f: impl FnMut(usize, usize) -> f32) -> Self {
         let mut data = Vec::with_capacity(rows * cols);
-        for x in 0..rows {
-            for y in 0..cols {
-                data.push(f(x, y));
+        for row in 0..rows {
+            for col in 0..cols {
+                data.push(f(row, col));
             }
         }
         Self { rows, cols, data }
@@ -106,17 +107,17 @@ impl Image {
         self.data
     }
 
-    /// Pixel `(x, y)`, or `None` outside the image.
-    pub fn get(&self, x: usize, y: usize) -> Option<f32> {
-        self.view().get(x, y)
+    /// Pixel `(row, col)`, or `None` outside the image.
+    pub fn get(&self, row: usize, col: usize) -> Option<f32> {
+        self.view().get(row, col)
     }
 
-    /// Row `x` as a slice.
+    /// Row `row` as a slice.
     ///
     /// # Panics
-    /// If `x >= rows` (a programmer error, like slice indexing).
-    pub fn row(&self, x: usize) -> &[f32] {
-        self.view().row(x)
+    /// If `row >= rows` (a programmer error, like slice indexing).
+    pub fn row(&self, row: usize) -> &[f32] {
+        self.view().row(row)
     }
 
     /// A borrowed view of the whole image.
@@ -146,10 +147,29 @@ impl Image {
     }
 
     /// Converts to 8 bits: each pixel is **clamped to `[0, 1]`** (NaN becomes 0), then
-    /// scaled by 255 and rounded to nearest. Signed images (gradients) should be
-    /// rescaled first, or they lose their negative half.
+    /// scaled by 255 and rounded to nearest. Signed images (gradients) and images
+    /// outside `[0, 1]` (gradient magnitudes) lose their range: see
+    /// [`Image::to_luma8_scaled`].
     pub fn to_luma8(&self) -> GrayImage {
         self.view().to_luma8()
+    }
+
+    /// Converts to 8 bits **scaled to the image's own range**: the smallest finite
+    /// pixel becomes 0 and the largest 255,
+    ///
+    /// $$ q = \operatorname{round}\Big(255 \cdot \frac{v - v_{\min}}{v_{\max} - v_{\min}}\Big), $$
+    ///
+    /// non-finite pixels 0, and a constant image all 0. This is how a gradient image is
+    /// shown.
+    ///
+    /// ```
+    /// use vesta_conv::Image;
+    /// let g = Image::new(1, 3, vec![-2.0, 0.0, 6.0]).unwrap();
+    /// assert_eq!(g.to_luma8_scaled().as_raw(), &[0, 64, 255]);
+    /// assert_eq!(g.to_luma8().as_raw(), &[0, 0, 255]); // clamped instead
+    /// ```
+    pub fn to_luma8_scaled(&self) -> GrayImage {
+        self.view().to_luma8_scaled()
     }
 
     /// Converts to 16 bits: clamped to `[0, 1]` (NaN becomes 0), scaled by 65535, rounded.
@@ -185,17 +205,27 @@ impl Image {
 
 impl Index<(usize, usize)> for Image {
     type Output = f32;
-    /// Pixel `(x, y)`; panics outside the image, like slice indexing.
-    fn index(&self, (x, y): (usize, usize)) -> &f32 {
-        assert!(x < self.rows && y < self.cols, "pixel ({x}, {y}) outside {}x{}", self.rows, self.cols);
-        &self.data[x * self.cols + y]
+    /// Pixel `(row, col)`; panics outside the image, like slice indexing.
+    fn index(&self, (row, col): (usize, usize)) -> &f32 {
+        assert!(
+            row < self.rows && col < self.cols,
+            "pixel ({row}, {col}) outside {}x{}",
+            self.rows,
+            self.cols
+        );
+        &self.data[row * self.cols + col]
     }
 }
 
 impl IndexMut<(usize, usize)> for Image {
-    fn index_mut(&mut self, (x, y): (usize, usize)) -> &mut f32 {
-        assert!(x < self.rows && y < self.cols, "pixel ({x}, {y}) outside {}x{}", self.rows, self.cols);
-        &mut self.data[x * self.cols + y]
+    fn index_mut(&mut self, (row, col): (usize, usize)) -> &mut f32 {
+        assert!(
+            row < self.rows && col < self.cols,
+            "pixel ({row}, {col}) outside {}x{}",
+            self.rows,
+            self.cols
+        );
+        &mut self.data[row * self.cols + col]
     }
 }
 
@@ -234,6 +264,7 @@ impl<'a> ImageView<'a> {
     /// ```
     /// use image::{ImageBuffer, Luma};
     /// use vesta_conv::ImageView;
+    /// // the image crate's from_fn gives (x, y) = (column, row)
     /// let buf: ImageBuffer<Luma<f32>, Vec<f32>> = ImageBuffer::from_fn(3, 2, |x, y| Luma([(x + 10 * y) as f32]));
     /// let v = ImageView::from_buffer(&buf);
     /// // the buffer's width is our column count, its height our row count
@@ -268,17 +299,17 @@ impl<'a> ImageView<'a> {
         self.data
     }
 
-    /// Pixel `(x, y)`, or `None` outside the image.
-    pub fn get(&self, x: usize, y: usize) -> Option<f32> {
-        (x < self.rows && y < self.cols).then(|| self.data[x * self.cols + y])
+    /// Pixel `(row, col)`, or `None` outside the image.
+    pub fn get(&self, row: usize, col: usize) -> Option<f32> {
+        (row < self.rows && col < self.cols).then(|| self.data[row * self.cols + col])
     }
 
-    /// Row `x`.
+    /// Row `row`.
     ///
     /// # Panics
-    /// If `x >= rows`.
-    pub fn row(&self, x: usize) -> &'a [f32] {
-        &self.data[x * self.cols..(x + 1) * self.cols]
+    /// If `row >= rows`.
+    pub fn row(&self, row: usize) -> &'a [f32] {
+        &self.data[row * self.cols..(row + 1) * self.cols]
     }
 
     /// Copies into an owned image.
@@ -289,6 +320,27 @@ impl<'a> ImageView<'a> {
     /// See [`Image::to_luma8`].
     pub fn to_luma8(&self) -> GrayImage {
         let data = self.data.iter().map(|&v| quantise(v, 255.0) as u8).collect();
+        ImageBuffer::from_raw(self.cols as u32, self.rows as u32, data).expect("buffer fits")
+    }
+
+    /// See [`Image::to_luma8_scaled`].
+    pub fn to_luma8_scaled(&self) -> GrayImage {
+        let finite = || self.data.iter().copied().filter(|v| v.is_finite());
+        let lo = finite().fold(f32::INFINITY, f32::min);
+        let hi = finite().fold(f32::NEG_INFINITY, f32::max);
+        // in f64: the span of two finite f32 values may overflow f32
+        let span = f64::from(hi) - f64::from(lo);
+        let data = self
+            .data
+            .iter()
+            .map(|&v| {
+                if !v.is_finite() || !(span > 0.0) {
+                    0
+                } else {
+                    ((f64::from(v) - f64::from(lo)) / span * 255.0).round() as u8
+                }
+            })
+            .collect();
         ImageBuffer::from_raw(self.cols as u32, self.rows as u32, data).expect("buffer fits")
     }
 
