@@ -11,7 +11,7 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use std::hint::black_box;
-use vesta_ransac::{LineEstimator, PlaneEstimator, RansacParams, ransac};
+use vesta_ransac::{LineEstimator, PlaneEstimator, RansacParams, Scoring, ransac};
 
 /// The kit's point set, regenerated (`make_ransac` in `make_inputs.py`).
 fn line_points() -> Vec<DVec2> {
@@ -58,7 +58,7 @@ fn bench(c: &mut Criterion) {
             ransac(&LineEstimator, black_box(&pts), &params, &mut StdRng::seed_from_u64(0)).expect("valid")
         });
     });
-    let msac = params.msac();
+    let msac = params.with_scoring(Scoring::Msac);
     g.bench_function("fixed_1000_msac_refit", |b| {
         b.iter(|| {
             ransac(&LineEstimator, black_box(&pts), &msac, &mut StdRng::seed_from_u64(0)).expect("valid")
@@ -68,7 +68,7 @@ fn bench(c: &mut Criterion) {
     // adaptive termination: as many trials as N(0.99, w, 2) asks (about 26 here)
     let mut g = c.benchmark_group("ransac_line_10k_adaptive");
     g.sample_size(30);
-    let adaptive = params.adaptive(0.99);
+    let adaptive = params.with_confidence(0.99);
     g.bench_function("adaptive_0.99_refit", |b| {
         b.iter(|| {
             ransac(&LineEstimator, black_box(&pts), &adaptive, &mut StdRng::seed_from_u64(0)).expect("valid")

@@ -52,5 +52,9 @@ pub use gaussian::Gaussian;
 pub use information::{InformationEstimator, stationary_car};
 pub use joint::{CovarianceForm, JointGaussian, LinearUpdate, condition_linear};
 
+// What the public signatures use, so that this crate is the only dependency a user needs.
+pub use rand;
+pub use vesta_linalg::{LinalgError, faer};
+
 #[cfg(test)]
 mod tests;

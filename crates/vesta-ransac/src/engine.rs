@@ -86,11 +86,6 @@ pub trait Estimator {
 
     /// The least-squares model of a set of inliers (`None` if they are degenerate).
     fn refit(&self, inliers: &[Self::Point]) -> Option<Self::Model>;
-
-    /// An optional check that skips a sample before fitting (default: none).
-    fn is_degenerate(&self, _sample: &[Self::Point]) -> bool {
-        false
-    }
 }
 
 /// How hypotheses are compared.
@@ -105,7 +100,16 @@ pub enum Scoring {
 }
 
 /// The parameters of a run. [`RansacParams::new`] is the homework's procedure exactly:
-/// `K` iterations, threshold `d`, the largest inlier set; every option is off.
+/// `K` iterations, threshold `d`, the largest inlier set; every option is off. Each
+/// field has a `with_…` builder method, the one style of every parameter struct of the
+/// workspace.
+///
+/// ```
+/// use vesta_ransac::{RansacParams, Scoring};
+/// let p = RansacParams::new(0.15, 1000).with_confidence(0.999).with_scoring(Scoring::Msac).with_refit(true);
+/// assert_eq!((p.threshold, p.max_iterations, p.confidence), (0.15, 1000, Some(0.999)));
+/// assert_eq!(RansacParams::default(), RansacParams::new(1.0, 1000));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RansacParams {
     /// Inlier threshold `d` on the residual (a distance for the geometric models).
@@ -142,17 +146,31 @@ impl RansacParams {
         }
     }
 
+    /// The inlier threshold `d`.
+    #[must_use]
+    pub fn with_threshold(mut self, threshold: f64) -> Self {
+        self.threshold = threshold;
+        self
+    }
+
+    /// The number of iterations `K` (the cap, with adaptive termination).
+    #[must_use]
+    pub fn with_max_iterations(mut self, iterations: usize) -> Self {
+        self.max_iterations = iterations;
+        self
+    }
+
     /// Adaptive termination with confidence `p` (iterations capped at `max_iterations`).
     #[must_use]
-    pub fn adaptive(mut self, confidence: f64) -> Self {
+    pub fn with_confidence(mut self, confidence: f64) -> Self {
         self.confidence = Some(confidence);
         self
     }
 
-    /// MSAC scoring.
+    /// How hypotheses are compared ([`Scoring::Msac`] for MSAC).
     #[must_use]
-    pub fn msac(mut self) -> Self {
-        self.scoring = Scoring::Msac;
+    pub fn with_scoring(mut self, scoring: Scoring) -> Self {
+        self.scoring = scoring;
         self
     }
 
@@ -191,6 +209,17 @@ impl RansacParams {
     }
 }
 
+impl Default for RansacParams {
+    /// `RansacParams::new(1.0, 1000)`: the homework's procedure with a threshold of one
+    /// unit (one pixel for image points) and 1,000 trials, enough for a line (`s = 2`)
+    /// among 80 % outliers with 99.99 % confidence (`trial_count` gives 226). The
+    /// threshold is data-dependent: set it to about 2–3 standard deviations of the
+    /// inliers' noise.
+    fn default() -> Self {
+        Self::new(1.0, 1000)
+    }
+}
+
 /// The result of a run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Fit<M> {
@@ -210,6 +239,17 @@ pub struct Fit<M> {
     pub score: f64,
 }
 
+/// The inputs of [`trial_count`], named so that the two probabilities cannot be swapped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrialCount {
+    /// The probability `p` that at least one sample is all inliers, in `[0, 1]`.
+    pub confidence: f64,
+    /// The inlier ratio `w`, in `[0, 1]`.
+    pub inlier_ratio: f64,
+    /// The minimal sample size `s`.
+    pub sample_size: usize,
+}
+
 /// The number of trials after which, with probability `confidence`, at least one
 /// minimal sample of `sample_size` points was all inliers, for an inlier ratio `w`:
 ///
@@ -220,18 +260,20 @@ pub struct Fit<M> {
 /// `wˢ` that underflows. `w = 1` needs one trial (for `p > 0`) and `p = 0` none.
 ///
 /// ```
-/// use vesta_ransac::trial_count;
+/// use vesta_ransac::{trial_count, TrialCount};
 /// // 50 % inliers, lines (s = 2), 99 %: ⌈log 0.01 / log 0.75⌉ = 17
-/// assert_eq!(trial_count(0.99, 0.5, 2).unwrap(), 17);
-/// assert_eq!(trial_count(0.99, 0.0, 2).unwrap(), usize::MAX);
-/// assert_eq!(trial_count(0.99, 1.0, 2).unwrap(), 1);
-/// assert_eq!(trial_count(0.99, 0.5, 100_000).unwrap(), usize::MAX);
+/// let t = TrialCount { confidence: 0.99, inlier_ratio: 0.5, sample_size: 2 };
+/// assert_eq!(trial_count(&t).unwrap(), 17);
+/// assert_eq!(trial_count(&TrialCount { inlier_ratio: 0.0, ..t }).unwrap(), usize::MAX);
+/// assert_eq!(trial_count(&TrialCount { inlier_ratio: 1.0, ..t }).unwrap(), 1);
+/// assert_eq!(trial_count(&TrialCount { sample_size: 100_000, ..t }).unwrap(), usize::MAX);
 /// ```
 ///
 /// # Errors
 /// [`RansacError::InvalidParameter`] for a `confidence` or `w` outside `[0, 1]` (NaN
 /// included).
-pub fn trial_count(confidence: f64, inlier_ratio: f64, sample_size: usize) -> Result<usize> {
+pub fn trial_count(inputs: &TrialCount) -> Result<usize> {
+    let TrialCount { confidence, inlier_ratio, sample_size } = *inputs;
     if !(0.0..=1.0).contains(&confidence) {
         return Err(RansacError::InvalidParameter { what: "confidence", value: confidence });
     }
@@ -303,9 +345,6 @@ pub fn ransac<E: Estimator, R: Rng + ?Sized>(
         }
         sample.clear();
         sample.extend(perm[..s].iter().map(|&i| points[i]));
-        if estimator.is_degenerate(&sample) {
-            continue;
-        }
         candidates.clear();
         estimator.fit_sample(&sample, &mut candidates);
         let mut improved = false;
@@ -321,7 +360,11 @@ pub fn ransac<E: Estimator, R: Rng + ?Sized>(
                 best = best.map(|b| local_optimization(estimator, points, t2, params.scoring, b));
             }
             if let (Some(p), Some((_, c))) = (params.confidence, &best) {
-                needed = trial_count(p, c.inliers as f64 / n as f64, s)?;
+                needed = trial_count(&TrialCount {
+                    confidence: p,
+                    inlier_ratio: c.inliers as f64 / n as f64,
+                    sample_size: s,
+                })?;
             }
         }
     }

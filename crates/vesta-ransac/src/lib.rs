@@ -42,9 +42,8 @@
 //! against each other and against a brute-force minimum over `t`.
 //!
 //! ```
-//! use glam::DVec2;
-//! use rand::{SeedableRng, rngs::StdRng};
-//! use vesta_ransac::{ransac, LineEstimator, RansacParams};
+//! use vesta_ransac::rand::{SeedableRng, rngs::StdRng};
+//! use vesta_ransac::{ransac, DVec2, LineEstimator, RansacParams};
 //! // ten points on y = 2x + 1 and three outliers
 //! let mut pts: Vec<DVec2> = (0..10).map(|i| DVec2::new(i as f64, 2.0 * i as f64 + 1.0)).collect();
 //! pts.extend([DVec2::new(3.0, -4.0), DVec2::new(7.0, 30.0), DVec2::new(-2.0, 9.0)]);
@@ -63,11 +62,17 @@ mod plane;
 
 pub use circle::{Circle2, CircleEstimator};
 pub use engine::{
-    Consensus, Estimator, Fit, Model, Point, RansacParams, Scoring, ransac, sequential, trial_count,
+    Consensus, Estimator, Fit, Model, Point, RansacParams, Scoring, TrialCount, ransac, sequential,
+    trial_count,
 };
+
+// What the public signatures use, so that this crate is the only dependency a user needs.
 pub use error::{RansacError, Result};
+pub use glam;
+pub use glam::{DVec2, DVec3};
 pub use line::{Line2, LineEstimator, slope_form_point, slope_form_squared_distance};
 pub use plane::{Plane3, PlaneEstimator};
+pub use rand;
 
 #[cfg(test)]
 mod tests;

@@ -113,7 +113,7 @@ proptest! {
     #[test]
     fn a_seed_gives_the_same_fit(seed in any::<u64>()) {
         let (pts, _) = line_points(Line2::new(1.0, -0.4, 0.5).unwrap(), 50, 70, 0.05, &mut StdRng::seed_from_u64(seed));
-        let params = RansacParams::new(0.15, 100).adaptive(0.99).msac().with_refit(true).with_local_optimization(true);
+        let params = RansacParams::new(0.15, 100).with_confidence(0.99).with_scoring(Scoring::Msac).with_refit(true).with_local_optimization(true);
         let a = ransac(&LineEstimator, &pts, &params, &mut StdRng::seed_from_u64(seed ^ 1)).unwrap();
         let b = ransac(&LineEstimator, &pts, &params, &mut StdRng::seed_from_u64(seed ^ 1)).unwrap();
         prop_assert_eq!(a, b);
@@ -121,11 +121,13 @@ proptest! {
 
     #[test]
     fn trial_count_is_monotone_and_never_panics(p in 0.0f64..=1.0, w in 0.0f64..=1.0, s in 0usize..100_000) {
-        let n = trial_count(p, w, s).unwrap();
+        let n = trial_count(&TrialCount { confidence: p, inlier_ratio: w, sample_size: s }).unwrap();
         if p > 0.0 && s > 0 {
             prop_assert!(n >= 1);
-            prop_assert!(trial_count((p + 1.0) / 2.0, w, s).unwrap() >= n);
-            prop_assert!(trial_count(p, (w + 1.0) / 2.0, s).unwrap() <= n);
+            let surer = trial_count(&TrialCount { confidence: (p + 1.0) / 2.0, inlier_ratio: w, sample_size: s }).unwrap();
+            let cleaner = trial_count(&TrialCount { confidence: p, inlier_ratio: (w + 1.0) / 2.0, sample_size: s }).unwrap();
+            prop_assert!(surer >= n);
+            prop_assert!(cleaner <= n);
             // N trials do reach the confidence (where N is finite)
             if n < usize::MAX {
                 let miss = (n as f64 * (-w.powi(s as i32)).ln_1p()).exp();
@@ -137,19 +139,31 @@ proptest! {
 
 #[test]
 fn trial_count_edges() {
-    assert_eq!(trial_count(0.99, 0.5, 2).unwrap(), 17);
-    assert_eq!(trial_count(0.99, 0.0, 2).unwrap(), usize::MAX);
-    assert_eq!(trial_count(0.99, 1.0, 2).unwrap(), 1);
-    assert_eq!(trial_count(1.0, 0.5, 2).unwrap(), usize::MAX);
-    assert_eq!(trial_count(1.0, 1.0, 2).unwrap(), 1);
-    assert_eq!(trial_count(0.0, 0.5, 2).unwrap(), 0);
-    assert_eq!(trial_count(0.99, 0.5, usize::MAX).unwrap(), usize::MAX);
+    assert_eq!(trial_count(&TrialCount { confidence: 0.99, inlier_ratio: 0.5, sample_size: 2 }).unwrap(), 17);
+    assert_eq!(
+        trial_count(&TrialCount { confidence: 0.99, inlier_ratio: 0.0, sample_size: 2 }).unwrap(),
+        usize::MAX
+    );
+    assert_eq!(trial_count(&TrialCount { confidence: 0.99, inlier_ratio: 1.0, sample_size: 2 }).unwrap(), 1);
+    assert_eq!(
+        trial_count(&TrialCount { confidence: 1.0, inlier_ratio: 0.5, sample_size: 2 }).unwrap(),
+        usize::MAX
+    );
+    assert_eq!(trial_count(&TrialCount { confidence: 1.0, inlier_ratio: 1.0, sample_size: 2 }).unwrap(), 1);
+    assert_eq!(trial_count(&TrialCount { confidence: 0.0, inlier_ratio: 0.5, sample_size: 2 }).unwrap(), 0);
+    assert_eq!(
+        trial_count(&TrialCount { confidence: 0.99, inlier_ratio: 0.5, sample_size: usize::MAX }).unwrap(),
+        usize::MAX
+    );
     // tiny wˢ: log1p keeps it finite and right, N ≈ log(100)/wˢ
-    let n = trial_count(0.99, 0.5, 40).unwrap();
+    let n = trial_count(&TrialCount { confidence: 0.99, inlier_ratio: 0.5, sample_size: 40 }).unwrap();
     let expected = 100f64.ln() * 2f64.powi(40);
     assert!((n as f64 - expected).abs() / expected < 1e-9, "{n}");
     for bad in [f64::NAN, -0.1, 1.1] {
-        assert!(trial_count(bad, 0.5, 2).is_err() && trial_count(0.5, bad, 2).is_err());
+        assert!(
+            trial_count(&TrialCount { confidence: bad, inlier_ratio: 0.5, sample_size: 2 }).is_err()
+                && trial_count(&TrialCount { confidence: 0.5, inlier_ratio: bad, sample_size: 2 }).is_err()
+        );
     }
 }
 
@@ -270,14 +284,19 @@ fn options_do_what_they_say() {
     let fit = ransac(
         &LineEstimator,
         &pts,
-        &RansacParams::new(0.15, 10_000).adaptive(0.99),
+        &RansacParams::new(0.15, 10_000).with_confidence(0.99),
         &mut StdRng::seed_from_u64(1),
     )
     .unwrap()
     .unwrap();
     assert!(fit.iterations < 200, "{}", fit.iterations);
     let w = fit.hypothesis_inliers.len() as f64 / pts.len() as f64;
-    assert!(fit.iterations >= trial_count(0.99, w, 2).unwrap().min(10_000));
+    assert!(
+        fit.iterations
+            >= trial_count(&TrialCount { confidence: 0.99, inlier_ratio: w, sample_size: 2 })
+                .unwrap()
+                .min(10_000)
+    );
     // the refit: fitted to the inliers, closer to the truth than a two-point hypothesis
     // on average, and both inlier sets reported
     let plain = RansacParams::new(0.15, 200);
@@ -292,7 +311,9 @@ fn options_do_what_they_say() {
     };
     assert!(sse(&r.model) <= sse(&r.hypothesis));
     // MSAC: its score is the hypothesis' truncated cost
-    let m = ransac(&LineEstimator, &pts, &plain.msac(), &mut StdRng::seed_from_u64(3)).unwrap().unwrap();
+    let m = ransac(&LineEstimator, &pts, &plain.with_scoring(Scoring::Msac), &mut StdRng::seed_from_u64(3))
+        .unwrap()
+        .unwrap();
     let t2 = 0.15f64 * 0.15;
     let cost: f64 = pts.iter().map(|p| m.hypothesis.squared_residual(p).min(t2)).sum();
     assert!((m.score - cost).abs() < 1e-9 * cost);
@@ -366,7 +387,7 @@ fn bad_input_is_typed_and_no_consensus_is_none() {
         ));
     }
     assert!(ransac(&LineEstimator, &ok, &RansacParams::new(0.1, 0), rng).is_err());
-    assert!(ransac(&LineEstimator, &ok, &p.adaptive(1.5), rng).is_err());
+    assert!(ransac(&LineEstimator, &ok, &p.with_confidence(1.5), rng).is_err());
     // every sample degenerate (all points equal): no consensus, not an error
     assert_eq!(ransac(&LineEstimator, &[DVec2::ONE; 5], &p, rng).unwrap(), None);
     assert_eq!(
