@@ -113,6 +113,7 @@ const STEPS: &[Step] = &[
         env: &[("RUSTDOCFLAGS", "-D warnings")],
     },
     Step { name: "benches compile", args: &["bench", "--workspace", "--no-run"], env: &[] },
+    Step { name: "pipeline example", args: &["run", "--quiet", "--example", "pipeline"], env: &[] },
 ];
 
 fn ci() -> Result<()> {

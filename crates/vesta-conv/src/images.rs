@@ -334,7 +334,7 @@ impl<'a> ImageView<'a> {
             .data
             .iter()
             .map(|&v| {
-                if !v.is_finite() || !(span > 0.0) {
+                if !v.is_finite() || span <= 0.0 {
                     0
                 } else {
                     ((f64::from(v) - f64::from(lo)) / span * 255.0).round() as u8

@@ -391,16 +391,17 @@ fn rotated_board(size: usize, s: f64, theta: f64, inset: f64) -> (Image, Vec<(f3
         let (u, v) = (cos * (r - centre) + sin * (c - centre), -sin * (r - centre) + cos * (c - centre));
         if ((u / s).floor() + (v / s).floor()).rem_euclid(2.0) == 0.0 { 0.8 } else { 0.2 }
     };
-    let n = 8;
+    let n: u32 = 8;
     let img = Image::from_fn(size, size, |r, c| {
         let mut sum = 0.0;
         for a in 0..n {
             for b in 0..n {
-                let (dr, dc) = ((a as f64 + 0.5) / n as f64 - 0.5, (b as f64 + 0.5) / n as f64 - 0.5);
+                let (dr, dc) =
+                    ((f64::from(a) + 0.5) / f64::from(n) - 0.5, (f64::from(b) + 0.5) / f64::from(n) - 0.5);
                 sum += value(r as f64 + dr, c as f64 + dc);
             }
         }
-        (sum / (n * n) as f64) as f32
+        (sum / f64::from(n * n)) as f32
     });
     let mut corners = Vec::new();
     let k_max = (size as f64 / s).ceil() as i64 + 1;

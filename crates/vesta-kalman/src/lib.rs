@@ -74,7 +74,7 @@ pub use system::{ConstantVelocity, Control, LinearSystem, Simulation};
 // What the public signatures use, so that this crate is the only dependency a user needs.
 pub use rand;
 pub use vesta_estimate::{CovarianceForm, EstimateError, Gaussian};
-pub use vesta_linalg::small::{SMat, SVec};
+pub use vesta_linalg::small::{self, SMat, SVec};
 pub use vesta_linalg::{LinalgError, faer};
 
 #[cfg(test)]

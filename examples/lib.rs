@@ -1,0 +1,1 @@
+//! Runnable examples of vesta; see `pipeline.rs` (`cargo run --example pipeline`).
