@@ -5,35 +5,18 @@
 //! so and checks nothing more; the unit tests of vesta-kalman cover the same scenario on
 //! a seeded simulation.
 
-use std::path::PathBuf;
-use vesta_kalman::{ConstantVelocity, FixedKalman, FixedSystem, LinearSystem};
-use vesta_linalg::small;
-
-fn kit_dir() -> Option<PathBuf> {
-    let dir = match std::env::var_os("PEERS_WORK") {
-        Some(w) => PathBuf::from(w).join("data"),
-        None => PathBuf::from(std::env::var_os("HOME")?).join(".cache/vesta-peers/data"),
-    };
-    dir.join("kalman_measurements.csv").is_file().then_some(dir)
-}
-
-/// The numeric columns after the first `skip` of a CSV with a header line.
-fn read_csv(path: &std::path::Path, skip: usize) -> Vec<Vec<f64>> {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    text.lines()
-        .skip(1)
-        .map(|l| l.split(',').skip(skip).map(|v| v.parse().expect("a number")).collect())
-        .collect()
-}
+use vesta_kalman::{ConstantVelocity, FixedKalman, FixedSystem, LinearSystem, small};
+use vesta_tests::{kit_file, read_csv};
 
 #[test]
 fn kit_data_gives_filterpys_rmse() {
-    let Some(dir) = kit_dir() else {
+    let (Some(measured), Some(truth)) = (kit_file("kalman_measurements.csv"), kit_file("kalman_truth.csv"))
+    else {
         eprintln!("peer kit data not found: skipping the comparison with filterpy's RMSE");
         return;
     };
-    let ys = read_csv(&dir.join("kalman_measurements.csv"), 2);
-    let xs = read_csv(&dir.join("kalman_truth.csv"), 2);
+    let ys = read_csv(&measured, 2);
+    let xs = read_csv(&truth, 2);
     assert_eq!(ys.len(), xs.len());
     let sys = LinearSystem::constant_velocity(&ConstantVelocity::default()).unwrap();
     let fsys = FixedSystem::<4, 2, 0>::try_from(&sys).unwrap();

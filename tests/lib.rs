@@ -12,3 +12,26 @@ pub fn load_gray(name: &str) -> image::GrayImage {
 pub fn load(name: &str) -> Image {
     Image::from_luma8(&load_gray(name))
 }
+
+/// A file of the peer kit's data (`bash ../shared/peers/setup.sh` writes it to
+/// `$PEERS_WORK/data`, by default `~/.cache/vesta-peers/data`), if it is on this machine.
+pub fn kit_file(name: &str) -> Option<std::path::PathBuf> {
+    let dir = match std::env::var_os("PEERS_WORK") {
+        Some(w) => std::path::PathBuf::from(w).join("data"),
+        None => std::path::PathBuf::from(std::env::var_os("HOME")?).join(".cache/vesta-peers/data"),
+    };
+    let path = dir.join(name);
+    path.is_file().then_some(path)
+}
+
+/// The numeric columns after the first `skip` of a CSV with a header line.
+///
+/// # Panics
+/// If the file cannot be read or holds a field that is not a number (a broken fixture).
+pub fn read_csv(path: &std::path::Path, skip: usize) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').skip(skip).map(|v| v.parse().expect("a number")).collect())
+        .collect()
+}

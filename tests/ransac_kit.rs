@@ -7,18 +7,15 @@ use glam::DVec2;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use vesta_ransac::{LineEstimator, RansacParams, ransac};
+use vesta_tests::kit_file;
 
 #[test]
 fn kit_points_give_the_true_line() {
-    let dir = match std::env::var_os("PEERS_WORK") {
-        Some(w) => std::path::PathBuf::from(w).join("data"),
-        None => std::path::PathBuf::from(std::env::var_os("HOME").unwrap_or_default())
-            .join(".cache/vesta-peers/data"),
-    };
-    let Ok(text) = std::fs::read_to_string(dir.join("ransac_points.csv")) else {
+    let Some(path) = kit_file("ransac_points.csv") else {
         eprintln!("peer kit data not found: skipping the kit's RANSAC points");
         return;
     };
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let rows: Vec<(DVec2, bool)> = text
         .lines()
         .skip(1)

@@ -14,9 +14,56 @@
 
 use crate::border::{Border, Source};
 use crate::images::ImageView;
-use crate::rows::{RowRing, RowsView};
+use crate::ring::{RowRing, RowsView};
 use multiversion::multiversion;
+use std::borrow::Cow;
 use std::ops::Range;
+
+/// Whether the kernel is flipped (convolution) or not (correlation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    Convolve,
+    Correlate,
+}
+
+/// The taps the engine correlates with, already flipped for a convolution.
+pub enum Taps<'k> {
+    Full { w: Cow<'k, [f32]>, kh: usize, kw: usize },
+    Separable { c: Cow<'k, [f32]>, r: Cow<'k, [f32]> },
+}
+
+/// Runs the engine on output rows `rows`, writing the band `out`.
+pub(crate) fn run_band(
+    image: ImageView<'_>,
+    taps: &Taps<'_>,
+    border: Border,
+    rows: Range<usize>,
+    out: &mut [f32],
+) {
+    match taps {
+        Taps::Full { w, kh, kw } => correlate_band(image, w, *kh, *kw, border, rows, out),
+        Taps::Separable { c, r } => separable_band(image, c, r, border, rows, out),
+    }
+}
+
+/// Rows per band: enough bands for load balance, each long enough to amortise the ring.
+#[cfg(feature = "rayon")]
+fn band_rows(rows: usize, kh: usize) -> usize {
+    let threads = rayon::current_num_threads().max(1);
+    (rows.div_ceil(4 * threads)).max(4 * kh).max(16)
+}
+
+/// Runs the engine over bands of output rows on rayon's threads.
+#[cfg(feature = "rayon")]
+pub(crate) fn run_bands(image: ImageView<'_>, taps: &Taps<'_>, border: Border, kh: usize, out: &mut [f32]) {
+    let cols = image.cols();
+    let band = band_rows(image.rows(), kh);
+    use rayon::prelude::*;
+    out.par_chunks_mut(band * cols).enumerate().for_each(|(b, chunk)| {
+        let start = b * band;
+        run_band(image, taps, border, start..start + chunk.len() / cols, chunk);
+    });
+}
 
 /// Output pixels per vector chunk of the 1-D passes: 64 `f32` is four AVX-512 or eight
 /// AVX2 registers of independent accumulators, enough to hide the latency of the chain
@@ -25,7 +72,7 @@ const LANES: usize = 64;
 
 /// Output pixels per vector chunk of the 2-D kernels, which keep one accumulator per
 /// tap row (up to 5 rows × 2 AVX-512 registers) and add the rows at the end.
-const LANES_2D: usize = 32;
+const LANES_2D: usize = crate::ring::ROW_CHUNK;
 
 /// Budget for the ring of rows in flight, in bytes: most of a 32–48 KiB L1 data cache.
 const RING_BYTES: usize = 32 * 1024;

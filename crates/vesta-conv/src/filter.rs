@@ -1,10 +1,9 @@
 //! Convolution and correlation of an image with a [`Kernel`] or a [`SeparableKernel`].
 
-use crate::engine::{correlate_band, separable_band};
-use crate::{Border, ConvError, Image, ImageView, ImageViewMut, Kernel, Result, SeparableKernel};
-use private::{Mode, Taps};
+use crate::engine::{Mode, Taps, run_band};
+use crate::images::validate;
+use crate::{Border, Image, ImageView, ImageViewMut, Kernel, Result, SeparableKernel};
 use std::borrow::Cow;
-use std::ops::Range;
 
 /// A kernel that the filters accept: a full [`Kernel`] (one 2-D pass,
 /// `rows · cols` multiply-adds per pixel) or a [`SeparableKernel`] (two 1-D passes,
@@ -27,20 +26,7 @@ impl Filter for SeparableKernel {
 }
 
 pub(crate) mod private {
-    use std::borrow::Cow;
-
-    /// Whether the kernel is flipped (convolution) or not (correlation).
-    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-    pub enum Mode {
-        Convolve,
-        Correlate,
-    }
-
-    /// The taps the engine correlates with, already flipped for a convolution.
-    pub enum Taps<'k> {
-        Full { w: Cow<'k, [f32]>, kh: usize, kw: usize },
-        Separable { c: Cow<'k, [f32]>, r: Cow<'k, [f32]> },
-    }
+    use crate::engine::{Mode, Taps};
 
     pub trait Sealed {
         fn taps(&self, mode: Mode) -> Taps<'_>;
@@ -67,15 +53,6 @@ impl private::Sealed for SeparableKernel {
     }
 }
 
-/// Checks the inputs of a filter call; returns `(rows, cols)`.
-pub(crate) fn validate(image: ImageView<'_>, border: Border) -> Result<(usize, usize)> {
-    border.validate()?;
-    if image.is_empty() {
-        return Err(ConvError::EmptyImage { rows: image.rows(), cols: image.cols() });
-    }
-    Ok((image.rows(), image.cols()))
-}
-
 /// How the engine runs: on this thread, or over bands of rows on rayon's threads (the
 /// same bits either way).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -83,20 +60,6 @@ pub(crate) enum Exec {
     Seq,
     #[cfg(feature = "rayon")]
     Par,
-}
-
-/// Runs the engine on output rows `rows`, writing the band `out`.
-pub(crate) fn run_band(
-    image: ImageView<'_>,
-    taps: &Taps<'_>,
-    border: Border,
-    rows: Range<usize>,
-    out: &mut [f32],
-) {
-    match taps {
-        Taps::Full { w, kh, kw } => correlate_band(image, w, *kh, *kw, border, rows, out),
-        Taps::Separable { c, r } => separable_band(image, c, r, border, rows, out),
-    }
 }
 
 pub(crate) fn filter_into<F: Filter + ?Sized>(
@@ -113,7 +76,7 @@ pub(crate) fn filter_into<F: Filter + ?Sized>(
     match exec {
         Exec::Seq => run_band(image, &taps, border, 0..rows, out.data_mut()),
         #[cfg(feature = "rayon")]
-        Exec::Par => crate::par::run_bands(image, &taps, border, kernel.shape().0, out.data_mut()),
+        Exec::Par => crate::engine::run_bands(image, &taps, border, kernel.shape().0, out.data_mut()),
     }
     Ok(())
 }

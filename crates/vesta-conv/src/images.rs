@@ -7,7 +7,7 @@
 //! `data[row * cols + col]`. An `image::ImageBuffer` has `width = cols` and
 //! `height = rows`, and its `get_pixel(x, y)` is our `(row = y, col = x)`.
 
-use crate::{ConvError, Result};
+use crate::{Border, ConvError, Result};
 use image::{GrayImage, ImageBuffer, Luma};
 use std::ops::{Deref, DerefMut, Index, IndexMut};
 
@@ -25,6 +25,15 @@ fn check_len(rows: usize, cols: usize, got: usize) -> Result<()> {
 /// `(row, col)` of the first non-finite value in a row-major buffer.
 fn first_non_finite(cols: usize, data: &[f32]) -> Option<(usize, usize)> {
     data.iter().position(|v| !v.is_finite()).map(|i| (i / cols, i % cols))
+}
+
+/// Checks the inputs of a filter call; returns `(rows, cols)`.
+pub(crate) fn validate(image: ImageView<'_>, border: Border) -> Result<(usize, usize)> {
+    border.validate()?;
+    if image.is_empty() {
+        return Err(ConvError::EmptyImage { rows: image.rows(), cols: image.cols() });
+    }
+    Ok((image.rows(), image.cols()))
 }
 
 /// An owned grey image of `f32` pixels, row-major and contiguous.

@@ -55,6 +55,7 @@ mod kernel;
 pub mod kernels;
 #[cfg(feature = "rayon")]
 pub mod par;
+mod ring;
 mod rows;
 
 /// The `image` crate, re-exported: [`Image::from_luma8`] and friends take its buffers,
@@ -66,7 +67,8 @@ pub use error::{ConvError, Result};
 pub use filter::{Filter, convolve, convolve_into, correlate, correlate_into};
 pub use images::{Gray16Image, Gray32FImage, Image, ImageView, ImageViewMut};
 pub use kernel::{Kernel, SEPARABLE_TOL, SeparableKernel};
-pub use rows::{BorderedRows, RowRing, RowsView, combine_rows, filter_row};
+pub use ring::{ROW_CHUNK, RowRing, RowsView};
+pub use rows::{BorderedRows, combine_rows, filter_row};
 
 #[cfg(test)]
 mod tests;

@@ -5,26 +5,9 @@
 //! [`crate::convolve`], so the results are **bitwise identical** whatever the number of
 //! threads.
 
-use crate::filter::private::{Mode, Taps};
-use crate::filter::{Exec, filter_alloc, filter_into, run_band};
+use crate::engine::Mode;
+use crate::filter::{Exec, filter_alloc, filter_into};
 use crate::{Border, Filter, Image, ImageView, ImageViewMut, Result};
-use rayon::prelude::*;
-
-/// Rows per band: enough bands for load balance, each long enough to amortise the ring.
-fn band_rows(rows: usize, kh: usize) -> usize {
-    let threads = rayon::current_num_threads().max(1);
-    (rows.div_ceil(4 * threads)).max(4 * kh).max(16)
-}
-
-/// Runs the engine over bands of output rows on rayon's threads.
-pub(crate) fn run_bands(image: ImageView<'_>, taps: &Taps<'_>, border: Border, kh: usize, out: &mut [f32]) {
-    let cols = image.cols();
-    let band = band_rows(image.rows(), kh);
-    out.par_chunks_mut(band * cols).enumerate().for_each(|(b, chunk)| {
-        let start = b * band;
-        run_band(image, taps, border, start..start + chunk.len() / cols, chunk);
-    });
-}
 
 /// [`crate::convolve`] on all of rayon's threads; bitwise identical results.
 ///

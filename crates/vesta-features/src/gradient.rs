@@ -25,7 +25,8 @@ pub struct Gradients {
     pub v: Image,
 }
 
-const L: usize = 32;
+/// Pixels per vector chunk: the streaming layer's [`vesta_conv::ROW_CHUNK`].
+const L: usize = vesta_conv::ROW_CHUNK;
 
 fn lanes(src: &[f32], at: usize) -> &[f32; L] {
     src[at..at + L].try_into().expect("chunk in range")
@@ -43,9 +44,35 @@ enum Output {
 /// `c = I(x+1)`, each extended by one column per side (`len = n + 2`).
 #[inline(always)]
 fn sobel_at(a: &[f32], b: &[f32], c: &[f32], k: usize) -> (f32, f32) {
-    let vs = |k: usize| b[k].mul_add(2.0, a[k]) + c[k];
-    let vd = |k: usize| a[k] - c[k];
-    (vs(k) - vs(k + 2), vd(k + 1).mul_add(2.0, vd(k)) + vd(k + 2))
+    stencil([a[k], a[k + 1], a[k + 2]], [b[k], b[k + 2]], [c[k], c[k + 1], c[k + 2]])
+}
+
+/// The Sobel stencil of equation (5), the one place its arithmetic is written: from the
+/// rows above (`a`), at (`b`, its left and right pixels) and below (`c`) a pixel, each
+/// at the columns left, at and right of it,
+/// `∇h = (a₋ + 2b₋ + c₋) − (a₊ + 2b₊ + c₊)` and `∇v = (a₋ − c₋) + 2(a₀ − c₀) + (a₊ − c₊)`,
+/// with fused multiply-adds in this order on every path.
+#[inline(always)]
+fn stencil(a: [f32; 3], b: [f32; 2], c: [f32; 3]) -> (f32, f32) {
+    let left = b[0].mul_add(2.0, a[0]) + c[0];
+    let right = b[1].mul_add(2.0, a[2]) + c[2];
+    let (d0, d1, d2) = (a[0] - c[0], a[1] - c[1], a[2] - c[2]);
+    (left - right, d1.mul_add(2.0, d0) + d2)
+}
+
+/// The stencil at the `L` pixels from column `y`: the same operations as [`sobel_at`],
+/// lane by lane, on fixed-size chunks the compiler keeps in vector registers.
+#[inline(always)]
+fn sobel_chunk(a: &[f32], b: &[f32], c: &[f32], y: usize) -> ([f32; L], [f32; L]) {
+    let (a0, a1, a2) = (lanes(a, y), lanes(a, y + 1), lanes(a, y + 2));
+    let (b0, b2) = (lanes(b, y), lanes(b, y + 2));
+    let (c0, c1, c2) = (lanes(c, y), lanes(c, y + 1), lanes(c, y + 2));
+    let mut h = [0.0f32; L];
+    let mut v = [0.0f32; L];
+    for l in 0..L {
+        (h[l], v[l]) = stencil([a0[l], a1[l], a2[l]], [b0[l], b2[l]], [c0[l], c1[l], c2[l]]);
+    }
+    (h, v)
 }
 
 /// One output row of the fused pass: the gradients of `n = out0.len()` pixels, then the
@@ -62,18 +89,7 @@ fn sobel_row(a: &[f32], b: &[f32], c: &[f32], output: Output, out0: &mut [f32], 
     let mut y = 0;
     if output != Output::Orientation {
         while y + L <= n {
-            let (a0, a1, a2) = (lanes(a, y), lanes(a, y + 1), lanes(a, y + 2));
-            let (b0, b2) = (lanes(b, y), lanes(b, y + 2));
-            let (c0, c1, c2) = (lanes(c, y), lanes(c, y + 1), lanes(c, y + 2));
-            let mut h = [0.0f32; L];
-            let mut v = [0.0f32; L];
-            for l in 0..L {
-                let vs0 = b0[l].mul_add(2.0, a0[l]) + c0[l];
-                let vs2 = b2[l].mul_add(2.0, a2[l]) + c2[l];
-                h[l] = vs0 - vs2;
-                let (d0, d1, d2) = (a0[l] - c0[l], a1[l] - c1[l], a2[l] - c2[l]);
-                v[l] = d1.mul_add(2.0, d0) + d2;
-            }
+            let (h, v) = sobel_chunk(a, b, c, y);
             let dst = &mut out0[y..y + L];
             if output == Output::Both {
                 dst.copy_from_slice(&h);
@@ -190,17 +206,12 @@ pub(crate) fn sobel_products_row(a: &[f32], b: &[f32], c: &[f32], out: &mut [f32
     let (vv, hv) = rest.split_at_mut(n);
     let mut y = 0;
     while y + L <= n {
-        let (a0, a1, a2) = (lanes(a, y), lanes(a, y + 1), lanes(a, y + 2));
-        let (b0, b2) = (lanes(b, y), lanes(b, y + 2));
-        let (c0, c1, c2) = (lanes(c, y), lanes(c, y + 1), lanes(c, y + 2));
+        let (h, v) = sobel_chunk(a, b, c, y);
         let (mut ph, mut pv, mut phv) = ([0.0f32; L], [0.0f32; L], [0.0f32; L]);
         for l in 0..L {
-            let h = (b0[l].mul_add(2.0, a0[l]) + c0[l]) - (b2[l].mul_add(2.0, a2[l]) + c2[l]);
-            let (d0, d1, d2) = (a0[l] - c0[l], a1[l] - c1[l], a2[l] - c2[l]);
-            let v = d1.mul_add(2.0, d0) + d2;
-            ph[l] = h * h;
-            pv[l] = v * v;
-            phv[l] = h * v;
+            ph[l] = h[l] * h[l];
+            pv[l] = v[l] * v[l];
+            phv[l] = h[l] * v[l];
         }
         hh[y..y + L].copy_from_slice(&ph);
         vv[y..y + L].copy_from_slice(&pv);

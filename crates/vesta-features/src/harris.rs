@@ -126,7 +126,8 @@ enum Finish {
     ShiTomasi,
 }
 
-const L: usize = 32;
+/// Pixels per vector chunk: the streaming layer's [`vesta_conv::ROW_CHUNK`].
+const L: usize = vesta_conv::ROW_CHUNK;
 
 /// The tensor entries at one pixel from their window sums, finished.
 #[inline(always)]

@@ -300,13 +300,6 @@ fn monte_carlo_equations_22_and_25() {
     }
 }
 
-/// `χ²_d` quantile by the Wilson–Hilferty approximation (accurate to a fraction of a
-/// percent for the degrees of freedom used here).
-fn chi2_quantile(d: f64, z: f64) -> f64 {
-    let a = 2.0 / (9.0 * d);
-    d * (1.0 - a + z * a.sqrt()).powi(3)
-}
-
 #[test]
 fn nees_and_nis_are_inside_their_chi_square_bounds() {
     let sys = cv_system(0.5, 0.2);
@@ -326,13 +319,17 @@ fn nees_and_nis_are_inside_their_chi_square_bounds() {
         }
     }
     // runs · (average NEES) ~ χ²(n · runs); 95 % two-sided bounds (z = ±1.96)
-    for (stat, d) in [(&nees, 2.0), (&nis, 1.0)] {
-        let dof = d * runs as f64;
-        let (lo, hi) = (chi2_quantile(dof, -1.96) / runs as f64, chi2_quantile(dof, 1.96) / runs as f64);
+    for (stat, d) in [(&nees, 2), (&nis, 1)] {
+        let dof = d * runs;
+        let (lo, hi) = (
+            chi_square_quantile(dof, 0.025).unwrap() / runs as f64,
+            chi_square_quantile(dof, 0.975).unwrap() / runs as f64,
+        );
         let inside = stat.iter().filter(|&&s| (lo..=hi).contains(&s)).count();
         // about 95 % of the steps should be inside; allow for the few a seed puts out
         assert!(inside as f64 >= 0.85 * steps as f64, "{inside} of {steps} inside [{lo}, {hi}]: {stat:?}");
         let overall = stat.iter().sum::<f64>() / steps as f64;
+        let d = d as f64;
         assert!((overall - d).abs() < 0.1 * d, "average {overall} against {d}");
     }
 }

@@ -7,7 +7,10 @@ use anyhow::Result;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use vesta_estimate::Gaussian;
-use vesta_kalman::{ConstantVelocity, Control, KalmanFilter, LinearSystem, Observation, filter, rts_smooth};
+use vesta_kalman::{
+    ConstantVelocity, Control, KalmanFilter, LinearSystem, Observation, chi_square_quantile, filter,
+    rts_smooth,
+};
 use vesta_linalg::faer::{Col, Mat, col, mat};
 
 pub(crate) fn run(ctx: &mut Ctx) -> Result<Vec<Block>> {
@@ -107,12 +110,6 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     Ok(())
 }
 
-/// `χ²_d` quantile by the Wilson–Hilferty approximation.
-fn chi2_quantile(d: f64, z: f64) -> f64 {
-    let a = 2.0 / (9.0 * d);
-    d * (1.0 - a + z * a.sqrt()).powi(3)
-}
-
 fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     b.push(heading(3, "Q3. The filter on a moving target"));
     let (dt, q, r) = (0.1, 0.5, 0.3);
@@ -210,14 +207,14 @@ fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     let mut nis_count = 0usize;
     for (k, inn) in run.innovations.iter().enumerate() {
         if let Some(inn) = inn {
-            let d = inn.dim() as f64;
-            let (lo, hi) = (chi2_quantile(d, -1.96).max(0.0), chi2_quantile(d, 1.96));
+            let d = inn.dim();
+            let (lo, hi) = (chi_square_quantile(d, 0.025)?, chi_square_quantile(d, 0.975)?);
             nis_count += 1;
             nis_inside += usize::from((lo..=hi).contains(&inn.nis));
             nis_pts.push((t(k), inn.nis));
         }
     }
-    let hi2 = chi2_quantile(2.0, 1.96);
+    let hi2 = chi_square_quantile(2, 0.975)?;
     let chart = Chart::new("Normalised innovation squared", "time (s)", "NIS")
         .with(Series::new("NIS", colors::ESTIMATE, Kind::Points(nis_pts, 2)))
         .with(Series::new(
@@ -242,8 +239,9 @@ fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
             nees[k] += run.filtered[k].nees(sim.states[k].as_ref())? / runs as f64;
         }
     }
-    let dof = 4.0 * runs as f64;
-    let (lo, hi) = (chi2_quantile(dof, -1.96) / runs as f64, chi2_quantile(dof, 1.96) / runs as f64);
+    let dof = 4 * runs;
+    let (lo, hi) =
+        (chi_square_quantile(dof, 0.025)? / runs as f64, chi_square_quantile(dof, 0.975)? / runs as f64);
     let nees_inside = nees.iter().filter(|&&v| (lo..=hi).contains(&v)).count();
     let nees_mean = nees.iter().sum::<f64>() / steps as f64;
     let chart = Chart::new(

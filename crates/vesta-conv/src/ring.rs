@@ -1,0 +1,115 @@
+//! The ring of row buffers that every streaming pass slides down an image: a
+//! [`RowRing`] of computed rows and the [`RowsView`] of a window of them. The lowest
+//! layer of the crate: it knows nothing of images, borders or kernels.
+
+/// Pixels per vector chunk of the 2-D row kernels, and of the fused pipelines that
+/// downstream crates build on the streaming layer (`vesta-features`' gradients and
+/// structure tensor): 32 `f32`, two AVX-512 or four AVX2 registers per accumulator row.
+/// One constant, so that every pass over a row splits it the same way.
+pub const ROW_CHUNK: usize = 32;
+
+/// A ring of `slots` row buffers, each `width` floats and 64-byte aligned, holding the
+/// rows with virtual indices `first .. first + slots` of some row sequence. As the window
+/// slides down, each row is computed once (by the caller's fill function) and reused by
+/// the next `slots − 1` positions.
+///
+/// ```
+/// use vesta_conv::RowRing;
+/// let mut ring = RowRing::new(3, 2);
+/// let mut filled = Vec::new();
+/// for first in 0..3 {
+///     let rows = ring.advance(first, |v, buf| { filled.push(v); buf.fill(v as f32) });
+///     assert_eq!(rows.row(2), &[(first + 2) as f32; 2]);
+/// }
+/// assert_eq!(filled, [0, 1, 2, 3, 4]); // each row once
+/// ```
+#[derive(Debug)]
+pub struct RowRing {
+    slots: usize,
+    width: usize,
+    /// Distance between slots: `width` rounded up to a cache line (16 floats).
+    stride: usize,
+    /// Offset of slot 0 in `buf`, so that every slot starts on a 64-byte boundary and
+    /// vector loads across rows never split a cache line.
+    base: usize,
+    buf: Vec<f32>,
+    held: Vec<Option<isize>>,
+    /// Start in `buf` of window row `a` (virtual row `first + a`).
+    starts: Vec<usize>,
+}
+
+impl RowRing {
+    /// A ring of `slots` rows of `width` floats (at least one slot).
+    pub fn new(slots: usize, width: usize) -> Self {
+        let slots = slots.max(1);
+        let stride = width.next_multiple_of(16);
+        let buf = vec![0.0f32; slots * stride + 16];
+        let base = buf.as_ptr().align_offset(64).min(15);
+        Self { slots, width, stride, base, buf, held: vec![None; slots], starts: vec![0; slots] }
+    }
+
+    /// Width of each row.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Makes the ring hold virtual rows `first .. first + slots`, calling `fill(v, buf)`
+    /// for each row `v` not already held, and returns them.
+    #[inline]
+    pub fn advance(&mut self, first: isize, mut fill: impl FnMut(isize, &mut [f32])) -> RowsView<'_> {
+        for a in 0..self.slots {
+            let v = first + a as isize;
+            let s = v.rem_euclid(self.slots as isize) as usize;
+            let start = self.base + s * self.stride;
+            if self.held[s] != Some(v) {
+                fill(v, &mut self.buf[start..start + self.width]);
+                self.held[s] = Some(v);
+            }
+            self.starts[a] = start;
+        }
+        RowsView { buf: &self.buf, starts: &self.starts, offset: 0, width: self.width }
+    }
+}
+
+/// The rows of a window (a [`RowRing`] or [`BorderedRows`]), borrowed until it moves.
+#[derive(Clone, Copy, Debug)]
+pub struct RowsView<'r> {
+    buf: &'r [f32],
+    starts: &'r [usize],
+    offset: usize,
+    width: usize,
+}
+
+impl<'r> RowsView<'r> {
+    /// A window of one row.
+    pub(crate) fn single(row: &'r [f32]) -> Self {
+        RowsView { buf: row, starts: &[0], offset: 0, width: row.len() }
+    }
+
+    /// Row `a` of the window.
+    ///
+    /// # Panics
+    /// If `a` is not less than the window size.
+    #[inline]
+    pub fn row(&self, a: usize) -> &'r [f32] {
+        let s = self.starts[a] + self.offset;
+        &self.buf[s..s + self.width]
+    }
+
+    /// Number of rows in the window.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.starts.len()
+    }
+
+    /// `false`: a window always holds at least one row.
+    pub fn is_empty(&self) -> bool {
+        self.starts.is_empty()
+    }
+
+    /// Width of each row.
+    #[inline]
+    pub fn width(&self) -> usize {
+        self.width
+    }
+}
