@@ -5,7 +5,7 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use std::hint::black_box;
 use vesta_benches::{SIZES, camera, resize_bilinear};
-use vesta_conv::{Border, Image, Kernel, convolve, convolve_into, kernels, par};
+use vesta_conv::{Border, Image, Kernel, SeparableKernel, convolve, convolve_into, kernels, par};
 
 /// `arange(1, 10).reshape(3, 3) / 45`: no symmetry, so a missing flip would show.
 fn asym3() -> Kernel {
@@ -32,6 +32,26 @@ fn conv(c: &mut Criterion) {
         }),
         ("gauss_sigma2_zeropad", {
             let k = kernels::gaussian(2.0).expect("valid sigma");
+            Box::new(move |i, o| convolve_into(i, &k, Border::Zero, o).expect("valid"))
+        }),
+        // a rank-1 Kernel matrix: separated automatically (5x5 and up) or kept whole
+        ("gauss5x5_kernel_auto", {
+            let k = kernels::gaussian_with_radius(1.0, 2).expect("valid sigma").to_kernel();
+            Box::new(move |i, o| convolve_into(i, &k, Border::Zero, o).expect("valid"))
+        }),
+        ("gauss5x5_kernel_full", {
+            let k = kernels::gaussian_with_radius(1.0, 2).expect("valid sigma").to_kernel().never_separate();
+            Box::new(move |i, o| convolve_into(i, &k, Border::Zero, o).expect("valid"))
+        }),
+        ("gauss3x5_kernel_full", {
+            let k = SeparableKernel::new(vec![0.25, 0.5, 0.25], vec![0.1, 0.2, 0.4, 0.2, 0.1])
+                .expect("valid")
+                .to_kernel();
+            Box::new(move |i, o| convolve_into(i, &k, Border::Zero, o).expect("valid"))
+        }),
+        ("gauss3x5_separable", {
+            let k =
+                SeparableKernel::new(vec![0.25, 0.5, 0.25], vec![0.1, 0.2, 0.4, 0.2, 0.1]).expect("valid");
             Box::new(move |i, o| convolve_into(i, &k, Border::Zero, o).expect("valid"))
         }),
         ("gauss_sigma2_zeropad_2threads", {

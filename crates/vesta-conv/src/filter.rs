@@ -6,8 +6,9 @@ use crate::{Border, Image, ImageView, ImageViewMut, Kernel, Result, SeparableKer
 use std::borrow::Cow;
 
 /// A kernel that the filters accept: a full [`Kernel`] (one 2-D pass,
-/// `rows · cols` multiply-adds per pixel) or a [`SeparableKernel`] (two 1-D passes,
-/// `rows + cols`). Sealed: the engine knows exactly these two.
+/// `rows · cols` multiply-adds per pixel, unless it separates automatically: see
+/// [`Kernel`]) or a [`SeparableKernel`] (two 1-D passes, `rows + cols`). Sealed: the
+/// engine knows exactly these two.
 pub trait Filter: private::Sealed {
     /// `(rows, cols)` of the kernel matrix.
     fn shape(&self) -> (usize, usize);
@@ -42,6 +43,9 @@ fn oriented(v: &[f32], mode: Mode) -> Cow<'_, [f32]> {
 
 impl private::Sealed for Kernel {
     fn taps(&self, mode: Mode) -> Taps<'_> {
+        if let Some(s) = self.separable() {
+            return s.taps(mode);
+        }
         // reversing the row-major matrix rotates it by 180°: F'(i, j) = F(−i, −j)
         Taps::Full { w: oriented(self.data(), mode), kh: self.rows(), kw: self.cols() }
     }
@@ -104,8 +108,10 @@ pub(crate) fn filter_alloc<F: Filter + ?Sized>(
 /// `(x₀, y₀)` returns `out(x₀ + i, y₀ + j) = F(i, j)`, the matrix laid down as written (a
 /// correlation lays it down rotated by 180°). The output has the shape of the input.
 ///
-/// A [`Kernel`] runs as one 2-D pass and a [`SeparableKernel`] as two 1-D passes
-/// (horizontal, then vertical, with the border applied to the input of each).
+/// A [`Kernel`] runs as one 2-D pass, or, if it is rank 1 and larger than 3x3, as its
+/// two 1-D factors ("Automatic separation" in [`Kernel`]: the bits then differ from the
+/// 2-D sum by rounding); a [`SeparableKernel`] runs as two 1-D passes (horizontal, then
+/// vertical, with the border applied to the input of each).
 ///
 /// The homework's 4x4 example at `(1, 1)` with a 3x3 kernel:
 ///

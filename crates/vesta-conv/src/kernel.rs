@@ -39,11 +39,51 @@ fn check_finite(cols: usize, data: &[f32]) -> Result<()> {
 /// assert_eq!(k.at(1, 0), 8.0); // one row down
 /// assert_eq!(k.flipped().at(-1, -1), 9.0);
 /// ```
-#[derive(Clone, Debug, PartialEq)]
+///
+/// # Automatic separation
+/// A kernel larger than 3x3 with at least three rows and three columns whose matrix is
+/// rank 1 (within [`SEPARABLE_TOL`], found by [`Kernel::separate`]'s SVD when it is built)
+/// is filtered as its two 1-D factors, `rows + cols` multiply-adds per pixel instead of
+/// `rows · cols`. Those are the sizes where the two passes are faster on this engine:
+/// measured at 1080p, a 3x5 kernel takes 1.41 ms separated against 2.11 ms whole and a
+/// 5x5 one 1.68 ms against 2.63 ms, while a 3x3 kernel takes 1.15 ms whole against
+/// 1.26 ms separated, so it stays one 2-D pass (`benches/README.md`). The result
+/// is then bit for bit that of [`crate::convolve`] with [`Kernel::separable`], and
+/// differs from the full 2-D sum by rounding only: by at most about
+/// `(SEPARABLE_TOL · ‖F‖_F + (rows + cols) · ε · Σ|F|) · max|I|`, with ε the `f32`
+/// epsilon. [`Kernel::never_separate`] keeps the 2-D sum.
+///
+/// ```
+/// use vesta_conv::{convolve, kernels, Border, Image, Kernel};
+/// let g = kernels::gaussian_with_radius(1.0, 2).unwrap().to_kernel(); // 5x5, rank 1
+/// assert!(g.separable().is_some());
+/// let img = Image::from_fn(8, 9, |row, col| ((row * 5 + col * 3) % 7) as f32);
+/// let auto = convolve(&img, &g, Border::Reflect).unwrap();
+/// assert_eq!(auto, convolve(&img, g.separable().unwrap(), Border::Reflect).unwrap());
+/// let full = convolve(&img, &g.clone().never_separate(), Border::Reflect).unwrap();
+/// assert!(auto.data().iter().zip(full.data()).all(|(a, b)| (a - b).abs() < 1e-5));
+/// assert!(kernels::gaussian3().separable().is_none()); // 3x3: one 2-D pass is faster
+/// ```
+#[derive(Clone, Debug)]
 pub struct Kernel {
     rows: usize,
     cols: usize,
     data: Vec<f32>,
+    /// The factors the filters use instead of the matrix (see "Automatic separation").
+    separable: Option<SeparableKernel>,
+}
+
+impl PartialEq for Kernel {
+    /// Two kernels are equal when their matrices are (whether either separates or not).
+    fn eq(&self, other: &Self) -> bool {
+        (self.rows, self.cols) == (other.rows, other.cols) && self.data == other.data
+    }
+}
+
+/// `true` for the sizes where two 1-D passes beat one 2-D pass (measured): larger than
+/// 3x3, with at least three taps both ways (a 1-D kernel is one pass either way).
+fn worth_separating(rows: usize, cols: usize) -> bool {
+    rows >= 3 && cols >= 3 && rows * cols > 9
 }
 
 impl Kernel {
@@ -58,7 +98,24 @@ impl Kernel {
             return Err(ConvError::BufferLength { rows, cols, expected: rows * cols, got: data.len() });
         }
         check_finite(cols, &data)?;
-        Ok(Self { rows, cols, data })
+        let mut kernel = Self { rows, cols, data, separable: None };
+        if worth_separating(rows, cols) {
+            kernel.separable = kernel.separate();
+        }
+        Ok(kernel)
+    }
+
+    /// The factors the filters run instead of the matrix, if it separates automatically
+    /// (see "Automatic separation" above).
+    pub fn separable(&self) -> Option<&SeparableKernel> {
+        self.separable.as_ref()
+    }
+
+    /// The same kernel, always filtered as the full 2-D sum.
+    #[must_use]
+    pub fn never_separate(mut self) -> Self {
+        self.separable = None;
+        self
     }
 
     /// A kernel from a fixed-size matrix literal.
@@ -110,7 +167,12 @@ impl Kernel {
     pub fn flipped(&self) -> Self {
         let mut data = self.data.clone();
         data.reverse();
-        Self { rows: self.rows, cols: self.cols, data }
+        Self {
+            rows: self.rows,
+            cols: self.cols,
+            data,
+            separable: self.separable.as_ref().map(SeparableKernel::flipped),
+        }
     }
 
     /// Sum of all taps (1 for smoothing kernels, 0 for derivative kernels).
@@ -236,7 +298,9 @@ impl SeparableKernel {
     /// The full matrix `c rᵀ` (products rounded to `f32`).
     pub fn to_kernel(&self) -> Kernel {
         let data = self.col.iter().flat_map(|&c| self.row.iter().map(move |&r| c * r)).collect();
-        Kernel { rows: self.rows(), cols: self.cols(), data }
+        // rank 1 by construction: its own factors, exactly, where separation pays
+        let separable = worth_separating(self.rows(), self.cols()).then(|| self.clone());
+        Kernel { rows: self.rows(), cols: self.cols(), data, separable }
     }
 
     /// The kernel rotated by 180°: both factors reversed.

@@ -3,7 +3,8 @@
 //! tests of the invariants: linearity, shift equivariance, the flip, separability.
 
 use crate::{
-    Border, ConvError, Image, ImageView, Kernel, SeparableKernel, convolve, convolve_into, correlate, kernels,
+    Border, ConvError, Image, ImageView, Kernel, SEPARABLE_TOL, SeparableKernel, convolve, convolve_into,
+    correlate, kernels,
 };
 use proptest::prelude::*;
 
@@ -326,4 +327,44 @@ proptest! {
         let _ = b;
         prop_assert!(Kernel::new(n, n, d).unwrap().separate().is_none());
     }
+}
+
+/// Automatic separation: a rank-1 kernel larger than 3x3 runs as its factors, bit for
+/// bit, and agrees with the full 2-D sum to rounding; 3x3, 1-D and rank-2 kernels stay
+/// whole.
+#[test]
+fn rank_one_kernels_separate_automatically() {
+    let img = Image::from_fn(37, 150, |x, y| (((x * 7919 + y * 104_729) % 1000) as f32 / 1000.0) - 0.3);
+    let c = [0.1f32, -0.4, 1.0, 0.3, 0.2];
+    let r = [0.5f32, 0.25, -0.75];
+    let matrix: Vec<f32> = c.iter().flat_map(|&a| r.iter().map(move |&b| a * b)).collect();
+    let k = Kernel::new(5, 3, matrix).unwrap();
+    let s = k.separable().expect("a 5x3 rank-1 kernel separates");
+    for border in [Border::Zero, Border::Reflect101, Border::Wrap] {
+        let auto = convolve(&img, &k, border).unwrap();
+        assert_eq!(auto, convolve(&img, s, border).unwrap(), "the factors' bits, {border:?}");
+        let full = convolve(&img, &k.clone().never_separate(), border).unwrap();
+        let want = naive_convolve(&img, &k, border);
+        for p in 0..auto.data().len() {
+            let exact = want[p];
+            // the bound of the docs: SEPARABLE_TOL·‖F‖_F + (rows + cols)·ε·Σ|F|, times max|I| = 1
+            let sum_abs: f64 = k.data().iter().map(|v| f64::from(v.abs())).sum();
+            let frob: f64 = k.data().iter().map(|v| f64::from(*v).powi(2)).sum::<f64>().sqrt();
+            let bound = SEPARABLE_TOL * frob + 8.0 * f64::from(f32::EPSILON) * sum_abs;
+            assert!((f64::from(auto.data()[p]) - exact).abs() <= bound, "separated at {p}");
+            assert!((f64::from(full.data()[p]) - exact).abs() <= bound, "whole at {p}");
+        }
+        // the correlation flips both factors
+        assert_eq!(
+            correlate(&img, &k, border).unwrap(),
+            convolve(&img, &k.flipped(), border).unwrap(),
+            "{border:?}"
+        );
+    }
+    assert!(kernels::gaussian3().separable().is_none());
+    assert!(Kernel::new(1, 5, vec![1.0; 5]).unwrap().separable().is_none());
+    let rank2 = Kernel::new(5, 5, (0..25).map(|i| if i % 6 == 0 { 1.0 } else { 0.0 }).collect()).unwrap();
+    assert!(rank2.separable().is_none());
+    // equality is of the matrices, whether they separate or not
+    assert_eq!(k.clone().never_separate(), k);
 }
