@@ -68,6 +68,9 @@ pub enum ConvError {
         /// Columns of the output.
         got_cols: usize,
     },
+    /// A sliding window ([`crate::BorderedRows`]) of no rows.
+    #[error("a window must hold at least one row")]
+    EmptyWindow,
     /// The value of [`crate::Border::Constant`] is NaN or infinite.
     #[error("border constant {value} is not finite")]
     NonFiniteBorder {

@@ -146,7 +146,8 @@ impl Kernel {
         &self.data
     }
 
-    /// The tap `F(i, j)`, centred indexing (`F(0, 0)` is the middle entry).
+    /// The tap `F(i, j)`, centred indexing (`F(0, 0)` is the middle entry): `i` the row
+    /// offset (down), `j` the column offset (right), as in the homework's equation 3.
     ///
     /// # Panics
     /// If `|i| > M` or `|j| > N`.

@@ -37,11 +37,11 @@ impl<'a> BorderedRows<'a> {
     ///
     /// # Errors
     /// [`ConvError::EmptyImage`], [`ConvError::NonFiniteBorder`], and
-    /// [`ConvError::EmptyKernel`] for a zero-row window.
+    /// [`ConvError::EmptyWindow`] for a zero-row window.
     pub fn new(image: ImageView<'a>, border: Border, pad: usize, window: usize) -> Result<Self> {
         validate(image, border)?;
         if window == 0 {
-            return Err(ConvError::EmptyKernel { rows: 0, cols: 2 * pad + 1 });
+            return Err(ConvError::EmptyWindow);
         }
         Ok(Self { src: image, border, pad, ring: RowRing::new(window, image.cols() + 2 * pad) })
     }

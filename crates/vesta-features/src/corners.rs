@@ -453,7 +453,8 @@ pub fn detect_corners<'a>(
 ///
 /// # Errors
 /// Empty image or non-finite border constant; [`FeaturesError::InvalidParameter`] for a
-/// gradient refinement of radius 0 or a response of another shape than the image.
+/// gradient refinement of radius 0; `ConvError::ShapeMismatch` for a response of another
+/// shape than the image.
 pub fn refine_corners<'a>(
     image: impl Into<ImageView<'a>>,
     response: ImageView<'_>,
@@ -464,11 +465,13 @@ pub fn refine_corners<'a>(
     let image = image.into();
     check_refinement(refinement)?;
     if (response.rows(), response.cols()) != (image.rows(), image.cols()) {
-        return Err(FeaturesError::InvalidParameter {
-            name: "response",
-            expected: "the image's shape",
-            value: response.rows() as f64,
-        });
+        return Err(vesta_conv::ConvError::ShapeMismatch {
+            rows: image.rows(),
+            cols: image.cols(),
+            got_rows: response.rows(),
+            got_cols: response.cols(),
+        }
+        .into());
     }
     let (rows, cols) = (image.rows(), image.cols());
     let integer = |k: &Corner| {

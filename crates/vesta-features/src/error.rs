@@ -31,7 +31,7 @@ pub enum FeaturesError {
         name: &'static str,
         /// The range it must lie in, in words.
         expected: &'static str,
-        /// The value given (for a non-numeric argument, its first size).
+        /// The value given.
         value: f64,
     },
 }

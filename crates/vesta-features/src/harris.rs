@@ -78,7 +78,10 @@ impl Window {
 /// Parameters of the Harris response.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HarrisParams {
-    /// The window of the structure tensor. Default: `Window::Gaussian { sigma: 1.0 }`.
+    /// The window of the structure tensor. Default: `Window::Gaussian { sigma: 1.0 }`, the
+    /// window of scikit-image's `corner_harris`: round (no preferred direction, unlike a
+    /// box) and wide enough to average the Sobel products over a corner's neighbourhood,
+    /// while corners 5 px apart stay apart.
     pub window: Window,
     /// The Harris constant `k` in `det M − k (tr M)²`, in `(0, 0.25)`. Default: `0.04`
     /// (the value of Harris and Stephens, and of OpenCV's and scikit-image's examples).
@@ -92,6 +95,20 @@ impl Default for HarrisParams {
 }
 
 impl HarrisParams {
+    /// The window.
+    #[must_use]
+    pub fn with_window(mut self, window: Window) -> Self {
+        self.window = window;
+        self
+    }
+
+    /// The constant `k`.
+    #[must_use]
+    pub fn with_k(mut self, k: f64) -> Self {
+        self.k = k;
+        self
+    }
+
     /// Checks `k` and the window.
     ///
     /// # Errors

@@ -485,3 +485,15 @@ fn edge_points_are_col_row_points() {
     let k = Corner { row: 5.0, col: 6.0, response: 1.0 };
     assert_eq!(k.to_point(), glam::DVec2::new(6.0, 5.0));
 }
+
+#[test]
+fn refinement_needs_a_response_of_the_image_shape() {
+    let img = Image::filled(6, 6, 0.5);
+    let corners = [Corner { row: 2.0, col: 2.0, response: 1.0 }];
+    let e = refine_corners(&img, Image::zeros(6, 5).view(), &corners, Refinement::Parabola, Border::Zero);
+    assert!(matches!(e, Err(FeaturesError::Conv(ConvError::ShapeMismatch { got_cols: 5, .. }))));
+    let e = refine_corners(&img, img.view(), &corners, Refinement::Gradient { radius: 0 }, Border::Zero);
+    assert!(matches!(e, Err(FeaturesError::InvalidParameter { name: "refinement radius", .. })));
+    // a corner refined with None keeps its position
+    assert_eq!(refine_corners(&img, img.view(), &corners, Refinement::None, Border::Zero).unwrap(), corners);
+}
