@@ -8,13 +8,15 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Crates a user would have to add to their manifest to name them.
+/// Crates a user would have to add to their manifest to name them: the workspace's own
+/// and every dependency of the tests crate (which is what the examples compile against).
 const EXTERN: &[&str] = &[
     "image",
     "glam",
     "rand",
     "rand_distr",
     "faer",
+    "proptest",
     "vesta_linalg",
     "vesta_conv",
     "vesta_features",
@@ -83,8 +85,15 @@ fn check_one_dependency(start: usize, body: &str) {
     for krate in EXTERN {
         let mut rest = code.as_str();
         while let Some(at) = rest.find(&format!("{krate}::")) {
-            let before = rest[..at].chars().next_back();
-            if !before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == ':') {
+            let head = &rest[..at];
+            let before = head.chars().next_back();
+            // `krate::…` at the start of a path, or `::krate::…` (an absolute path)
+            let absolute = head.ends_with("::")
+                && !head[..head.len() - 2]
+                    .chars()
+                    .next_back()
+                    .is_some_and(|c| c.is_alphanumeric() || c == '_');
+            if absolute || !before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == ':') {
                 let named = imported.contains(&format!("{krate},"))
                     || imported.contains(&format!("{krate}}}"))
                     || imported.contains(&format!(" {krate};"))

@@ -68,6 +68,14 @@ pub enum ConvError {
         /// Columns of the output.
         got_cols: usize,
     },
+    /// A window of rows does not have one row per tap ([`crate::combine_rows`]).
+    #[error("the window holds {got} rows, but the taps need {expected}")]
+    WindowSize {
+        /// The number of taps.
+        expected: usize,
+        /// The rows in the window.
+        got: usize,
+    },
     /// A sliding window ([`crate::BorderedRows`]) of no rows.
     #[error("a window must hold at least one row")]
     EmptyWindow,

@@ -160,7 +160,7 @@ pub fn convolve_into<'a, 'b, F: Filter + ?Sized>(
 ///
 /// ```
 /// use vesta_conv::{convolve, correlate, Border, Image, Kernel};
-/// let img = Image::from_fn(5, 6, |x, y| ((x * 7 + y * 3) % 5) as f32);
+/// let img = Image::from_fn(5, 6, |row, col| ((row * 7 + col * 3) % 5) as f32);
 /// let f = Kernel::from_rows([[0., 1., 0.], [0., 0., 2.], [0., 0., 0.]]).unwrap();
 /// let a = correlate(&img, &f, Border::Reflect).unwrap();
 /// let b = convolve(&img, &f.flipped(), Border::Reflect).unwrap();

@@ -271,7 +271,7 @@ impl<'a> ImageView<'a> {
     /// Views the pixels of an `image::ImageBuffer<Luma<f32>, _>` without copying.
     ///
     /// ```
-    /// use image::{ImageBuffer, Luma};
+    /// use vesta_conv::image::{ImageBuffer, Luma};
     /// use vesta_conv::ImageView;
     /// // the image crate's from_fn gives (x, y) = (column, row)
     /// let buf: ImageBuffer<Luma<f32>, Vec<f32>> = ImageBuffer::from_fn(3, 2, |x, y| Luma([(x + 10 * y) as f32]));

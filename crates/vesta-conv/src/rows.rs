@@ -18,7 +18,7 @@ use crate::{Border, ConvError, ImageView, Result};
 ///
 /// ```
 /// use vesta_conv::{Border, BorderedRows, Image};
-/// let img = Image::from_fn(3, 4, |x, y| (10 * x + y) as f32);
+/// let img = Image::from_fn(3, 4, |row, col| (10 * row + col) as f32);
 /// let mut rows = BorderedRows::new(img.view(), Border::Reflect101, 1, 3).unwrap();
 /// let w = rows.window(-1); // virtual rows -1, 0, 1
 /// assert_eq!(w.row(0), &[11.0, 10.0, 11.0, 12.0, 13.0, 12.0]); // row -1 reads row 1
@@ -93,17 +93,20 @@ pub fn filter_row(src: &[f32], taps: &[f32], out: &mut [f32]) -> Result<()> {
 /// $$ \mathrm{out}\[y\] = \sum_{a=0}^{n-1} \mathrm{taps}\[a\] \cdot \mathrm{rows}_a\[y\] $$
 ///
 /// # Errors
-/// [`ConvError::EmptyKernel`], [`ConvError::NonFiniteKernel`], and
-/// [`ConvError::BufferLength`] if the window does not have `taps.len()` rows or its rows
-/// are shorter than `out`.
+/// [`ConvError::EmptyKernel`], [`ConvError::NonFiniteKernel`],
+/// [`ConvError::WindowSize`] if the window does not have `taps.len()` rows, and
+/// [`ConvError::BufferLength`] if its rows are shorter than `out`.
 pub fn combine_rows(rows: RowsView<'_>, taps: &[f32], out: &mut [f32]) -> Result<()> {
     check_taps(taps)?;
-    if rows.len() != taps.len() || rows.width() < out.len() {
+    if rows.len() != taps.len() {
+        return Err(ConvError::WindowSize { expected: taps.len(), got: rows.len() });
+    }
+    if rows.width() < out.len() {
         return Err(ConvError::BufferLength {
-            rows: taps.len(),
+            rows: 1,
             cols: out.len(),
-            expected: taps.len() * out.len(),
-            got: rows.len() * rows.width(),
+            expected: out.len(),
+            got: rows.width(),
         });
     }
     vertical_1d(rows, taps, symmetric(taps), out);

@@ -13,15 +13,26 @@ pub enum EstimateError {
     #[error(transparent)]
     Linalg(#[from] LinalgError),
     /// A covariance has a clearly negative eigenvalue.
-    #[error("covariance is not positive semi-definite: smallest eigenvalue {min_eigenvalue:e}")]
+    #[error("{what} is not positive semi-definite: smallest eigenvalue {min_eigenvalue:e}")]
     NotPositiveSemiDefinite {
+        /// Which covariance (`"covariance"`, or the caller's name for it, as `"Σw"`).
+        what: &'static str,
         /// The smallest eigenvalue found.
         min_eigenvalue: f64,
     },
     /// The density (or Mahalanobis distance) of a Gaussian with a singular covariance
     /// does not exist.
-    #[error("covariance is singular: no density")]
-    Singular,
+    #[error("{what} is singular: no density")]
+    Singular {
+        /// Which Gaussian (`"covariance"`, `"prior"`).
+        what: &'static str,
+    },
+    /// The eigendecomposition of a (symmetric, finite) covariance did not converge.
+    #[error("the eigendecomposition of {what} did not converge")]
+    Decomposition {
+        /// Which covariance.
+        what: &'static str,
+    },
     /// A marginal asked for a component that does not exist, or twice.
     #[error("invalid component index {index} for a {dim}-dimensional Gaussian (or repeated)")]
     InvalidIndex {
@@ -33,6 +44,22 @@ pub enum EstimateError {
     /// An estimate from no data.
     #[error("no measurements")]
     Empty,
+}
+
+impl EstimateError {
+    /// The same error, naming the argument `what` (as [`LinalgError::named`] does).
+    #[must_use]
+    pub fn named(self, name: &'static str) -> Self {
+        match self {
+            Self::Linalg(e) => Self::Linalg(e.named(name)),
+            Self::NotPositiveSemiDefinite { min_eigenvalue, .. } => {
+                Self::NotPositiveSemiDefinite { what: name, min_eigenvalue }
+            }
+            Self::Singular { .. } => Self::Singular { what: name },
+            Self::Decomposition { .. } => Self::Decomposition { what: name },
+            other => other,
+        }
+    }
 }
 
 /// `Result` with [`EstimateError`].

@@ -21,7 +21,7 @@ use vesta_linalg::{
 ///
 /// ```
 /// use vesta_estimate::Gaussian;
-/// use vesta_linalg::faer::{col, mat};
+/// use vesta_estimate::faer::{col, mat};
 /// let g = Gaussian::new(col![1.0, 2.0].as_ref(), mat![[4.0, 0.0], [0.0, 1.0]].as_ref()).unwrap();
 /// // Mahalanobis distance of (3, 2): (3 − 1)/2 = 1 standard deviation
 /// assert!((g.mahalanobis(col![3.0, 2.0].as_ref()).unwrap() - 1.0).abs() < 1e-15);
@@ -61,12 +61,14 @@ impl Gaussian {
             let sqrt = chol.l().to_owned();
             return Ok(Self { mean, cov, sqrt, chol: Some(chol) });
         }
-        let evd = cov.self_adjoint_eigen(Side::Lower).map_err(|_| EstimateError::Singular)?;
+        let evd = cov
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|_| EstimateError::Decomposition { what: "covariance" })?;
         let s = evd.S().column_vector();
         let max = (0..n).map(|i| s[i].abs()).fold(0.0, f64::max);
         let min = (0..n).map(|i| s[i]).fold(f64::INFINITY, f64::min);
         if min < -(n as f64) * 1e-12 * max {
-            return Err(EstimateError::NotPositiveSemiDefinite { min_eigenvalue: min });
+            return Err(EstimateError::NotPositiveSemiDefinite { what: "covariance", min_eigenvalue: min });
         }
         let u = evd.U();
         let sqrt = Mat::from_fn(n, n, |i, j| u[(i, j)] * s[j].max(0.0).sqrt());
@@ -79,7 +81,7 @@ impl Gaussian {
     ///
     /// ```
     /// use vesta_estimate::Gaussian;
-    /// use vesta_linalg::faer::mat;
+    /// use vesta_estimate::faer::mat;
     /// let g = Gaussian::from_samples(mat![[1.0, 2.0], [3.0, 2.0], [5.0, 8.0]].as_ref()).unwrap();
     /// assert_eq!((g.mean()[0], g.cov()[(0, 1)]), (3.0, 6.0));
     /// ```
@@ -111,7 +113,8 @@ impl Gaussian {
         self.cov.as_ref()
     }
 
-    /// The Cholesky factor of `Σ`, if `Σ` is positive definite.
+    /// The Cholesky factor of `Σ`, if `Σ` is positive definite (the type is re-exported
+    /// as `vesta_estimate::Cholesky`).
     pub fn cholesky(&self) -> Option<&Cholesky> {
         self.chol.as_ref()
     }
@@ -129,7 +132,7 @@ impl Gaussian {
     /// # Errors
     /// [`EstimateError::Singular`], [`EstimateError::Linalg`] with `DimensionMismatch`.
     pub fn mahalanobis_squared(&self, x: ColRef<'_, f64>) -> Result<f64> {
-        let chol = self.chol.as_ref().ok_or(EstimateError::Singular)?;
+        let chol = self.chol.as_ref().ok_or(EstimateError::Singular { what: "covariance" })?;
         check_len("length of the point x", self.dim(), x.nrows())?;
         check_finite(x.as_mat()).named("point x")?;
         let d = Col::from_fn(self.dim(), |i| x[i] - self.mean[i]);

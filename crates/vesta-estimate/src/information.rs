@@ -5,7 +5,7 @@ use crate::error::check_len;
 use crate::{EstimateError, Gaussian, Result};
 use std::borrow::Cow;
 use vesta_linalg::faer::{Col, ColRef, Mat, MatRef};
-use vesta_linalg::{Cholesky, Named, check_finite, symmetrize, weighted_dot};
+use vesta_linalg::{Cholesky, LinalgError, Named, check_finite, symmetrize, weighted_dot};
 
 /// Accumulates the information matrix and vector of a state `X ~ N(μ₀, Σ₀)` observed
 /// through independent linear-Gaussian measurements `y_k = H_k X + v_k`,
@@ -20,7 +20,7 @@ use vesta_linalg::{Cholesky, Named, check_finite, symmetrize, weighted_dot};
 ///
 /// ```
 /// use vesta_estimate::{Gaussian, InformationEstimator};
-/// use vesta_linalg::faer::{col, mat};
+/// use vesta_estimate::faer::{col, mat};
 /// // prior N(0, 4), two measurements of x with variance 1: precision 1/4 + 2
 /// let mut est = InformationEstimator::new(&Gaussian::new(col![0.0].as_ref(), mat![[4.0]].as_ref()).unwrap()).unwrap();
 /// est.add_independent(mat![[1.0], [1.0]].as_ref(), &[1.0, 1.0], col![1.0, 2.0].as_ref()).unwrap();
@@ -41,7 +41,7 @@ impl InformationEstimator {
     /// # Errors
     /// [`EstimateError::Singular`] for a prior without a density (a singular `Σ₀`).
     pub fn new(prior: &Gaussian) -> Result<Self> {
-        let chol = prior.cholesky().ok_or(EstimateError::Singular)?;
+        let chol = prior.cholesky().ok_or(EstimateError::Singular { what: "prior" })?;
         let n = prior.dim();
         let mut info = chol.solve(Mat::<f64>::identity(n, n).as_ref())?;
         symmetrize(info.as_mut())?;
@@ -80,8 +80,9 @@ impl InformationEstimator {
     /// (a diagonal `R`), in `O(m·n²)`.
     ///
     /// # Errors
-    /// [`EstimateError::Linalg`] with `DimensionMismatch`; [`EstimateError::NotPositiveSemiDefinite`]
-    /// for a variance that is not finite and positive; non-finite input.
+    /// [`EstimateError::Linalg`]: `DimensionMismatch`; `NonFinite` or `NotPositiveDefinite`
+    /// naming `"variances"` for a variance that is not finite and positive; non-finite
+    /// input.
     pub fn add_independent(
         &mut self,
         h: MatRef<'_, f64>,
@@ -90,8 +91,13 @@ impl InformationEstimator {
     ) -> Result<()> {
         self.check(h, y)?;
         check_len("variances", h.nrows(), variances.len())?;
-        if let Some(&v) = variances.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
-            return Err(EstimateError::NotPositiveSemiDefinite { min_eigenvalue: v });
+        if let Some(i) = variances.iter().position(|v| !v.is_finite()) {
+            return Err(LinalgError::NonFinite { what: "variances", row: i, col: 0 }.into());
+        }
+        // each variance is a 1x1 covariance that must be positive definite (its inverse
+        // is the measurement's weight)
+        if let Some(i) = variances.iter().position(|&v| v <= 0.0) {
+            return Err(LinalgError::NotPositiveDefinite { what: "variances", index: i }.into());
         }
         self.accumulate(h, y, |i| 1.0 / variances[i]);
         Ok(())

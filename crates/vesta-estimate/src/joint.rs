@@ -128,7 +128,7 @@ impl JointGaussian {
     ///
     /// ```
     /// use vesta_estimate::JointGaussian;
-    /// use vesta_linalg::faer::{col, mat};
+    /// use vesta_estimate::faer::{col, mat};
     /// // X ~ N(0, 1), Y = X + V with V ~ N(0, 1): E[X | Y = 2] = 1, Var = 1/2
     /// let (zero, one, two) = (col![0.0], mat![[1.0]], mat![[2.0]]);
     /// let j = JointGaussian::new(zero.as_ref(), zero.as_ref(), one.as_ref(), one.as_ref(), two.as_ref()).unwrap();
@@ -246,7 +246,7 @@ pub struct LinearUpdate {
 ///
 /// ```
 /// use vesta_estimate::{condition_linear, CovarianceForm};
-/// use vesta_linalg::faer::{col, mat};
+/// use vesta_estimate::faer::{col, mat};
 /// // X ~ N(0, 1), Y = X + V, V ~ N(0, 1), y = 2
 /// let u = condition_linear(col![0.0].as_ref(), mat![[1.0]].as_ref(), mat![[1.0]].as_ref(),
 ///     mat![[1.0]].as_ref(), col![2.0].as_ref(), CovarianceForm::Joseph).unwrap();

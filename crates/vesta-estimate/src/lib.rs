@@ -31,7 +31,7 @@
 //!
 //! ```
 //! use vesta_estimate::{stationary_car, Gaussian};
-//! use vesta_linalg::faer::{col, mat, Col};
+//! use vesta_estimate::faer::{col, mat, Col};
 //! // a car on a 1-D track: prior N(0, 100), a sensor with noise variance 4
 //! let prior = Gaussian::new(col![0.0].as_ref(), mat![[100.0]].as_ref()).unwrap();
 //! let ys: Vec<Col<f64>> = [5.2, 4.8, 5.1, 4.9].iter().map(|&y| col![y]).collect();
@@ -54,7 +54,7 @@ pub use joint::{CovarianceForm, JointGaussian, LinearUpdate, condition_linear};
 
 // What the public signatures use, so that this crate is the only dependency a user needs.
 pub use rand;
-pub use vesta_linalg::{LinalgError, faer};
+pub use vesta_linalg::{Cholesky, LinalgError, faer};
 
 #[cfg(test)]
 mod tests;

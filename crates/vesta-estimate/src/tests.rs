@@ -168,7 +168,10 @@ fn density_marginal_affine() {
     assert_eq!((s.mean()[0], s.cov()[(0, 0)]), (4.0, 5.0));
     // a singular covariance is a Gaussian without a density
     let d = Gaussian::new(col![0.0, 0.0].as_ref(), mat![[1.0, 1.0], [1.0, 1.0]].as_ref()).unwrap();
-    assert_eq!(d.log_pdf(col![0.0, 0.0].as_ref()).unwrap_err(), EstimateError::Singular);
+    assert_eq!(
+        d.log_pdf(col![0.0, 0.0].as_ref()).unwrap_err(),
+        EstimateError::Singular { what: "covariance" }
+    );
     let mut rng = StdRng::seed_from_u64(1);
     let x = d.sample(&mut rng);
     assert!((x[0] - x[1]).abs() < 1e-12, "samples lie on the support x1 = x2");
@@ -224,7 +227,14 @@ fn bad_input_is_typed() {
     let mut est = InformationEstimator::new(&prior).unwrap();
     assert!(matches!(
         est.add_independent(mat![[1.0, 0.0]].as_ref(), &[0.0], col![1.0].as_ref()),
-        Err(EstimateError::NotPositiveSemiDefinite { .. })
+        Err(EstimateError::Linalg(vesta_linalg::LinalgError::NotPositiveDefinite {
+            what: "variances",
+            index: 0
+        }))
+    ));
+    assert!(matches!(
+        est.add_independent(mat![[1.0, 0.0]].as_ref(), &[f64::NAN], col![1.0].as_ref()),
+        Err(EstimateError::Linalg(vesta_linalg::LinalgError::NonFinite { what: "variances", row: 0, .. }))
     ));
     assert_eq!(
         stationary_car(&prior, Mat::<f64>::identity(2, 2).as_ref(), Mat::<f64>::identity(2, 2).as_ref(), &[])

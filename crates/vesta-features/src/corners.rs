@@ -9,9 +9,10 @@
 //! 4. **Minimum distance**: walk the candidates in order and drop any closer than
 //!    `min_distance` (Euclidean) to one already kept.
 //! 5. **Count**: keep at most `max_corners`.
-//! 6. **Refinement**: fit parabolas (or a 2-D quadratic) to the 3x3 responses around
-//!    each corner and move it to the vertex (see [`Refinement`]). Coordinates are `(row, col)` with pixel
-//!    centres at integers.
+//! 6. **Refinement** (see [`Refinement`]): by default the gradient method of OpenCV's
+//!    `cornerSubPix` on the image; or parabolas (or a 2-D quadratic) fitted to the 3x3
+//!    responses around each corner. Coordinates are `(row, col)` with pixel centres at
+//!    integers.
 
 use crate::gradient::gradients;
 use crate::harris::{HarrisParams, harris_response};
@@ -115,6 +116,41 @@ impl Default for Selection {
 }
 
 impl Selection {
+    /// The non-maximum suppression radius.
+    #[must_use]
+    pub fn with_nms_radius(mut self, r: usize) -> Self {
+        self.nms_radius = r;
+        self
+    }
+
+    /// The quality level.
+    #[must_use]
+    pub fn with_quality_level(mut self, q: f64) -> Self {
+        self.quality_level = q;
+        self
+    }
+
+    /// The minimum distance between corners.
+    #[must_use]
+    pub fn with_min_distance(mut self, d: f64) -> Self {
+        self.min_distance = d;
+        self
+    }
+
+    /// At most `n` corners.
+    #[must_use]
+    pub fn with_max_corners(mut self, n: usize) -> Self {
+        self.max_corners = Some(n);
+        self
+    }
+
+    /// The margin.
+    #[must_use]
+    pub fn with_margin(mut self, margin: usize) -> Self {
+        self.margin = Some(margin);
+        self
+    }
+
     /// Checks the ranges stated on each field.
     ///
     /// # Errors
@@ -452,9 +488,9 @@ pub fn detect_corners<'a>(
 /// gradients of [`crate::gradients`] under `border`. The response is kept as is.
 ///
 /// # Errors
-/// Empty image or non-finite border constant; [`FeaturesError::InvalidParameter`] for a
-/// gradient refinement of radius 0; `ConvError::ShapeMismatch` for a response of another
-/// shape than the image.
+/// [`FeaturesError::Conv`] for an empty image or a non-finite border constant;
+/// [`FeaturesError::InvalidParameter`] for a gradient refinement of radius 0;
+/// [`FeaturesError::ShapeMismatch`] for a response of another shape than the image.
 pub fn refine_corners<'a>(
     image: impl Into<ImageView<'a>>,
     response: ImageView<'_>,
@@ -465,13 +501,16 @@ pub fn refine_corners<'a>(
     let image = image.into();
     check_refinement(refinement)?;
     if (response.rows(), response.cols()) != (image.rows(), image.cols()) {
-        return Err(vesta_conv::ConvError::ShapeMismatch {
+        return Err(FeaturesError::ShapeMismatch {
+            what: "response",
             rows: image.rows(),
             cols: image.cols(),
             got_rows: response.rows(),
             got_cols: response.cols(),
-        }
-        .into());
+        });
+    }
+    if image.is_empty() {
+        return Err(vesta_conv::ConvError::EmptyImage { rows: image.rows(), cols: image.cols() }.into());
     }
     let (rows, cols) = (image.rows(), image.cols());
     let integer = |k: &Corner| {

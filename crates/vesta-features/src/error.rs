@@ -24,6 +24,20 @@ pub enum FeaturesError {
         /// The value given.
         k: f64,
     },
+    /// Two images that must have one shape do not.
+    #[error("{what} is {got_rows}x{got_cols}, but the image is {rows}x{cols}")]
+    ShapeMismatch {
+        /// Which argument (`"response"`).
+        what: &'static str,
+        /// Rows of the image.
+        rows: usize,
+        /// Columns of the image.
+        cols: usize,
+        /// Rows of the argument.
+        got_rows: usize,
+        /// Columns of the argument.
+        got_cols: usize,
+    },
     /// A parameter outside its documented range.
     #[error("parameter `{name}` must be {expected}, got {value}")]
     InvalidParameter {

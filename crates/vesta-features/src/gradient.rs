@@ -137,9 +137,9 @@ fn fused(
 /// sums are representable, such as integers).
 ///
 /// ```
-/// use vesta_conv::{Border, Image};
+/// use vesta_features::{Border, Image};
 /// // intensity rising to the right by 1 per column: ∇h = −(1 + 2 + 1)·2 = −8, ∇v = 0
-/// let ramp = Image::from_fn(5, 6, |_, y| y as f32);
+/// let ramp = Image::from_fn(5, 6, |_, col| col as f32);
 /// let g = vesta_features::gradients(&ramp, Border::Replicate).unwrap();
 /// assert_eq!((g.h[(2, 2)], g.v[(2, 2)]), (-8.0, 0.0));
 /// ```

@@ -282,10 +282,10 @@ fn response(image: ImageView<'_>, taps: &[f32], border: Border, finish: Finish) 
 /// The Harris response `R = det M − k (tr M)²` at every pixel, in one fused pass.
 ///
 /// ```
-/// use vesta_conv::{Border, Image};
+/// use vesta_features::{Border, Image};
 /// use vesta_features::{harris_response, HarrisParams};
 /// // a bright square on black: positive at its corners, negative along its edges
-/// let img = Image::from_fn(40, 40, |x, y| if (10..30).contains(&x) && (10..30).contains(&y) { 1.0 } else { 0.0 });
+/// let img = Image::from_fn(40, 40, |row, col| if (10..30).contains(&row) && (10..30).contains(&col) { 1.0 } else { 0.0 });
 /// let r = harris_response(&img, &HarrisParams::default(), Border::Replicate).unwrap();
 /// assert!(r[(10, 10)] > 0.0); // corner
 /// assert!(r[(10, 20)] < 0.0); // edge

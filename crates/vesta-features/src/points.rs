@@ -8,8 +8,9 @@ use vesta_conv::ImageView;
 /// Which pixels of a gradient-magnitude image count as edge pixels.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum EdgeThreshold {
-    /// Pixels with a value of at least this (finite, `≥ 0`).
-    Absolute(f64),
+    /// Pixels with a value of at least this (finite, `≥ 0`; a pixel value, so `f32` as
+    /// the images are).
+    Absolute(f32),
     /// The strongest pixels: those strictly above the `q`-quantile of the image's finite
     /// values, `q ∈ [0, 1]` (`0.96` keeps at most the top 4 %). The quantile is the
     /// nearest-rank one: the value of rank `⌈q·n⌉` (at least 1) in ascending order of the
@@ -48,10 +49,10 @@ pub fn edge_points(magnitude: ImageView<'_>, threshold: EdgeThreshold, margin: u
                 return Err(FeaturesError::InvalidParameter {
                     name: "threshold",
                     expected: "finite and >= 0",
-                    value: t,
+                    value: f64::from(t),
                 });
             }
-            Box::new(move |v: f32| f64::from(v) >= t)
+            Box::new(move |v: f32| v >= t)
         }
         EdgeThreshold::Quantile(q) => {
             if !(0.0..=1.0).contains(&q) {

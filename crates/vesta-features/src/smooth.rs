@@ -52,7 +52,7 @@ fn taps(smoothing: Smoothing) -> Result<Taps> {
 /// outside pixels read by `border`.
 ///
 /// ```
-/// use vesta_conv::{Border, Image};
+/// use vesta_features::{Border, Image};
 /// use vesta_features::{smooth, Smoothing};
 /// // a flat image stays flat (the kernels sum to 1)
 /// let flat = Image::filled(6, 6, 0.3);

@@ -491,7 +491,13 @@ fn refinement_needs_a_response_of_the_image_shape() {
     let img = Image::filled(6, 6, 0.5);
     let corners = [Corner { row: 2.0, col: 2.0, response: 1.0 }];
     let e = refine_corners(&img, Image::zeros(6, 5).view(), &corners, Refinement::Parabola, Border::Zero);
-    assert!(matches!(e, Err(FeaturesError::Conv(ConvError::ShapeMismatch { got_cols: 5, .. }))));
+    assert!(matches!(e, Err(FeaturesError::ShapeMismatch { what: "response", got_cols: 5, .. })));
+    // an empty image is an error, not a panic, whatever the refinement
+    let empty = Image::zeros(0, 0);
+    for r in [Refinement::Parabola, Refinement::Quadratic, Refinement::None, Refinement::default()] {
+        let e = refine_corners(&empty, empty.view(), &corners, r, Border::Zero);
+        assert!(matches!(e, Err(FeaturesError::Conv(ConvError::EmptyImage { .. }))), "{r:?}");
+    }
     let e = refine_corners(&img, img.view(), &corners, Refinement::Gradient { radius: 0 }, Border::Zero);
     assert!(matches!(e, Err(FeaturesError::InvalidParameter { name: "refinement radius", .. })));
     // a corner refined with None keeps its position

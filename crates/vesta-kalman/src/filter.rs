@@ -2,8 +2,9 @@
 //! partial measurements.
 
 use crate::error::{check_finite, check_len};
-use crate::{LinearSystem, Result};
+use crate::{KalmanError, LinearSystem, Result};
 use vesta_estimate::{CovarianceForm, Gaussian, condition_linear};
+use vesta_linalg::LinalgError;
 use vesta_linalg::faer::{Col, ColRef, Mat, MatRef};
 use vesta_linalg::{congruence, symmetrize};
 
@@ -21,7 +22,8 @@ impl StateEstimate {
     /// As a validated [`Gaussian`].
     ///
     /// # Errors
-    /// [`crate::KalmanError::Estimate`] if `Σ` has lost positive semi-definiteness.
+    /// [`crate::KalmanError::Estimate`] if `Σ` has lost positive semi-definiteness,
+    /// [`crate::KalmanError::Linalg`] if it has lost symmetry.
     pub fn to_gaussian(&self) -> Result<Gaussian> {
         Ok(Gaussian::new(self.mean.as_ref(), self.cov.as_ref())?)
     }
@@ -30,8 +32,8 @@ impl StateEstimate {
     /// `(x − μ)ᵀ Σ⁻¹ (x − μ)`: `χ²(n)` distributed for a consistent filter.
     ///
     /// # Errors
-    /// [`crate::KalmanError::Linalg`] with `DimensionMismatch`; [`crate::KalmanError::Estimate`] for a
-    /// singular `Σ`.
+    /// [`crate::KalmanError::Linalg`]: `DimensionMismatch`, `NonFinite` for the true state,
+    /// `NotPositiveDefinite` naming `"covariance Σ"` for a singular `Σ`.
     pub fn nees(&self, truth: ColRef<'_, f64>) -> Result<f64> {
         check_len("true state", self.mean.nrows(), truth.nrows())?;
         crate::error::check_finite("true state", truth.iter().copied())?;
@@ -170,10 +172,10 @@ impl KalmanFilter {
     /// explicit inverse.
     ///
     /// # Errors
-    /// [`crate::KalmanError::Linalg`] with `DimensionMismatch`; `NonFinite` for a
-    /// NaN in `y` (say a missing component with [`KalmanFilter::update_partial`]);
-    /// [`crate::KalmanError::Estimate`] if the innovation covariance is not positive
-    /// definite (naming the pivot).
+    /// [`crate::KalmanError::Linalg`]: `DimensionMismatch`; `NonFinite` for a NaN in `y`
+    /// (say a missing component with [`KalmanFilter::update_partial`]), naming the
+    /// component; `NotPositiveDefinite` naming `"innovation covariance S"` and the failing
+    /// pivot if `S = C Σ Cᵀ + Σv` is not positive definite.
     pub fn update(&mut self, system: &LinearSystem, y: ColRef<'_, f64>) -> Result<Innovation> {
         check_len("measurement y", system.measurement_dim(), y.nrows())?;
         self.update_components(system, system.c(), system.measurement_cov(), y, vec![true; y.nrows()])
@@ -188,6 +190,8 @@ impl KalmanFilter {
     /// As [`KalmanFilter::update`].
     pub fn update_partial(&mut self, system: &LinearSystem, y: &[Option<f64>]) -> Result<Option<Innovation>> {
         check_len("measurement y", system.measurement_dim(), y.len())?;
+        // a NaN is reported at its component of y, before the present ones are gathered
+        check_finite("measurement y", y.iter().map(|v| v.unwrap_or(0.0)))?;
         let idx: Vec<usize> = (0..y.len()).filter(|&i| y[i].is_some()).collect();
         if idx.is_empty() {
             return Ok(None);
@@ -210,7 +214,17 @@ impl KalmanFilter {
     ) -> Result<Innovation> {
         check_len("state of the system", self.state.mean.nrows(), system.state_dim())?;
         check_finite("measurement y", y.iter().copied())?;
-        let u = condition_linear(self.state.mean.as_ref(), self.state.cov.as_ref(), c, r, y, self.form)?;
+        let u = condition_linear(self.state.mean.as_ref(), self.state.cov.as_ref(), c, r, y, self.form)
+            .map_err(|e| match e {
+                // the Kalman name of Σyy, as the fixed path says it
+                vesta_estimate::EstimateError::Linalg(LinalgError::NotPositiveDefinite { index, .. }) => {
+                    KalmanError::Linalg(LinalgError::NotPositiveDefinite {
+                        what: "innovation covariance S",
+                        index,
+                    })
+                }
+                other => other.into(),
+            })?;
         self.state = StateEstimate { mean: u.mean, cov: u.cov };
         // the residual spread back over every component of y, 0 where absent
         let mut residual = Col::zeros(present.len());

@@ -132,8 +132,11 @@ impl<const M: usize> FixedInnovation<M> {
 
 /// The Kalman filter on fixed-size arrays: the same equations (26–29), the same
 /// conventions, the same default (the Joseph form) and the same shape as
-/// [`crate::KalmanFilter`] (the system is passed to each call, so it may vary over
-/// time), cross-checked against it in the tests. A step of a 4-state, 2-measurement
+/// [`crate::KalmanFilter`] (built from a prior, [`FixedKalman::from_gaussian`]; the system
+/// is passed to each call, so it may vary over time; the innovations share their fields),
+/// cross-checked against it in the tests. What differs is what arrays change: vectors
+/// are `[f64; N]`, an absent input is `&[0.0; P]` (or `&[]` when `P = 0`) rather than
+/// `None`, and `predict` also reports a predicted estimate that overflows. A step of a 4-state, 2-measurement
 /// system takes about 0.13 µs (the peer kit's 100,000 steps in 12–15 ms on the
 /// development machine).
 ///
@@ -169,6 +172,17 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
         )?;
         let cov = from_faer(g.cov())?;
         Ok(Self { mean, cov, form: CovarianceForm::default() })
+    }
+
+    /// The filter from a prior given as a [`Gaussian`](vesta_estimate::Gaussian), as
+    /// [`crate::KalmanFilter::new`] takes it.
+    ///
+    /// # Errors
+    /// [`KalmanError::Linalg`] with `DimensionMismatch` unless the prior has `N` entries.
+    pub fn from_gaussian(prior: &vesta_estimate::Gaussian) -> Result<Self> {
+        check_len("dimension of the prior", N, prior.dim())?;
+        let mean: SVec<N> = std::array::from_fn(|i| prior.mean()[i]);
+        Ok(Self { mean, cov: from_faer(prior.cov())?, form: CovarianceForm::default() })
     }
 
     /// The same filter with another covariance form.

@@ -72,12 +72,8 @@ impl LinearSystem {
         for (what, mat) in [("A", a), ("B", b.as_ref()), ("C", c)] {
             vesta_linalg::check_finite(mat).named(what)?;
         }
-        let named = |what: &'static str| {
-            move |e: vesta_estimate::EstimateError| match e {
-                vesta_estimate::EstimateError::Linalg(e) => KalmanError::Linalg(e.named(what)),
-                other => KalmanError::Estimate(other),
-            }
-        };
+        let named =
+            |what: &'static str| move |e: vesta_estimate::EstimateError| KalmanError::from(e.named(what));
         let process = Gaussian::new(Col::zeros(n).as_ref(), sw).map_err(named("Σw"))?;
         let measurement = Gaussian::new(Col::zeros(m).as_ref(), sv).map_err(named("Σv"))?;
         let (sw, sv) = (process.cov().to_owned(), measurement.cov().to_owned());
@@ -263,6 +259,43 @@ pub struct ConstantVelocity {
 impl Default for ConstantVelocity {
     fn default() -> Self {
         Self { axes: 2, dt: 0.1, accel_psd: 0.5, meas_var: 0.25, control: Control::None }
+    }
+}
+
+impl ConstantVelocity {
+    /// The number of axes.
+    #[must_use]
+    pub fn with_axes(mut self, axes: usize) -> Self {
+        self.axes = axes;
+        self
+    }
+
+    /// The time step.
+    #[must_use]
+    pub fn with_dt(mut self, dt: f64) -> Self {
+        self.dt = dt;
+        self
+    }
+
+    /// The acceleration noise's spectral density.
+    #[must_use]
+    pub fn with_accel_psd(mut self, q: f64) -> Self {
+        self.accel_psd = q;
+        self
+    }
+
+    /// The measurement variance.
+    #[must_use]
+    pub fn with_meas_var(mut self, r: f64) -> Self {
+        self.meas_var = r;
+        self
+    }
+
+    /// The control input.
+    #[must_use]
+    pub fn with_control(mut self, control: Control) -> Self {
+        self.control = control;
+        self
     }
 }
 

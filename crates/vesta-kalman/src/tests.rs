@@ -504,7 +504,9 @@ fn bad_input_is_typed() {
     let (a, c, sw, _) = ok();
     assert!(matches!(
         LinearSystem::new(a.as_ref(), None, c.as_ref(), sw.as_ref(), mat![[-1.0]].as_ref()),
-        Err(KalmanError::Estimate(vesta_estimate::EstimateError::NotPositiveSemiDefinite { .. }))
+        Err(KalmanError::Estimate(vesta_estimate::EstimateError::NotPositiveSemiDefinite {
+            what: "Σv", ..
+        }))
     ));
     let (_, c, sw, sv) = ok();
     assert_eq!(
@@ -549,6 +551,27 @@ fn bad_input_is_typed() {
     let mut fx = FixedKalman::new([0.0; 2], small::identity()).unwrap();
     assert!(fx.update(&fsys, &[f64::NAN]).is_err());
     assert!(fx.update_partial(&fsys, &[Some(f64::NAN)]).is_err());
+    // both paths name the component of y that is NaN
+    let sys2 = LinearSystem::new(
+        mat![[1.0, 0.0], [0.0, 1.0]].as_ref(),
+        None,
+        mat![[1.0, 0.0], [0.0, 1.0]].as_ref(),
+        sw.as_ref(),
+        mat![[1.0, 0.0], [0.0, 1.0]].as_ref(),
+    )
+    .unwrap();
+    let fsys2 = FixedSystem::<2, 2, 0>::try_from(&sys2).unwrap();
+    let nan_second = [None, Some(f64::NAN)];
+    let general = KalmanFilter::new(&Gaussian::standard(2)).update_partial(&sys2, &nan_second).unwrap_err();
+    let fixed = FixedKalman::new([0.0; 2], small::identity())
+        .unwrap()
+        .update_partial(&fsys2, &nan_second)
+        .unwrap_err();
+    assert_eq!(
+        general,
+        KalmanError::Linalg(LinalgError::NonFinite { what: "measurement y", row: 1, col: 0 })
+    );
+    assert_eq!(fixed, general);
     assert!(matches!(
         fx.predict(&fsys, &[f64::NAN]),
         Err(KalmanError::Linalg(LinalgError::NonFinite { what: "control input u", .. }))
@@ -558,7 +581,9 @@ fn bad_input_is_typed() {
     // a fixed system is validated like a general one: a negative variance is refused
     assert!(matches!(
         FixedSystem::<1, 1, 0>::new([[1.0]], [[]], [[1.0]], [[-0.1]], [[1.0]]),
-        Err(KalmanError::Estimate(vesta_estimate::EstimateError::NotPositiveSemiDefinite { .. }))
+        Err(KalmanError::Estimate(vesta_estimate::EstimateError::NotPositiveSemiDefinite {
+            what: "Σw", ..
+        }))
     ));
     assert!(matches!(
         FixedSystem::<1, 1, 0>::new([[1.0]], [[]], [[1.0]], [[0.1]], [[f64::NAN]]),
@@ -577,7 +602,7 @@ fn bad_input_is_typed() {
     assert_eq!(
         kf.update(&exact, col![1.0].as_ref()).unwrap_err(),
         KalmanError::Linalg(LinalgError::NotPositiveDefinite {
-            what: "innovation covariance Σyy", index: 0
+            what: "innovation covariance S", index: 0
         })
     );
     assert!(matches!(

@@ -80,8 +80,8 @@ pub enum LinalgError {
 }
 
 impl LinalgError {
-    /// The same error, naming the argument `what` (a dimension mismatch keeps its own,
-    /// more precise, description).
+    /// The same error, naming the argument `what` (for a dimension mismatch, the
+    /// operand and axis: `"columns of H"`).
     ///
     /// ```
     /// use vesta_linalg::{faer::mat, check_finite, LinalgError};
@@ -96,8 +96,8 @@ impl LinalgError {
             | Self::NonFinite { what, .. }
             | Self::NotSymmetric { what, .. }
             | Self::NotPositiveDefinite { what, .. }
-            | Self::TooFewSamples { what, .. } => *what = name,
-            Self::DimensionMismatch { .. } => {}
+            | Self::TooFewSamples { what, .. }
+            | Self::DimensionMismatch { what, .. } => *what = name,
         }
         self
     }

@@ -15,7 +15,7 @@ pub fn sample_mean(samples: MatRef<'_, f64>) -> Result<Col<f64>> {
     if k == 0 {
         return Err(LinalgError::TooFewSamples { what: "samples", needed: 1, got: 0 });
     }
-    check_finite(samples)?;
+    check_finite(samples).map_err(|e| e.named("samples"))?;
     Ok(Col::from_fn(samples.ncols(), |j| (0..k).map(|s| samples[(s, j)]).sum::<f64>() / k as f64))
 }
 

@@ -8,7 +8,7 @@ use vesta_linalg::faer::Mat;
 /// `|‖p − c‖ − r|`.
 ///
 /// ```
-/// use glam::DVec2;
+/// use vesta_ransac::DVec2;
 /// use vesta_ransac::Circle2;
 /// let c = Circle2::through(DVec2::new(1.0, 0.0), DVec2::new(0.0, 1.0), DVec2::new(-1.0, 0.0)).unwrap();
 /// assert!(c.center().length() < 1e-15 && (c.radius() - 1.0).abs() < 1e-15);

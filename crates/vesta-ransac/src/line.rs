@@ -12,8 +12,7 @@ use multiversion::multiversion;
 /// `b = 0` and `a > 0`), so a line has one representation.
 ///
 /// ```
-/// use glam::DVec2;
-/// use vesta_ransac::Line2;
+/// use vesta_ransac::{DVec2, Line2};
 /// let l = Line2::through(DVec2::new(0.0, 1.0), DVec2::new(2.0, 3.0)).unwrap();
 /// assert!((l.slope().unwrap() - 1.0).abs() < 1e-15);
 /// // the distance of the origin to y = x + 1 is 1/√2
@@ -26,9 +25,18 @@ pub struct Line2 {
 }
 
 impl Line2 {
-    /// The line `a x + b y + c = 0`, normalised; `None` when `(a, b) = 0` or anything is
-    /// not finite.
-    pub fn new(a: f64, b: f64, c: f64) -> Option<Self> {
+    /// The line `n·p + c = 0` for a normal `n = (a, b)` of any length and an offset `c`
+    /// (`a x + b y + c = 0`), normalised, as [`crate::Plane3::new`] takes a plane; `None`
+    /// when `n = 0` or anything is not finite.
+    ///
+    /// ```
+    /// use vesta_ransac::{DVec2, Line2};
+    /// // y = 2x + 1 is −2x + y − 1 = 0
+    /// let l = Line2::new(DVec2::new(-2.0, 1.0), -1.0).unwrap();
+    /// assert!((l.slope().unwrap() - 2.0).abs() < 1e-15);
+    /// ```
+    pub fn new(normal: DVec2, offset: f64) -> Option<Self> {
+        let (a, b, c) = (normal.x, normal.y, offset);
         let norm = a.hypot(b);
         if !(norm > 0.0 && norm.is_finite() && c.is_finite()) {
             return None;
@@ -44,7 +52,7 @@ impl Line2 {
     pub fn through(p1: DVec2, p2: DVec2) -> Option<Self> {
         let d = p2 - p1;
         // normal ⟂ direction: (−d_y, d_x); c = −n·p1
-        Self::new(-d.y, d.x, d.y * p1.x - d.x * p1.y)
+        Self::new(DVec2::new(-d.y, d.x), d.y * p1.x - d.x * p1.y)
     }
 
     /// The line through `point` with direction `dir`; `None` for a zero direction.
@@ -133,7 +141,7 @@ pub fn slope_form_point(p1: DVec2, p2: DVec2, t: f64) -> Option<DVec2> {
 /// tests check that the two agree), and handles vertical lines too.
 ///
 /// ```
-/// use glam::DVec2;
+/// use vesta_ransac::DVec2;
 /// use vesta_ransac::{slope_form_squared_distance, Line2, Model};
 /// let (p1, p2, p) = (DVec2::new(0.0, 1.0), DVec2::new(2.0, 2.0), DVec2::new(3.0, -1.0));
 /// let slope_form = slope_form_squared_distance(p1, p2, p).unwrap();

@@ -10,7 +10,7 @@ use vesta_linalg::faer::{Mat, Side};
 /// component of `n` by magnitude, first on ties, is positive).
 ///
 /// ```
-/// use glam::DVec3;
+/// use vesta_ransac::DVec3;
 /// use vesta_ransac::Plane3;
 /// let p = Plane3::through(DVec3::ZERO, DVec3::X, DVec3::Y).unwrap();
 /// assert_eq!(p.normal(), DVec3::Z);

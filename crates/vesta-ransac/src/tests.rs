@@ -96,7 +96,7 @@ proptest! {
         // noise-free inliers and outliers at least 1 from the line: no point is near the
         // threshold, so rounding cannot move one across it
         let mut rng = StdRng::seed_from_u64(seed);
-        let truth = Line2::new(0.3, 1.0, -2.0).unwrap();
+        let truth = Line2::new(DVec2::new(0.3, 1.0), -2.0).unwrap();
         let (pts, _) = line_points(truth, 40, 60, 0.0, &mut rng);
         let pts: Vec<DVec2> = pts.into_iter().filter(|p| truth.distance(*p) < 1e-9 || truth.distance(*p) > 1.0).collect();
         let rot = DMat2::from_angle(angle);
@@ -112,7 +112,7 @@ proptest! {
 
     #[test]
     fn a_seed_gives_the_same_fit(seed in any::<u64>()) {
-        let (pts, _) = line_points(Line2::new(1.0, -0.4, 0.5).unwrap(), 50, 70, 0.05, &mut StdRng::seed_from_u64(seed));
+        let (pts, _) = line_points(Line2::new(DVec2::new(1.0, -0.4), 0.5).unwrap(), 50, 70, 0.05, &mut StdRng::seed_from_u64(seed));
         let params = RansacParams::new(0.15, 100).with_confidence(0.99).with_scoring(Scoring::Msac).with_refit(true).with_local_optimization(true);
         let a = ransac(&LineEstimator, &pts, &params, &mut StdRng::seed_from_u64(seed ^ 1)).unwrap();
         let b = ransac(&LineEstimator, &pts, &params, &mut StdRng::seed_from_u64(seed ^ 1)).unwrap();
@@ -192,9 +192,9 @@ fn lines_are_recovered_as_often_as_the_formula_predicts() {
     let trials = 400;
     for (w, k) in [(0.5, 5), (0.4, 8), (0.3, 16)] {
         for (name, truth) in [
-            ("oblique", Line2::new(0.6, -0.8, 1.5).unwrap()),
-            ("vertical", Line2::new(1.0, 0.0, -2.0).unwrap()),
-            ("horizontal", Line2::new(0.0, 1.0, 3.0).unwrap()),
+            ("oblique", Line2::new(DVec2::new(0.6, -0.8), 1.5).unwrap()),
+            ("vertical", Line2::new(DVec2::new(1.0, 0.0), -2.0).unwrap()),
+            ("horizontal", Line2::new(DVec2::new(0.0, 1.0), 3.0).unwrap()),
         ] {
             let n = 200;
             let inl = (w * n as f64) as usize;
@@ -259,7 +259,7 @@ fn homework_case_thirty_points_and_k_tuned_until_fifteen_inliers() {
     // 20 noisy points on y = 0.5 x + 1 and 10 outliers; raise K until the inlier set
     // has at least 15 points
     let mut rng = StdRng::seed_from_u64(2024);
-    let truth = Line2::new(-0.5, 1.0, -1.0).unwrap();
+    let truth = Line2::new(DVec2::new(-0.5, 1.0), -1.0).unwrap();
     let (pts, is_inlier) = line_points(truth, 20, 10, 0.05, &mut rng);
     let mut found = None;
     for k in 1..=100 {
@@ -278,7 +278,7 @@ fn homework_case_thirty_points_and_k_tuned_until_fifteen_inliers() {
 
 #[test]
 fn options_do_what_they_say() {
-    let truth = Line2::new(0.7, -1.0, 3.0).unwrap();
+    let truth = Line2::new(DVec2::new(0.7, -1.0), 3.0).unwrap();
     let (pts, is_inlier) = line_points(truth, 400, 600, 0.05, &mut StdRng::seed_from_u64(5));
     // adaptive termination stops long before the cap, near N(0.99, w ≈ 0.4, 2) ≈ 26
     let fit = ransac(
@@ -401,7 +401,7 @@ fn bad_input_is_typed_and_no_consensus_is_none() {
 
 #[test]
 fn refits_recover_exact_models() {
-    let line = Line2::new(0.3, 0.9, -1.0).unwrap();
+    let line = Line2::new(DVec2::new(0.3, 0.9), -1.0).unwrap();
     let pts: Vec<DVec2> =
         (0..10).map(|i| line.project(DVec2::ZERO) + (f64::from(i) - 4.0) * line.direction()).collect();
     assert!(same_line(&LineEstimator.refit(&pts).unwrap(), &line, 1e-12, 1e-12));

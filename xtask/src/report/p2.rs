@@ -223,7 +223,7 @@ fn success_curve(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     b.push(heading(3, "How the probability of success grows with K"));
     let (n, w, trials) = (200usize, 0.4f64, 300usize);
     let inl = (w * n as f64) as usize;
-    let truth = Line2::new(-0.6, 1.0, -1.5).expect("a line");
+    let truth = Line2::new(DVec2::new(-0.6, 1.0), -1.5).expect("a line");
     let mut measured = Vec::new();
     let mut rng = StdRng::seed_from_u64(ctx.seed ^ 0x75);
     let noise = Normal::new(0.0, 0.05).expect("σ > 0");
