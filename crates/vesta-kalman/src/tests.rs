@@ -601,9 +601,7 @@ fn bad_input_is_typed() {
     let mut kf = KalmanFilter::new(&Gaussian::new(col![1.0].as_ref(), mat![[0.0]].as_ref()).unwrap());
     assert_eq!(
         kf.update(&exact, col![1.0].as_ref()).unwrap_err(),
-        KalmanError::Linalg(LinalgError::NotPositiveDefinite {
-            what: "innovation covariance S", index: 0
-        })
+        KalmanError::Linalg(LinalgError::NotPositiveDefinite { what: "innovation covariance S", index: 0 })
     );
     assert!(matches!(
         filter(KalmanFilter::new(&Gaussian::standard(1)), |_| &exact, |_| None, &[]),
