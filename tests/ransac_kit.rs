@@ -1,20 +1,17 @@
-//! RANSAC on the peer kit's own 10,000 points (`ransac_points.csv`), when the kit's data
-//! is on this machine (see `kalman_kit`): 1,000 iterations at threshold 0.15 with the
-//! refit must find `y = 0.7 x + 3` and about the 3,997 + 70 points the kit's manifest
-//! counts within 0.15 of the true line.
+//! RANSAC on the peer kit's own 10,000 points, shipped in `tests/fixtures/ransac_points.csv`
+//! (a copy of the kit's `ransac_points.csv`, by `tests/fixtures/make_fixtures.py`): 1,000
+//! iterations at threshold 0.15 with the refit must find `y = 0.7 x + 3` and the points
+//! within 0.15 of it, which the test counts itself from the true line (the kit's manifest
+//! says 3,997 inliers and 70 outliers). A missing fixture fails the test.
 
 use glam::DVec2;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use vesta_ransac::{LineEstimator, RansacParams, ransac};
-use vesta_tests::kit_file;
 
 #[test]
 fn kit_points_give_the_true_line() {
-    let Some(path) = kit_file("ransac_points.csv") else {
-        eprintln!("peer kit data not found: skipping the kit's RANSAC points");
-        return;
-    };
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/ransac_points.csv");
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let rows: Vec<(DVec2, bool)> = text
         .lines()
@@ -35,5 +32,17 @@ fn kit_points_give_the_true_line() {
         fit.inliers.len()
     );
     assert!((slope - 0.7).abs() < 0.005 && (intercept - 3.0).abs() < 0.02);
-    assert!(true_inliers >= 3990 && fit.inliers.len() <= 3997 + 70 + 20);
+    // the points within 0.15 of the true line, counted here from the line itself (the
+    // perpendicular distance |0.7 x − y + 3| / √1.49), split by the kit's inlier flag
+    let truth = |p: DVec2| (0.7 * p.x - p.y + 3.0).abs() / 1.49f64.sqrt();
+    let near = |flag: bool| rows.iter().filter(|r| r.1 == flag && truth(r.0) <= 0.15).count();
+    assert_eq!((near(true), near(false)), (3997, 70), "the manifest's counts");
+    // the fit's inlier set is the true line's, to a handful of points at the threshold
+    assert!(true_inliers >= 3990, "{true_inliers} true inliers found");
+    assert!(fit.inliers.len().abs_diff(3997 + 70) <= 20, "{} inliers", fit.inliers.len());
+    let on_true_line = fit.inliers.iter().filter(|&&i| truth(rows[i].0) <= 0.15).count();
+    assert!(
+        on_true_line + 20 >= fit.inliers.len(),
+        "{on_true_line} of the fit's inliers are near the true line"
+    );
 }

@@ -128,7 +128,7 @@ pub(crate) fn filter_alloc<F: Filter + ?Sized>(
 /// ```
 ///
 /// # Errors
-/// [`ConvError::EmptyImage`], [`ConvError::NonFiniteBorder`]. (Kernels are validated
+/// [`crate::ConvError::EmptyImage`], [`crate::ConvError::NonFiniteBorder`]. (Kernels are validated
 /// when they are built.)
 pub fn convolve<'a, F: Filter + ?Sized>(
     image: impl Into<ImageView<'a>>,
@@ -141,7 +141,7 @@ pub fn convolve<'a, F: Filter + ?Sized>(
 /// [`convolve`] into a caller's buffer of the input's shape (no allocation of the output).
 ///
 /// # Errors
-/// As [`convolve`], and [`ConvError::ShapeMismatch`] if `out` is not the input's shape.
+/// As [`convolve`], and [`crate::ConvError::ShapeMismatch`] if `out` is not the input's shape.
 pub fn convolve_into<'a, 'b, F: Filter + ?Sized>(
     image: impl Into<ImageView<'a>>,
     kernel: &F,

@@ -71,7 +71,7 @@ impl RowRing {
     }
 }
 
-/// The rows of a window (a [`RowRing`] or [`BorderedRows`]), borrowed until it moves.
+/// The rows of a window (a [`RowRing`] or [`crate::BorderedRows`]), borrowed until it moves.
 #[derive(Clone, Copy, Debug)]
 pub struct RowsView<'r> {
     buf: &'r [f32],

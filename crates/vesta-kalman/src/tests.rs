@@ -459,7 +459,7 @@ fn fixed_path_matches_the_general_path() {
 /// The steady-state position RMSE the filter should reach on the kit's scenario: from the
 /// covariance alone (no data), √(Σ₀₀ + Σ₁₁) of the filtered covariance at steady state.
 #[test]
-fn kit_scenario_reaches_filterpys_rmse() {
+fn kit_scenario_reaches_the_riccati_steady_state() {
     let sys = kit_system();
     let fsys = FixedSystem::<4, 2, 0>::try_from(&sys).unwrap();
     let eye: SMat<4, 4> = small::identity();
@@ -478,11 +478,38 @@ fn kit_scenario_reaches_filterpys_rmse() {
     }
     let rmse = (se / steps as f64).sqrt();
     let raw = (raw / steps as f64).sqrt();
-    let expected = (kf.cov()[0][0] + kf.cov()[1][1]).sqrt();
-    // the steady state is 0.3595; filterpy's 0.3607 on the kit's own draw of this scenario
-    // (and the raw measurements' 0.709) are one sample of it, within a percent
-    assert!((expected - 0.3595).abs() < 1e-4, "steady state {expected}");
-    assert!((0.3607 - expected).abs() < 0.01 * expected);
+    // The steady state, derived here without vesta: the axes decouple into two
+    // position/velocity filters measured in position; iterate each one's Riccati
+    // recursion P⁻ = A P Aᵀ + Q, K = P⁻ Hᵀ / (P⁻₀₀ + r), P = (I − K H) P⁻ to its fixed point.
+    let (dt, q, r): (f64, f64, f64) = (0.1, 0.5, 0.25);
+    let qm = [[q * dt * dt * dt / 3.0, q * dt * dt / 2.0], [q * dt * dt / 2.0, q * dt]];
+    let mut pf: [[f64; 2]; 2] = [[1.0, 0.0], [0.0, 1.0]];
+    for _ in 0..20_000 {
+        // A P Aᵀ with A = [1 dt; 0 1]
+        let ap = [[pf[0][0] + dt * pf[1][0], pf[0][1] + dt * pf[1][1]], [pf[1][0], pf[1][1]]];
+        let pm = [
+            [ap[0][0] + dt * ap[0][1] + qm[0][0], ap[0][1] + qm[0][1]],
+            [ap[1][0] + dt * ap[1][1] + qm[1][0], ap[1][1] + qm[1][1]],
+        ];
+        let s = pm[0][0] + r;
+        let (k0, k1) = (pm[0][0] / s, pm[1][0] / s);
+        pf = [
+            [(1.0 - k0) * pm[0][0], (1.0 - k0) * pm[0][1]],
+            [pm[1][0] - k1 * pm[0][0], pm[1][1] - k1 * pm[0][1]],
+        ];
+    }
+    let expected = (2.0 * pf[0][0]).sqrt();
+    // the filter's own covariance reaches the Riccati fixed point, and its error the RMSE
+    // that covariance predicts (filterpy's 0.3607 on the kit's own draw is one sample of
+    // it: tests/kalman_kit.rs checks filterpy step by step)
+    for (i, j) in [(0, 0), (0, 2), (2, 2)] {
+        let want = pf[i / 2][j / 2];
+        assert!(
+            (kf.cov()[i][j] - want).abs() < 1e-12 * (1.0 + want.abs()),
+            "Σ({i}, {j}) {} vs {want}",
+            kf.cov()[i][j]
+        );
+    }
     assert!((rmse - expected).abs() < 0.01 * expected, "RMSE {rmse} against {expected}");
     assert!((raw - 0.5f64.sqrt()).abs() < 0.01, "raw {raw}");
 }
