@@ -1,11 +1,13 @@
 //! Cross-crate integration tests. Module tree:
 //! - `assets`: the sample photographs load, convert and filter end to end.
+//! - `bad_input`: every crate's public API walked through bad input, error variants asserted.
 //! - `corners`: the strongest corners of the sample photographs, pinned.
 //! - `kalman_kit`: the Kalman filter on the first 2,000 steps of the peer kit's data
 //!   (`fixtures/`), against filterpy's estimates.
 //! - `ransac_kit`: RANSAC on the peer kit's 10,000 points (`fixtures/`).
 //! - `par`: the threaded filters give the single-threaded bits.
 mod assets;
+mod bad_input;
 mod corners;
 mod kalman_kit;
 mod par;

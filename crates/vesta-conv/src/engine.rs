@@ -101,7 +101,7 @@ pub(crate) fn correlate_band(
     let rx = (kw / 2) as isize;
     for strip in strips(cols, kh, kw - 1) {
         let width = strip.len() + kw - 1;
-        let mut ring = RowRing::new(kh, width);
+        let mut ring = RowRing::new(kh, width).expect("the kernel fits the image: the ring is bounded");
         let seg_start = strip.start as isize - rx;
         for (k, x) in rows.clone().enumerate() {
             let rows = ring
@@ -128,7 +128,7 @@ pub(crate) fn separable_band(
     let (c_sym, r_sym) = (symmetric(c), symmetric(r));
     let rx = (kw / 2) as isize;
     for strip in strips(cols, kh + 1, kw - 1) {
-        let mut ring = RowRing::new(kh, strip.len());
+        let mut ring = RowRing::new(kh, strip.len()).expect("the kernel fits the image: the ring is bounded");
         let mut extended = vec![0.0; strip.len() + kw - 1];
         let seg_start = strip.start as isize - rx;
         for (k, x) in rows.clone().enumerate() {
@@ -165,7 +165,7 @@ fn prefetch_segment(src: ImageView<'_>, x: usize, cols: Range<usize>) {
 /// `true` if the taps read the same both ways, so that pairs can be added before the
 /// multiply (Gaussian and box kernels).
 pub(crate) fn symmetric(w: &[f32]) -> bool {
-    (3..=2 * MAX_FIXED_RADIUS + 1).contains(&w.len()) && w.iter().eq(w.iter().rev())
+    w.len() % 2 == 1 && (3..=2 * MAX_FIXED_RADIUS + 1).contains(&w.len()) && w.iter().eq(w.iter().rev())
 }
 
 /// Fills `buf` with positions `start .. start + buf.len()` of input row `v` (any integer;
@@ -302,10 +302,12 @@ const MAX_FIXED_RADIUS: usize = 12;
 pub(crate) fn horizontal_1d(src: &[f32], w: &[f32], sym: bool, out: &mut [f32]) {
     macro_rules! dispatch {
         ($($r:literal),*) => {
-            match (sym, w.len() / 2) {
-                $((true, $r) => h_sym::<$r>(src, w, out),)*
-                (false, 1) => fixed::<1, 3>([src], w, out),
-                (false, 2) => fixed::<1, 5>([src], w, out),
+            // the radius of an odd tap count; an even count (the public 1-D passes take
+            // any) has no unrolled form and runs the dynamic kernel
+            match (sym, (w.len() % 2 == 1).then_some(w.len() / 2)) {
+                $((true, Some($r)) => h_sym::<$r>(src, w, out),)*
+                (false, Some(1)) => fixed::<1, 3>([src], w, out),
+                (false, Some(2)) => fixed::<1, 5>([src], w, out),
                 _ => dynamic(RowsView::single(src), w, 1, w.len(), out),
             }
         };
@@ -320,12 +322,12 @@ pub(crate) fn vertical_1d(rows: RowsView<'_>, w: &[f32], sym: bool, out: &mut [f
     let row = |a: usize| &rows.row(a)[..n];
     macro_rules! dispatch {
         ($($r:literal),*) => {
-            match (sym, w.len() / 2) {
-                $((true, $r) => v_sym::<$r>(std::array::from_fn(|a| {
+            match (sym, (w.len() % 2 == 1).then_some(w.len() / 2)) {
+                $((true, Some($r)) => v_sym::<$r>(std::array::from_fn(|a| {
                     if a < 2 * $r + 1 { row(a) } else { &[][..] }
                 }), w, out),)*
-                (false, 1) => fixed::<3, 1>(std::array::from_fn(row), w, out),
-                (false, 2) => fixed::<5, 1>(std::array::from_fn(row), w, out),
+                (false, Some(1)) => fixed::<3, 1>(std::array::from_fn(row), w, out),
+                (false, Some(2)) => fixed::<5, 1>(std::array::from_fn(row), w, out),
                 _ => dynamic(rows, w, w.len(), 1, out),
             }
         };

@@ -68,6 +68,31 @@ pub enum ConvError {
         /// Columns of the output.
         got_cols: usize,
     },
+    /// A size that would need more memory than this crate will ask for: a kernel side
+    /// above [`crate::MAX_KERNEL_SIDE`], a row ring of more than
+    /// [`crate::MAX_RING_VALUES`] values, a product of sizes that overflows.
+    #[error("{what} of {requested} is larger than the limit {max}")]
+    TooLarge {
+        /// What was asked for.
+        what: &'static str,
+        /// Its size (saturated at `usize::MAX` when the product overflows).
+        requested: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// A kernel (or window) far larger than the image it filters: more than
+    /// `max(2·n + 1, 1025)` taps along an axis of `n` pixels (see [`crate::check_kernel_fits`]).
+    #[error("a {kernel_rows}x{kernel_cols} kernel is too large for a {rows}x{cols} image")]
+    KernelTooLarge {
+        /// Rows of the kernel.
+        kernel_rows: usize,
+        /// Columns of the kernel.
+        kernel_cols: usize,
+        /// Rows of the image.
+        rows: usize,
+        /// Columns of the image.
+        cols: usize,
+    },
     /// A window of rows does not have one row per tap ([`crate::combine_rows`]).
     #[error("the window holds {got} rows, but the taps need {expected}")]
     WindowSize {

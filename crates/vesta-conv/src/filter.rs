@@ -75,6 +75,8 @@ pub(crate) fn filter_into<F: Filter + ?Sized>(
     exec: Exec,
 ) -> Result<()> {
     let (rows, _) = validate(image, border)?;
+    let (kh, kw) = kernel.shape();
+    crate::check_kernel_fits(image, kh, kw)?;
     out.check_shape(image.rows(), image.cols())?;
     let taps = kernel.taps(mode);
     match exec {
@@ -128,7 +130,8 @@ pub(crate) fn filter_alloc<F: Filter + ?Sized>(
 /// ```
 ///
 /// # Errors
-/// [`crate::ConvError::EmptyImage`], [`crate::ConvError::NonFiniteBorder`]. (Kernels are validated
+/// [`crate::ConvError::EmptyImage`], [`crate::ConvError::NonFiniteBorder`],
+/// [`crate::ConvError::KernelTooLarge`] (see [`crate::check_kernel_fits`]). (Kernels are validated
 /// when they are built.)
 pub fn convolve<'a, F: Filter + ?Sized>(
     image: impl Into<ImageView<'a>>,

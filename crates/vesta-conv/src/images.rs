@@ -28,6 +28,35 @@ fn first_non_finite(cols: usize, data: &[f32]) -> Option<(usize, usize)> {
 }
 
 /// Checks the inputs of a filter call; returns `(rows, cols)`.
+/// The most taps a kernel may have along one axis whatever the image: enough for a
+/// Gaussian of the largest σ accepted (`10⁶`, radius `4·10⁶`).
+pub const MAX_KERNEL_SIDE: usize = 8_000_001;
+
+/// Checks that a kernel (or a window) of `kernel_rows × kernel_cols` taps may filter
+/// `image`: along an axis of `n` pixels at most `max(2·n + 1, 1025)` taps. A kernel wider
+/// than twice the image reads the border rule's extension many times over (work that
+/// cannot matter in most rules, and a ring of rows too large for memory in all of them:
+/// `smooth` with σ = 10⁶ on a 3x3 image would never come back), so it is refused rather
+/// than run.
+///
+/// ```
+/// use vesta_conv::{check_kernel_fits, Image};
+/// let img = Image::zeros(4, 600);
+/// assert!(check_kernel_fits(img.view(), 9, 1201).is_ok());
+/// assert!(check_kernel_fits(img.view(), 1027, 3).is_err()); // over max(9, 1025) rows
+/// ```
+///
+/// # Errors
+/// [`ConvError::KernelTooLarge`].
+pub fn check_kernel_fits(image: ImageView<'_>, kernel_rows: usize, kernel_cols: usize) -> Result<()> {
+    let fits = |k: usize, n: usize| k <= n.saturating_mul(2).saturating_add(1).max(1025);
+    if fits(kernel_rows, image.rows()) && fits(kernel_cols, image.cols()) {
+        Ok(())
+    } else {
+        Err(ConvError::KernelTooLarge { kernel_rows, kernel_cols, rows: image.rows(), cols: image.cols() })
+    }
+}
+
 pub(crate) fn validate(image: ImageView<'_>, border: Border) -> Result<(usize, usize)> {
     border.validate()?;
     if image.is_empty() {

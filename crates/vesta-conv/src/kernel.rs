@@ -83,7 +83,7 @@ impl PartialEq for Kernel {
 /// `true` for the sizes where two 1-D passes beat one 2-D pass (measured): larger than
 /// 3x3, with at least three taps both ways (a 1-D kernel is one pass either way).
 fn worth_separating(rows: usize, cols: usize) -> bool {
-    rows >= 3 && cols >= 3 && rows * cols > 9
+    rows >= 3 && cols >= 3 && rows.saturating_mul(cols) > 9
 }
 
 impl Kernel {
@@ -94,8 +94,11 @@ impl Kernel {
     /// if `data.len() != rows · cols`, [`ConvError::NonFiniteKernel`].
     pub fn new(rows: usize, cols: usize, data: Vec<f32>) -> Result<Self> {
         check_shape(rows, cols)?;
-        if data.len() != rows * cols {
-            return Err(ConvError::BufferLength { rows, cols, expected: rows * cols, got: data.len() });
+        let Some(expected) = rows.checked_mul(cols) else {
+            return Err(ConvError::TooLarge { what: "kernel", requested: usize::MAX, max: usize::MAX });
+        };
+        if data.len() != expected {
+            return Err(ConvError::BufferLength { rows, cols, expected, got: data.len() });
         }
         check_finite(cols, &data)?;
         let mut kernel = Self { rows, cols, data, separable: None };

@@ -12,7 +12,7 @@
 //! The fixed 3x3 kernels are returned as the [`Kernel`] matrices the homework writes;
 //! call [`Kernel::separate`] for their factors. The families are returned separable.
 
-use crate::{ConvError, Kernel, Result, SeparableKernel};
+use crate::{ConvError, Kernel, MAX_KERNEL_SIDE, Result, SeparableKernel};
 
 fn k3(m: [[f32; 3]; 3]) -> Kernel {
     Kernel::from_rows(m).expect("a finite 3x3 literal is a valid kernel")
@@ -98,9 +98,21 @@ fn check_sigma(sigma: f64) -> Result<()> {
 /// [`ConvError::InvalidSigma`] unless `0 < sigma ≤ 10⁶`.
 pub fn gaussian_1d(sigma: f64, radius: usize) -> Result<Vec<f32>> {
     check_sigma(sigma)?;
+    if radius > MAX_KERNEL_SIDE / 2 {
+        return Err(ConvError::TooLarge {
+            what: "gaussian radius",
+            requested: radius,
+            max: MAX_KERNEL_SIDE / 2,
+        });
+    }
     let r = radius as f64;
-    let raw: Vec<f64> =
-        (0..=2 * radius).map(|k| (-(k as f64 - r).powi(2) / (2.0 * sigma * sigma)).exp()).collect();
+    // (k/σ)² rather than k²/σ²: for a tiny σ, σ² underflows to 0 and 0/0 would be NaN
+    let raw: Vec<f64> = (0..=2 * radius)
+        .map(|k| {
+            let z = (k as f64 - r) / sigma;
+            (-0.5 * z * z).exp()
+        })
+        .collect();
     let total: f64 = raw.iter().sum();
     Ok(raw.iter().map(|v| (v / total) as f32).collect())
 }
@@ -135,6 +147,9 @@ pub fn gaussian_with_radius(sigma: f64, radius: usize) -> Result<SeparableKernel
 /// # Errors
 /// [`ConvError::EmptyKernel`] for `n = 0`, [`ConvError::EvenKernel`] for even `n`.
 pub fn box_filter(n: usize) -> Result<SeparableKernel> {
+    if n > MAX_KERNEL_SIDE {
+        return Err(ConvError::TooLarge { what: "box side", requested: n, max: MAX_KERNEL_SIDE });
+    }
     SeparableKernel::symmetric(vec![1.0 / n as f32; n])
 }
 

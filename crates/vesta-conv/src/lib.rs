@@ -66,8 +66,9 @@ pub use border::Border;
 pub use error::{ConvError, Result};
 pub use filter::{Filter, convolve, convolve_into, correlate, correlate_into};
 pub use images::{Gray16Image, Gray32FImage, Image, ImageView, ImageViewMut};
+pub use images::{MAX_KERNEL_SIDE, check_kernel_fits};
 pub use kernel::{Kernel, SEPARABLE_TOL, SeparableKernel};
-pub use ring::{ROW_CHUNK, RowRing, RowsView};
+pub use ring::{MAX_RING_VALUES, ROW_CHUNK, RowRing, RowsView};
 pub use rows::{BorderedRows, combine_rows, filter_row};
 
 #[cfg(test)]

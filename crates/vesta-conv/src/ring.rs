@@ -8,6 +8,9 @@
 /// One constant, so that every pass over a row splits it the same way.
 pub const ROW_CHUNK: usize = 32;
 
+/// The most values a [`RowRing`] may hold: `2²⁸` `f32`, 1 GiB.
+pub const MAX_RING_VALUES: usize = 1 << 28;
+
 /// A ring of `slots` row buffers, each `width` floats and 64-byte aligned, holding the
 /// rows with virtual indices `first .. first + slots` of some row sequence. As the window
 /// slides down, each row is computed once (by the caller's fill function) and reused by
@@ -15,7 +18,7 @@ pub const ROW_CHUNK: usize = 32;
 ///
 /// ```
 /// use vesta_conv::RowRing;
-/// let mut ring = RowRing::new(3, 2);
+/// let mut ring = RowRing::new(3, 2).unwrap();
 /// let mut filled = Vec::new();
 /// for first in 0..3 {
 ///     let rows = ring.advance(first, |v, buf| { filled.push(v); buf.fill(v as f32) });
@@ -40,10 +43,25 @@ pub struct RowRing {
 
 impl RowRing {
     /// A ring of `slots` rows of `width` floats (at least one slot).
-    pub fn new(slots: usize, width: usize) -> Self {
+    ///
+    /// # Errors
+    /// [`crate::ConvError::TooLarge`] when the ring would hold more than
+    /// [`MAX_RING_VALUES`] values.
+    pub fn new(slots: usize, width: usize) -> crate::Result<Self> {
         let slots = slots.max(1);
-        let stride = width.next_multiple_of(16);
-        let buf = vec![0.0f32; slots * stride + 16];
+        let too_large =
+            |requested| crate::ConvError::TooLarge { what: "row ring", requested, max: MAX_RING_VALUES };
+        let stride = width.checked_next_multiple_of(16).ok_or(too_large(usize::MAX))?;
+        let total = slots.checked_mul(stride).and_then(|t| t.checked_add(16)).ok_or(too_large(usize::MAX))?;
+        if total > MAX_RING_VALUES {
+            return Err(too_large(total));
+        }
+        Ok(Self::with_capacity(slots, width, stride, total))
+    }
+
+    /// The ring, sizes checked by the caller.
+    fn with_capacity(slots: usize, width: usize, stride: usize, total: usize) -> Self {
+        let buf = vec![0.0f32; total];
         let base = buf.as_ptr().align_offset(64).min(15);
         Self { slots, width, stride, base, buf, held: vec![None; slots], starts: vec![0; slots] }
     }

@@ -6,7 +6,7 @@
 use crate::engine::{extend_row, horizontal_1d, symmetric, vertical_1d};
 use crate::images::validate;
 use crate::ring::{RowRing, RowsView};
-use crate::{Border, ConvError, ImageView, Result};
+use crate::{Border, ConvError, ImageView, MAX_KERNEL_SIDE, Result};
 
 /// A sliding window over the rows of an image extended by a [`Border`] rule, to any
 /// virtual row index and to `pad` columns on each side.
@@ -36,14 +36,22 @@ impl<'a> BorderedRows<'a> {
     /// A window of `window` rows over `image` extended by `border`, `pad` columns each side.
     ///
     /// # Errors
-    /// [`ConvError::EmptyImage`], [`ConvError::NonFiniteBorder`], and
-    /// [`ConvError::EmptyWindow`] for a zero-row window.
+    /// [`ConvError::EmptyImage`], [`ConvError::NonFiniteBorder`],
+    /// [`ConvError::EmptyWindow`] for a zero-row window, and
+    /// [`ConvError::KernelTooLarge`] or [`ConvError::TooLarge`] for a window or a
+    /// padding far larger than the image ([`crate::check_kernel_fits`]).
     pub fn new(image: ImageView<'a>, border: Border, pad: usize, window: usize) -> Result<Self> {
         validate(image, border)?;
         if window == 0 {
             return Err(ConvError::EmptyWindow);
         }
-        Ok(Self { src: image, border, pad, ring: RowRing::new(window, image.cols() + 2 * pad) })
+        let side = pad.checked_mul(2).and_then(|p| p.checked_add(1)).ok_or(ConvError::TooLarge {
+            what: "padding",
+            requested: pad,
+            max: MAX_KERNEL_SIDE / 2,
+        })?;
+        crate::check_kernel_fits(image, window, side)?;
+        Ok(Self { src: image, border, pad, ring: RowRing::new(window, image.cols() + 2 * pad)? })
     }
 
     /// Length of each extended row, `cols + 2·pad`.

@@ -126,9 +126,10 @@ impl InformationEstimator {
             let w = &w[r.clone()];
             for a in 0..n {
                 let ca = &cols[a][r.clone()];
-                sums[a * (n + 1) + n] += weighted_dot(w, ca, &y[r.clone()]);
+                sums[a * (n + 1) + n] += weighted_dot(w, ca, &y[r.clone()]).expect("one length per block");
                 for b in 0..=a {
-                    sums[a * (n + 1) + b] += weighted_dot(w, ca, &cols[b][r.clone()]);
+                    sums[a * (n + 1) + b] +=
+                        weighted_dot(w, ca, &cols[b][r.clone()]).expect("one length per block");
                 }
             }
         }

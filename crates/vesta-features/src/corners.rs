@@ -346,8 +346,9 @@ fn is_peak(r: &[f32], rows: usize, cols: usize, x: usize, y: usize, nr: usize) -
             && r[down] <= v
             && r[down + 1] <= v;
     }
-    for i in x.saturating_sub(nr)..(x + nr + 1).min(rows) {
-        for j in y.saturating_sub(nr)..(y + nr + 1).min(cols) {
+    // saturating: an nms_radius near usize::MAX means "the whole image", never a wrap
+    for i in x.saturating_sub(nr)..x.saturating_add(nr).saturating_add(1).min(rows) {
+        for j in y.saturating_sub(nr)..y.saturating_add(nr).saturating_add(1).min(cols) {
             let q = r[i * cols + j];
             let before = (i, j) < (x, y);
             // a NaN neighbour is no evidence of a peak: it fails both comparisons
@@ -489,7 +490,8 @@ pub fn detect_corners<'a>(
 ///
 /// # Errors
 /// [`FeaturesError::Conv`] for an empty image or a non-finite border constant;
-/// [`FeaturesError::InvalidParameter`] for a gradient refinement of radius 0;
+/// [`FeaturesError::InvalidParameter`] for a gradient refinement of radius 0 or a corner
+/// whose position is not finite (`value` is its index);
 /// [`FeaturesError::ShapeMismatch`] for a response of another shape than the image.
 pub fn refine_corners<'a>(
     image: impl Into<ImageView<'a>>,
@@ -527,6 +529,13 @@ pub fn refine_corners<'a>(
             })
             .collect()
     };
+    if let Some(i) = corners.iter().position(|k| !(k.row.is_finite() && k.col.is_finite())) {
+        return Err(FeaturesError::InvalidParameter {
+            name: "corner position",
+            expected: "finite",
+            value: i as f64,
+        });
+    }
     let radius = match refinement {
         Refinement::None => return Ok(corners.to_vec()),
         Refinement::Parabola => return Ok(on_response(false)),
@@ -542,10 +551,11 @@ pub fn refine_corners<'a>(
             let start = (f64::from(k.row), f64::from(k.col));
             let mut q = start;
             for _ in 0..20 {
+                // positions far outside the image saturate, and their windows are empty
                 let (cx, cy) = (q.0.round() as isize, q.1.round() as isize);
                 let (mut a, mut b, mut c, mut bx, mut by) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
-                for px in (cx - rad).max(0)..=(cx + rad).min(rows as isize - 1) {
-                    for py in (cy - rad).max(0)..=(cy + rad).min(cols as isize - 1) {
+                for px in cx.saturating_sub(rad).max(0)..=cx.saturating_add(rad).min(rows as isize - 1) {
+                    for py in cy.saturating_sub(rad).max(0)..=cy.saturating_add(rad).min(cols as isize - 1) {
                         let (dx, dy) = (px as f64 - q.0, py as f64 - q.1);
                         let w = (-(dx * dx + dy * dy) * inv2s2).exp();
                         let p = (px as usize, py as usize);

@@ -27,7 +27,7 @@
 use crate::gradient::sobel_products_row;
 use crate::{FeaturesError, Result};
 use multiversion::multiversion;
-use vesta_conv::{Border, BorderedRows, Image, ImageView, RowRing, RowsView, filter_row, kernels};
+use vesta_conv::{Border, BorderedRows, ConvError, Image, ImageView, RowRing, RowsView, filter_row, kernels};
 
 /// The window `w` of the structure tensor.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -228,7 +228,13 @@ fn tensor_rows(
     let ext = cols + 2 * r;
     let mut prod = vec![0.0f32; 3 * ext];
     // ring of horizontally window-filtered product rows, the three channels side by side
-    let mut ring = RowRing::new(taps.len(), 3 * cols);
+    vesta_conv::check_kernel_fits(image, taps.len() + 2, taps.len() + 2)?;
+    let width = cols.checked_mul(3).ok_or(ConvError::TooLarge {
+        what: "image width",
+        requested: cols,
+        max: usize::MAX / 3,
+    })?;
+    let mut ring = RowRing::new(taps.len(), width)?;
     let mut out = vec![0.0f32; cols];
     let mut bc = vec![0.0f32; if finish == Finish::Tensor { 2 * cols } else { 0 }];
     for x in 0..rows {

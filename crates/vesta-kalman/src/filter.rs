@@ -151,15 +151,20 @@ impl KalmanFilter {
     /// `u = None` means no input (`B u = 0`).
     ///
     /// # Errors
-    /// [`crate::KalmanError::Linalg`] with `DimensionMismatch` for a system of another state size or an
-    /// input of the wrong size; `NonFinite` for a NaN input.
+    /// [`crate::KalmanError::Linalg`]: `DimensionMismatch` for a system of another state
+    /// size or an input of the wrong size; `NonFinite` for a NaN input, or for a predicted
+    /// mean or covariance that overflows (the estimate is then left as it was).
     pub fn predict(&mut self, system: &LinearSystem, u: Option<ColRef<'_, f64>>) -> Result<()> {
         check_len("state of the system", self.state.mean.nrows(), system.state_dim())?;
         system.check_input(u)?;
-        self.state.mean = system.propagate(self.state.mean.as_ref(), u);
+        let mean = system.propagate(self.state.mean.as_ref(), u);
         let mut cov = congruence(system.a(), self.state.cov.as_ref())? + system.process_cov();
         symmetrize(cov.as_mut())?;
-        self.state.cov = cov;
+        // an overflow anywhere in a positive semi-definite Σ shows on its diagonal; the
+        // estimate is left as it was
+        check_finite("predicted mean", mean.iter().copied())?;
+        check_finite("predicted covariance (diagonal)", (0..cov.nrows()).map(|i| cov[(i, i)]))?;
+        self.state = StateEstimate { mean, cov };
         Ok(())
     }
 

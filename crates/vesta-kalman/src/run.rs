@@ -92,6 +92,13 @@ pub fn rts_smooth<'s>(
     if n == 0 || run.predicted.len() != n {
         return Err(KalmanError::Sequence { what: "a filter run with as many predictions as steps" });
     }
+    // the run's fields are public: check that every estimate has one shape
+    let dim = run.filtered[0].mean.nrows();
+    for e in run.filtered.iter().chain(&run.predicted) {
+        check_len("length of an estimate's mean", dim, e.mean.nrows())?;
+        check_len("rows of an estimate's covariance", dim, e.cov.nrows())?;
+        check_len("columns of an estimate's covariance", dim, e.cov.ncols())?;
+    }
     let mut out = vec![run.filtered[n - 1].clone()];
     for k in (0..n - 1).rev() {
         let (f, p) = (&run.filtered[k], &run.predicted[k + 1]);

@@ -100,13 +100,13 @@ impl LinearSystem {
     /// ```
     ///
     /// # Errors
-    /// [`KalmanError::InvalidParameter`] unless `axes ≥ 1`, `dt > 0`, `accel_psd ≥ 0` and
-    /// `meas_var > 0` (all finite).
+    /// [`KalmanError::InvalidParameter`] unless `1 ≤ axes ≤ 1024`, `dt > 0`,
+    /// `accel_psd ≥ 0` and `meas_var > 0` (all finite).
     pub fn constant_velocity(params: &ConstantVelocity) -> Result<Self> {
         let ConstantVelocity { axes, dt, accel_psd: q, meas_var: r, control } = *params;
         let bad = |what, value| Err(KalmanError::InvalidParameter { what, value });
-        if axes == 0 {
-            return bad("axes", 0.0);
+        if axes == 0 || axes > MAX_AXES {
+            return bad("axes", axes as f64);
         }
         if !(dt.is_finite() && dt > 0.0) {
             return bad("dt", dt);
@@ -206,7 +206,8 @@ impl LinearSystem {
     ///
     /// # Errors
     /// [`KalmanError::Linalg`] with `DimensionMismatch` for an `initial` or an input of
-    /// the wrong size, `NonFinite` for a non-finite input.
+    /// the wrong size, `NonFinite` for a non-finite input; [`KalmanError::InvalidParameter`]
+    /// for a run of more than `2³¹` values (`steps · (n + m)`), which would not fit in memory.
     pub fn simulate<R: Rng + ?Sized>(
         &self,
         initial: &Gaussian,
@@ -215,6 +216,11 @@ impl LinearSystem {
         rng: &mut R,
     ) -> Result<Simulation> {
         check_len("initial state", self.state_dim(), initial.dim())?;
+        // the run is kept in memory: refuse one that could not be
+        let values = steps.checked_mul(self.state_dim() + self.measurement_dim());
+        if values.is_none_or(|v| v > MAX_SIMULATED_VALUES) {
+            return Err(KalmanError::InvalidParameter { what: "steps", value: steps as f64 });
+        }
         let mut x = initial.sample(rng);
         let mut states = Vec::with_capacity(steps);
         let mut measurements = Vec::with_capacity(steps);
@@ -239,6 +245,12 @@ pub struct Simulation {
     /// `y_k = C x_k + v_k`.
     pub measurements: Vec<Col<f64>>,
 }
+
+/// The most axes [`LinearSystem::constant_velocity`] builds (a state of 2,048 entries).
+const MAX_AXES: usize = 1024;
+
+/// The most values (`steps · (n + m)`) [`LinearSystem::simulate`] keeps, `2³¹` (16 GiB).
+const MAX_SIMULATED_VALUES: usize = 1 << 31;
 
 /// The parameters of [`LinearSystem::constant_velocity`]. The default is the peer kit's
 /// scenario: two axes, `dt = 0.1`, `accel_psd = 0.5`, `meas_var = 0.25`, no control.

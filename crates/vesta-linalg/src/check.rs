@@ -68,9 +68,13 @@ pub fn max_abs(a: MatRef<'_, f64>) -> f64 {
 /// $$ |a_{ij} - a_{ji}| \le \mathrm{rel\_tol} \cdot \max_{kl} |a_{kl}| $$
 ///
 /// # Errors
-/// [`LinalgError::NotSquare`], [`LinalgError::NonFinite`], or
-/// [`LinalgError::NotSymmetric`] naming the worst pair.
+/// [`LinalgError::InvalidTolerance`] for a `rel_tol` that is negative or not finite (a
+/// NaN would accept any matrix); [`LinalgError::NotSquare`], [`LinalgError::NonFinite`],
+/// or [`LinalgError::NotSymmetric`] naming the worst pair.
 pub fn check_symmetric(a: MatRef<'_, f64>, rel_tol: f64) -> Result<()> {
+    if !(rel_tol.is_finite() && rel_tol >= 0.0) {
+        return Err(LinalgError::InvalidTolerance { value: rel_tol });
+    }
     let n = check_square(a)?;
     // One pass over the matrix in 32 x 32 tiles, so that both sides of each comparison
     // a[i, j] ~ a[j, i] are read along contiguous columns (a covariance of a few thousand

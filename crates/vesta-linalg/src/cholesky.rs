@@ -160,6 +160,7 @@ impl Cholesky {
     /// [`LinalgError::DimensionMismatch`] if `x` does not have length `n`.
     pub fn inv_quad_form(&self, x: ColRef<'_, f64>) -> Result<f64> {
         check_dim("vector", self.dim(), x.nrows())?;
+        crate::check_finite(x.as_mat()).map_err(|e| e.named("vector"))?;
         let mut z = x.to_owned();
         solve_lower_triangular_in_place(self.l(), z.as_mat_mut(), Par::Seq);
         Ok(z.iter().map(|v| v * v).sum())

@@ -67,6 +67,19 @@ pub enum LinalgError {
         /// The size it got.
         got: usize,
     },
+    /// A tolerance that is negative or not finite.
+    #[error("tolerance must be finite and non-negative, got {value}")]
+    InvalidTolerance {
+        /// The value given.
+        value: f64,
+    },
+    /// A result that overflowed to infinity from finite input (say the covariance of
+    /// samples near `f64::MAX`).
+    #[error("{what} overflowed")]
+    Overflow {
+        /// Which result.
+        what: &'static str,
+    },
     /// Not enough samples for the requested statistic.
     #[error("too few samples in {what}: need at least {needed}, got {got}")]
     TooFewSamples {
@@ -97,7 +110,9 @@ impl LinalgError {
             | Self::NotSymmetric { what, .. }
             | Self::NotPositiveDefinite { what, .. }
             | Self::TooFewSamples { what, .. }
-            | Self::DimensionMismatch { what, .. } => *what = name,
+            | Self::DimensionMismatch { what, .. }
+            | Self::Overflow { what } => *what = name,
+            Self::InvalidTolerance { .. } => {}
         }
         self
     }

@@ -10,13 +10,23 @@ use multiversion::multiversion;
 /// the latency of the additions.
 const LANES: usize = 32;
 
-/// `Σ_i u_i v_i` over the common length of `u` and `v`.
+/// `Σ_i u_i v_i`.
 ///
 /// ```
-/// assert_eq!(vesta_linalg::dot(&[1.0, 2.0, 3.0], &[4.0, 5.0, 6.0]), 32.0);
+/// assert_eq!(vesta_linalg::dot(&[1.0, 2.0, 3.0], &[4.0, 5.0, 6.0]).unwrap(), 32.0);
+/// assert!(vesta_linalg::dot(&[1.0, 2.0], &[1.0]).is_err());
 /// ```
+///
+/// # Errors
+/// [`crate::LinalgError::DimensionMismatch`] unless the two have one length (they are
+/// never silently truncated).
+pub fn dot(u: &[f64], v: &[f64]) -> crate::Result<f64> {
+    crate::check_dim("length of v", u.len(), v.len())?;
+    Ok(dot_kernel(u, v))
+}
+
 #[multiversion(targets = "simd")]
-pub fn dot(u: &[f64], v: &[f64]) -> f64 {
+fn dot_kernel(u: &[f64], v: &[f64]) -> f64 {
     let n = u.len().min(v.len());
     let (u, v) = (&u[..n], &v[..n]);
     let mut acc = [0.0f64; LANES];
@@ -33,10 +43,19 @@ pub fn dot(u: &[f64], v: &[f64]) -> f64 {
 /// `Σ_i w_i u_i v_i`: a weighted dot product.
 ///
 /// ```
-/// assert_eq!(vesta_linalg::weighted_dot(&[1.0, 1.0], &[1.0, 2.0], &[3.0, 4.0]), 11.0);
+/// assert_eq!(vesta_linalg::weighted_dot(&[1.0, 1.0], &[1.0, 2.0], &[3.0, 4.0]).unwrap(), 11.0);
 /// ```
+///
+/// # Errors
+/// [`crate::LinalgError::DimensionMismatch`] unless the three have one length.
+pub fn weighted_dot(w: &[f64], u: &[f64], v: &[f64]) -> crate::Result<f64> {
+    crate::check_dim("length of u", w.len(), u.len())?;
+    crate::check_dim("length of v", w.len(), v.len())?;
+    Ok(weighted_dot_kernel(w, u, v))
+}
+
 #[multiversion(targets = "simd")]
-pub fn weighted_dot(w: &[f64], u: &[f64], v: &[f64]) -> f64 {
+fn weighted_dot_kernel(w: &[f64], u: &[f64], v: &[f64]) -> f64 {
     let n = w.len().min(u.len()).min(v.len());
     let (w, u, v) = (&w[..n], &u[..n], &v[..n]);
     let mut acc = [0.0f64; LANES];

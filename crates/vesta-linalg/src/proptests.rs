@@ -89,14 +89,20 @@ fn slice() -> impl Strategy<Value = Vec<f64>> {
 proptest! {
     #[test]
     fn dot_kernels_match_the_naive_sums(u in slice(), v in slice(), w in slice()) {
-        let n = u.len().min(v.len());
+        // slices of one length (the common prefix): the kernels' result against the naive sum
+        let n = u.len().min(v.len()).min(w.len());
+        let (u, v, w) = (&u[..n], &v[..n], &w[..n]);
         let naive: f64 = (0..n).map(|i| u[i] * v[i]).sum();
         let scale: f64 = (0..n).map(|i| (u[i] * v[i]).abs()).sum::<f64>() + 1.0;
-        prop_assert!((crate::dot(&u, &v) - naive).abs() <= 4.0 * n as f64 * f64::EPSILON * scale);
-        let n = n.min(w.len());
+        prop_assert!((crate::dot(u, v).unwrap() - naive).abs() <= 4.0 * n as f64 * f64::EPSILON * scale);
         let naive: f64 = (0..n).map(|i| w[i] * u[i] * v[i]).sum();
         let scale: f64 = (0..n).map(|i| (w[i] * u[i] * v[i]).abs()).sum::<f64>() + 1.0;
-        prop_assert!((crate::weighted_dot(&w, &u, &v) - naive).abs() <= 4.0 * n as f64 * f64::EPSILON * scale);
+        prop_assert!((crate::weighted_dot(w, u, v).unwrap() - naive).abs() <= 4.0 * n as f64 * f64::EPSILON * scale);
+    }
+
+    #[test]
+    fn dot_refuses_unequal_lengths(u in slice(), v in slice()) {
+        prop_assert_eq!(crate::dot(&u, &v).is_ok(), u.len() == v.len());
     }
 
     #[test]

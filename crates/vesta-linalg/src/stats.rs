@@ -9,14 +9,19 @@ use faer::{Col, Mat, MatRef};
 /// $$ \bar x = \frac1k \sum_{s=1}^{k} x_s $$
 ///
 /// # Errors
-/// [`LinalgError::TooFewSamples`] for `k = 0`, [`LinalgError::NonFinite`].
+/// [`LinalgError::TooFewSamples`] for `k = 0`, [`LinalgError::NonFinite`],
+/// [`LinalgError::Overflow`] when the sum overflows.
 pub fn sample_mean(samples: MatRef<'_, f64>) -> Result<Col<f64>> {
     let k = samples.nrows();
     if k == 0 {
         return Err(LinalgError::TooFewSamples { what: "samples", needed: 1, got: 0 });
     }
     check_finite(samples).map_err(|e| e.named("samples"))?;
-    Ok(Col::from_fn(samples.ncols(), |j| (0..k).map(|s| samples[(s, j)]).sum::<f64>() / k as f64))
+    let mean = Col::from_fn(samples.ncols(), |j| (0..k).map(|s| samples[(s, j)]).sum::<f64>() / k as f64);
+    if !mean.iter().all(|v| v.is_finite()) {
+        return Err(LinalgError::Overflow { what: "sample mean" });
+    }
+    Ok(mean)
 }
 
 /// The unbiased sample covariance of the rows of `samples` (two passes: the mean first,
@@ -28,7 +33,8 @@ pub fn sample_mean(samples: MatRef<'_, f64>) -> Result<Col<f64>> {
 /// The result is exactly symmetric.
 ///
 /// # Errors
-/// [`LinalgError::TooFewSamples`] for `k < 2`, [`LinalgError::NonFinite`].
+/// [`LinalgError::TooFewSamples`] for `k < 2`, [`LinalgError::NonFinite`],
+/// [`LinalgError::Overflow`] when the mean or a covariance entry overflows.
 pub fn sample_covariance(samples: MatRef<'_, f64>) -> Result<Mat<f64>> {
     let k = samples.nrows();
     if k < 2 {
@@ -41,6 +47,9 @@ pub fn sample_covariance(samples: MatRef<'_, f64>) -> Result<Mat<f64>> {
     for a in 0..n {
         for b in 0..=a {
             let v = (0..k).map(|s| centred[(s, a)] * centred[(s, b)]).sum::<f64>() / (k - 1) as f64;
+            if !v.is_finite() {
+                return Err(LinalgError::Overflow { what: "sample covariance" });
+            }
             cov[(a, b)] = v;
             cov[(b, a)] = v;
         }

@@ -27,7 +27,8 @@ pub struct Line2 {
 impl Line2 {
     /// The line `n·p + c = 0` for a normal `n = (a, b)` of any length and an offset `c`
     /// (`a x + b y + c = 0`), normalised, as [`crate::Plane3::new`] takes a plane; `None`
-    /// when `n = 0` or anything is not finite.
+    /// when `|n|` is zero or subnormal (its direction lost to rounding), or anything, the
+    /// normalised offset included, is not finite.
     ///
     /// ```
     /// use vesta_ransac::{DVec2, Line2};
@@ -38,10 +39,14 @@ impl Line2 {
     pub fn new(normal: DVec2, offset: f64) -> Option<Self> {
         let (a, b, c) = (normal.x, normal.y, offset);
         let norm = a.hypot(b);
-        if !(norm > 0.0 && norm.is_finite() && c.is_finite()) {
+        // a subnormal normal has lost its direction to rounding: no line
+        if !(norm >= f64::MIN_POSITIVE && norm.is_finite() && c.is_finite()) {
             return None;
         }
         let (mut a, mut b, mut c) = (a / norm, b / norm, c / norm);
+        if !c.is_finite() {
+            return None;
+        }
         if b < 0.0 || (b == 0.0 && a < 0.0) {
             (a, b, c) = (-a, -b, -c);
         }

@@ -1,0 +1,594 @@
+//! Bad input, crate by crate: each public entry point walked through empty, tiny, huge,
+//! overflowing, mismatched, non-finite and degenerate arguments, and the error variant
+//! (or the documented `None`) asserted. A panic anywhere fails the test, and the tests run
+//! in the debug profile, where integer overflow panics too.
+
+use std::fmt::Debug;
+
+/// Collects the probes that did not give what they should, and fails with all of them.
+#[derive(Default)]
+struct Table {
+    failures: Vec<String>,
+    probes: usize,
+}
+
+impl Table {
+    /// `result` must be an error for which `ok` holds.
+    fn err<T: Debug, E: Debug>(&mut self, name: &str, result: Result<T, E>, ok: impl Fn(&E) -> bool) {
+        self.probes += 1;
+        match result {
+            Err(e) if ok(&e) => {}
+            other => self.failures.push(format!("{name}: got {other:?}")),
+        }
+    }
+
+    /// `value` must hold.
+    fn holds(&mut self, name: &str, value: bool) {
+        self.probes += 1;
+        if !value {
+            self.failures.push(format!("{name}: does not hold"));
+        }
+    }
+
+    fn finish(self, krate: &str) {
+        eprintln!("{krate}: {} bad inputs tried", self.probes);
+        assert!(self.failures.is_empty(), "{krate}:\n{}", self.failures.join("\n"));
+    }
+}
+
+#[test]
+fn linalg() {
+    use vesta_linalg::faer::{Mat, col, mat};
+    use vesta_linalg::{Cholesky, LinalgError as E, *};
+    let mut t = Table::default();
+    t.err("cholesky of a 2x3", Cholesky::new(Mat::<f64>::zeros(2, 3).as_ref()), |e| {
+        matches!(e, E::NotSquare { .. })
+    });
+    t.err("cholesky with NaN", Cholesky::new(mat![[1.0, f64::NAN], [f64::NAN, 1.0]].as_ref()), |e| {
+        matches!(e, E::NonFinite { row: 0, col: 1, .. })
+    });
+    t.err("cholesky, asymmetric", Cholesky::new(mat![[1.0, 0.5], [0.0, 1.0]].as_ref()), |e| {
+        matches!(e, E::NotSymmetric { .. })
+    });
+    t.err("cholesky, indefinite", Cholesky::new(mat![[1.0, 2.0], [2.0, 1.0]].as_ref()), |e| {
+        matches!(e, E::NotPositiveDefinite { index: 1, .. })
+    });
+    let id = Mat::<f64>::identity(2, 2);
+    for tol in [f64::NAN, -1.0, f64::INFINITY] {
+        t.err("check_symmetric, bad tolerance", check_symmetric(id.as_ref(), tol), |e| {
+            matches!(e, E::InvalidTolerance { .. })
+        });
+    }
+    t.err(
+        "check_symmetric, NaN tolerance on an asymmetric matrix",
+        check_symmetric(mat![[1.0, 9.0], [0.0, 1.0]].as_ref(), f64::NAN),
+        |e| matches!(e, E::InvalidTolerance { .. }),
+    );
+    t.err("dot of unequal lengths", dot(&[1.0, 2.0], &[1.0]), |e| matches!(e, E::DimensionMismatch { .. }));
+    t.err("weighted_dot of unequal lengths", weighted_dot(&[1.0], &[1.0, 2.0], &[1.0]), |e| {
+        matches!(e, E::DimensionMismatch { .. })
+    });
+    t.err("sample_mean of nothing", sample_mean(Mat::<f64>::zeros(0, 3).as_ref()), |e| {
+        matches!(e, E::TooFewSamples { .. })
+    });
+    t.err("sample_covariance of one", sample_covariance(mat![[1.0, 2.0]].as_ref()), |e| {
+        matches!(e, E::TooFewSamples { needed: 2, got: 1, .. })
+    });
+    t.err("sample_covariance with NaN", sample_covariance(mat![[1.0], [f64::NAN]].as_ref()), |e| {
+        matches!(e, E::NonFinite { what: "samples", .. })
+    });
+    let big = mat![[1e308], [-1e308], [1e308]];
+    t.err("sample_covariance overflowing", sample_covariance(big.as_ref()), |e| {
+        matches!(e, E::Overflow { .. })
+    });
+    t.err("sample_mean overflowing", sample_mean(mat![[1.7e308], [1.7e308]].as_ref()), |e| {
+        matches!(e, E::Overflow { what: "sample mean" })
+    });
+    let chol = Cholesky::new(id.as_ref()).unwrap();
+    t.err("inv_quad_form with NaN", chol.inv_quad_form(col![f64::NAN, 0.0].as_ref()), |e| {
+        matches!(e, E::NonFinite { .. })
+    });
+    t.err("inv_quad_form, wrong length", chol.inv_quad_form(col![1.0].as_ref()), |e| {
+        matches!(e, E::DimensionMismatch { .. })
+    });
+    t.err("solve_vec, wrong length", chol.solve_vec(col![1.0, 2.0, 3.0].as_ref()), |e| {
+        matches!(e, E::DimensionMismatch { .. })
+    });
+    t.err("quad_form, wrong length", quad_form(id.as_ref(), col![1.0].as_ref()), |e| {
+        matches!(e, E::DimensionMismatch { .. })
+    });
+    t.err("congruence, wrong shape", congruence(mat![[1.0]].as_ref(), id.as_ref()), |e| {
+        matches!(e, E::DimensionMismatch { .. })
+    });
+    let mut s = [[1.0, 0.0], [0.0, 1.0]];
+    t.err("small cholesky of a block larger than the matrix", small::cholesky_in_place(&mut s, 3), |e| {
+        matches!(e, E::DimensionMismatch { .. })
+    });
+    t.err("named error", check_finite(mat![[f64::NAN]].as_ref()).named("Σw"), |e| {
+        e.to_string() == "Σw entry (0, 0) is not finite"
+    });
+    t.finish("vesta-linalg");
+}
+
+#[test]
+fn conv() {
+    use vesta_conv::{ConvError as E, *};
+    let mut t = Table::default();
+    t.err("Image::new, short buffer", Image::new(2, 3, vec![0.0; 5]), |e| {
+        matches!(e, E::BufferLength { .. })
+    });
+    t.err("ImageView::new, rows · cols overflows", ImageView::new(usize::MAX, 2, &[]), |e| {
+        matches!(e, E::BufferLength { .. })
+    });
+    t.err("Kernel::new, rows · cols overflows", Kernel::new(usize::MAX, 3, vec![]), |e| {
+        matches!(e, E::TooLarge { .. })
+    });
+    t.err("Kernel::new, empty", Kernel::new(0, 3, vec![]), |e| matches!(e, E::EmptyKernel { .. }));
+    t.err("Kernel::new, even", Kernel::new(2, 3, vec![0.0; 6]), |e| matches!(e, E::EvenKernel { .. }));
+    t.err("Kernel::new, NaN", Kernel::new(1, 3, vec![0.0, f32::NAN, 0.0]), |e| {
+        matches!(e, E::NonFiniteKernel { row: 0, col: 1 })
+    });
+    t.err("Kernel::new, wrong length", Kernel::new(3, 3, vec![0.0; 8]), |e| {
+        matches!(e, E::BufferLength { .. })
+    });
+    t.err("SeparableKernel, even", SeparableKernel::new(vec![1.0; 2], vec![1.0]), |e| {
+        matches!(e, E::EvenKernel { .. })
+    });
+    for sigma in [0.0, -1.0, f64::NAN, f64::INFINITY, 1.1e6] {
+        t.err("gaussian, bad sigma", kernels::gaussian(sigma), |e| matches!(e, E::InvalidSigma { .. }));
+    }
+    t.err("gaussian_with_radius, huge radius", kernels::gaussian_with_radius(1.0, usize::MAX), |e| {
+        matches!(e, E::TooLarge { .. })
+    });
+    let tiny = kernels::gaussian(1e-300).unwrap();
+    t.holds("gaussian of a tiny sigma has finite taps (the delta)", tiny.row() == [1.0]);
+    let small = kernels::gaussian_with_radius(1e-200, 3).unwrap();
+    t.holds(
+        "gaussian_with_radius of a tiny sigma is a delta",
+        small.row() == [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+    );
+    t.err("box_filter(0)", kernels::box_filter(0), |e| matches!(e, E::EmptyKernel { .. }));
+    t.err("box_filter(4)", kernels::box_filter(4), |e| matches!(e, E::EvenKernel { .. }));
+    t.err("box_filter(huge)", kernels::box_filter(usize::MAX), |e| matches!(e, E::TooLarge { .. }));
+    let img = Image::filled(4, 4, 0.5);
+    let k3 = kernels::gaussian3();
+    t.err("convolve, empty image", convolve(&Image::zeros(0, 5), &k3, Border::Zero), |e| {
+        matches!(e, E::EmptyImage { .. })
+    });
+    t.err("convolve, NaN border constant", convolve(&img, &k3, Border::Constant(f32::NAN)), |e| {
+        matches!(e, E::NonFiniteBorder { .. })
+    });
+    let wide = kernels::gaussian(300.0).unwrap(); // 2,401 taps on a 4x4 image
+    t.err("convolve, kernel far wider than the image", convolve(&img, &wide, Border::Reflect), |e| {
+        matches!(e, E::KernelTooLarge { .. })
+    });
+    let mut out = Image::zeros(4, 5);
+    t.err("convolve_into, wrong output", convolve_into(&img, &k3, Border::Zero, &mut out), |e| {
+        matches!(e, E::ShapeMismatch { .. })
+    });
+    t.err("BorderedRows, no rows", BorderedRows::new(img.view(), Border::Zero, 1, 0), |e| {
+        matches!(e, E::EmptyWindow)
+    });
+    t.err(
+        "BorderedRows, padding overflows",
+        BorderedRows::new(img.view(), Border::Zero, usize::MAX, 3),
+        |e| matches!(e, E::TooLarge { .. }),
+    );
+    t.err(
+        "BorderedRows, window far taller than the image",
+        BorderedRows::new(img.view(), Border::Zero, 1, 5000),
+        |e| matches!(e, E::KernelTooLarge { .. }),
+    );
+    t.err("RowRing, too many slots", RowRing::new(usize::MAX, 2), |e| matches!(e, E::TooLarge { .. }));
+    t.err("RowRing, too wide", RowRing::new(3, usize::MAX), |e| matches!(e, E::TooLarge { .. }));
+    t.err("RowRing, more than the limit", RowRing::new(1 << 20, 1 << 10), |e| {
+        matches!(e, E::TooLarge { .. })
+    });
+    let mut row = [0.0f32; 4];
+    t.err("filter_row, no taps", filter_row(&[0.0; 4], &[], &mut row), |e| {
+        matches!(e, E::EmptyKernel { .. })
+    });
+    t.err("filter_row, NaN tap", filter_row(&[0.0; 6], &[1.0, f32::NAN, 1.0], &mut row), |e| {
+        matches!(e, E::NonFiniteKernel { .. })
+    });
+    t.err("filter_row, short source", filter_row(&[0.0; 5], &[1.0; 3], &mut row), |e| {
+        matches!(e, E::BufferLength { .. })
+    });
+    t.holds("filter_row, even taps", filter_row(&[1.0; 5], &[1.0, 1.0], &mut row).is_ok() && row == [2.0; 4]);
+    let mut ring = RowRing::new(2, 4).unwrap();
+    let rows = ring.advance(0, |_, buf| buf.fill(1.0));
+    t.err("combine_rows, window of the wrong size", combine_rows(rows, &[1.0; 3], &mut row), |e| {
+        matches!(e, E::WindowSize { expected: 3, got: 2 })
+    });
+    t.holds("combine_rows, even taps", combine_rows(rows, &[0.5, 0.5], &mut row).is_ok() && row == [1.0; 4]);
+    t.err("combine_rows, rows too short", combine_rows(rows, &[1.0; 2], &mut [0.0; 5]), |e| {
+        matches!(e, E::BufferLength { .. })
+    });
+    t.err("separate_with, NaN tolerance", k3.separate_with(f64::NAN), |e| {
+        matches!(e, E::InvalidTolerance { .. })
+    });
+    t.err("check_kernel_fits", check_kernel_fits(img.view(), 1027, 1), |e| {
+        matches!(e, E::KernelTooLarge { .. })
+    });
+    t.finish("vesta-conv");
+}
+
+#[test]
+fn features() {
+    use vesta_features::{ConvError, FeaturesError as E, *};
+    let mut t = Table::default();
+    let img = Image::filled(8, 8, 0.5);
+    let empty = Image::zeros(0, 0);
+    // smooth with the largest σ on a tiny image: a typed error at once (it used not to return)
+    t.err(
+        "smooth, σ = 10⁶ on a 3x3 image",
+        smooth(&Image::zeros(3, 3), Smoothing::Gaussian { sigma: 1e6 }, Border::Zero),
+        |e| matches!(e, E::Conv(ConvError::KernelTooLarge { .. })),
+    );
+    t.err("smooth, bad σ", smooth(&img, Smoothing::Gaussian { sigma: f64::NAN }, Border::Zero), |e| {
+        matches!(e, E::Conv(ConvError::InvalidSigma { .. }))
+    });
+    t.err("gradients, empty", gradients(&empty, Border::Zero), |e| {
+        matches!(e, E::Conv(ConvError::EmptyImage { .. }))
+    });
+    t.err("gradient_magnitude, NaN border", gradient_magnitude(&img, Border::Constant(f32::NAN)), |e| {
+        matches!(e, E::Conv(ConvError::NonFiniteBorder { .. }))
+    });
+    let h = |window| HarrisParams { window, k: 0.04 };
+    t.err("harris, even box", harris_response(&img, &h(Window::Box { side: 4 }), Border::Zero), |e| {
+        matches!(e, E::InvalidWindow { side: 4 })
+    });
+    t.err(
+        "harris, window far larger than the image",
+        harris_response(&img, &h(Window::Gaussian { sigma: 1e4 }), Border::Zero),
+        |e| matches!(e, E::Conv(ConvError::KernelTooLarge { .. })),
+    );
+    for k in [0.0, 0.25, f64::NAN, -1.0] {
+        t.err(
+            "detect_corners, bad k",
+            detect_corners(&img, &CornerParams::default().with_k(k), Border::Zero),
+            |e| matches!(e, E::InvalidK { .. }),
+        );
+    }
+    t.err(
+        "detect_corners, quality above 1",
+        detect_corners(&img, &CornerParams::default().with_quality_level(1.5), Border::Zero),
+        |e| matches!(e, E::InvalidParameter { name: "quality_level", .. }),
+    );
+    t.err(
+        "detect_corners, NaN distance",
+        detect_corners(&img, &CornerParams::default().with_min_distance(f64::NAN), Border::Zero),
+        |e| matches!(e, E::InvalidParameter { name: "min_distance", .. }),
+    );
+    t.err(
+        "detect_corners, radius-0 refinement",
+        detect_corners(
+            &img,
+            &CornerParams::default().with_refinement(Refinement::Gradient { radius: 0 }),
+            Border::Zero,
+        ),
+        |e| matches!(e, E::InvalidParameter { .. }),
+    );
+    let mut r = Image::zeros(9, 9);
+    r[(4, 4)] = 1.0;
+    r[(1, 1)] = 0.5;
+    let whole =
+        select_corners(r.view(), &Selection::default().with_nms_radius(usize::MAX).with_min_distance(0.0));
+    t.holds(
+        "select_corners, nms radius usize::MAX keeps the one maximum",
+        whole.is_ok_and(|c| c.len() == 1 && c[0].row == 4.0),
+    );
+    let corner = |row, col| Corner { row, col, response: 1.0 };
+    t.err(
+        "refine_corners, NaN position",
+        refine_corners(&img, img.view(), &[corner(f32::NAN, 1.0)], Refinement::default(), Border::Zero),
+        |e| matches!(e, E::InvalidParameter { name: "corner position", .. }),
+    );
+    let far = refine_corners(&img, img.view(), &[corner(1e30, -1e30)], Refinement::default(), Border::Zero);
+    t.holds("refine_corners, a position far outside keeps it", far.is_ok_and(|c| c[0].row == 1e30));
+    let far = refine_corners(&img, img.view(), &[corner(1e30, 3.0)], Refinement::Quadratic, Border::Zero);
+    t.holds("refine_corners on the response, far outside: clamped, no panic", far.is_ok());
+    t.err(
+        "refine_corners, response of another shape",
+        refine_corners(&img, empty.view(), &[], Refinement::Parabola, Border::Zero),
+        |e| matches!(e, E::ShapeMismatch { what: "response", .. }),
+    );
+    t.err(
+        "refine_corners, empty image",
+        refine_corners(&empty, empty.view(), &[corner(0.0, 0.0)], Refinement::Parabola, Border::Zero),
+        |e| matches!(e, E::Conv(ConvError::EmptyImage { .. })),
+    );
+    for bad in
+        [EdgeThreshold::Absolute(f32::NAN), EdgeThreshold::Absolute(-1.0), EdgeThreshold::Quantile(2.0)]
+    {
+        t.err("edge_points, bad threshold", edge_points(img.view(), bad, 0), |e| {
+            matches!(e, E::InvalidParameter { .. })
+        });
+    }
+    t.holds(
+        "edge_points, margin beyond the image",
+        edge_points(img.view(), EdgeThreshold::Absolute(0.0), usize::MAX).is_ok_and(|p| p.is_empty()),
+    );
+    t.holds(
+        "edge_points of an all-NaN image",
+        edge_points(Image::filled(2, 2, f32::NAN).view(), EdgeThreshold::Quantile(0.5), 0)
+            .is_ok_and(|p| p.is_empty()),
+    );
+    t.finish("vesta-features");
+}
+
+#[test]
+fn ransac() {
+    use vesta_ransac::rand::{SeedableRng, rngs::StdRng};
+    use vesta_ransac::{RansacError as E, *};
+    let mut t = Table::default();
+    let rng = &mut StdRng::seed_from_u64(1);
+    let pts: Vec<DVec2> = (0..10).map(|i| DVec2::new(f64::from(i), 0.0)).collect();
+    let p = RansacParams::default();
+    t.err("ransac, one point", ransac(&LineEstimator, &pts[..1], &p, rng), |e| {
+        matches!(e, E::TooFewPoints { needed: 2, got: 1 })
+    });
+    t.err("ransac, no points", ransac(&LineEstimator, &[], &p, rng), |e| matches!(e, E::TooFewPoints { .. }));
+    let mut nan = pts.clone();
+    nan[3].y = f64::NAN;
+    t.err("ransac, NaN point", ransac(&LineEstimator, &nan, &p, rng), |e| {
+        matches!(e, E::NonFinite { index: 3 })
+    });
+    for d in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        t.err("ransac, bad threshold", ransac(&LineEstimator, &pts, &p.with_threshold(d), rng), |e| {
+            matches!(e, E::InvalidParameter { what: "threshold", .. })
+        });
+    }
+    t.err("ransac, no iterations", ransac(&LineEstimator, &pts, &p.with_max_iterations(0), rng), |e| {
+        matches!(e, E::InvalidParameter { what: "max_iterations", .. })
+    });
+    t.err("ransac, confidence above 1", ransac(&LineEstimator, &pts, &p.with_confidence(1.5), rng), |e| {
+        matches!(e, E::InvalidParameter { what: "confidence", .. })
+    });
+    t.err("sequential, one point", sequential(&LineEstimator, &pts[..1], &p, 3, rng), |e| {
+        matches!(e, E::TooFewPoints { .. })
+    });
+    let tc = TrialCount { confidence: 0.99, inlier_ratio: 0.5, sample_size: 2 };
+    t.err("trial_count, NaN confidence", trial_count(&TrialCount { confidence: f64::NAN, ..tc }), |e| {
+        matches!(e, E::InvalidParameter { .. })
+    });
+    t.err("trial_count, ratio above 1", trial_count(&TrialCount { inlier_ratio: 1.5, ..tc }), |e| {
+        matches!(e, E::InvalidParameter { .. })
+    });
+    t.holds("Line2::new, subnormal normal", Line2::new(DVec2::new(1e-310, 0.0), 1.0).is_none());
+    t.holds("Line2::new, NaN", Line2::new(DVec2::new(f64::NAN, 1.0), 0.0).is_none());
+    t.holds(
+        "Line2::new, offset overflowing once normalised",
+        Line2::new(DVec2::new(1e-300, 0.0), 1e300).is_none(),
+    );
+    t.holds("Line2::through one point twice", Line2::through(DVec2::ONE, DVec2::ONE).is_none());
+    t.holds("Plane3::new, zero normal", Plane3::new(DVec3::ZERO, 1.0).is_none());
+    t.holds(
+        "Circle2::through collinear points",
+        Circle2::through(DVec2::ZERO, DVec2::X, DVec2::X * 2.0).is_none(),
+    );
+    t.holds(
+        "ransac on coincident points: no consensus, not a panic",
+        ransac(&LineEstimator, &[DVec2::ONE; 5], &p, rng).is_ok_and(|f| f.is_none()),
+    );
+    t.finish("vesta-ransac");
+}
+
+#[test]
+fn estimate() {
+    use vesta_estimate::faer::{Col, Mat, col, mat};
+    use vesta_estimate::{EstimateError as E, LinalgError as L, *};
+    let mut t = Table::default();
+    let id = Mat::<f64>::identity(2, 2);
+    let zero = Col::<f64>::zeros(2);
+    t.err("Gaussian, mean of the wrong length", Gaussian::new(col![0.0].as_ref(), id.as_ref()), |e| {
+        matches!(e, E::Linalg(L::DimensionMismatch { .. }))
+    });
+    t.err("Gaussian, NaN mean", Gaussian::new(col![f64::NAN, 0.0].as_ref(), id.as_ref()), |e| {
+        matches!(e, E::Linalg(L::NonFinite { what: "mean", .. }))
+    });
+    t.err("Gaussian, asymmetric", Gaussian::new(zero.as_ref(), mat![[1.0, 0.5], [0.0, 1.0]].as_ref()), |e| {
+        matches!(e, E::Linalg(L::NotSymmetric { what: "covariance", .. }))
+    });
+    t.err(
+        "Gaussian, negative variance",
+        Gaussian::new(zero.as_ref(), mat![[1.0, 0.0], [0.0, -1.0]].as_ref()),
+        |e| matches!(e, E::NotPositiveSemiDefinite { what: "covariance", .. }),
+    );
+    t.err("Gaussian, not square", Gaussian::new(zero.as_ref(), Mat::<f64>::zeros(2, 3).as_ref()), |e| {
+        matches!(e, E::Linalg(L::NotSquare { what: "covariance", .. }))
+    });
+    let g = Gaussian::new(zero.as_ref(), id.as_ref()).unwrap();
+    t.err("mahalanobis, NaN point", g.mahalanobis(col![f64::NAN, 0.0].as_ref()), |e| {
+        matches!(e, E::Linalg(L::NonFinite { what: "point x", .. }))
+    });
+    t.err("log_pdf, NaN point", g.log_pdf(col![0.0, f64::INFINITY].as_ref()), |e| {
+        matches!(e, E::Linalg(L::NonFinite { .. }))
+    });
+    t.err("log_pdf, wrong length", g.log_pdf(col![0.0].as_ref()), |e| {
+        matches!(e, E::Linalg(L::DimensionMismatch { .. }))
+    });
+    let singular = Gaussian::new(zero.as_ref(), mat![[1.0, 1.0], [1.0, 1.0]].as_ref()).unwrap();
+    t.err("mahalanobis, singular", singular.mahalanobis(zero.as_ref()), |e| matches!(e, E::Singular { .. }));
+    t.err("marginal, index out of range", g.marginal(&[2]), |e| {
+        matches!(e, E::InvalidIndex { index: 2, .. })
+    });
+    t.err("marginal, repeated index", g.marginal(&[0, 0]), |e| matches!(e, E::InvalidIndex { .. }));
+    t.err("affine, NaN map", g.affine(mat![[f64::NAN, 0.0]].as_ref(), col![0.0].as_ref()), |e| {
+        matches!(e, E::Linalg(L::NonFinite { what: "A", .. }))
+    });
+    t.err("from_samples, one sample", Gaussian::from_samples(mat![[1.0, 2.0]].as_ref()), |e| {
+        matches!(e, E::Linalg(L::TooFewSamples { .. }))
+    });
+    t.err(
+        "from_samples, overflowing",
+        Gaussian::from_samples(mat![[1e308], [-1e308], [1e308]].as_ref()),
+        |e| matches!(e, E::Linalg(L::Overflow { .. })),
+    );
+    let j = JointGaussian::from_linear(&g, mat![[1.0, 0.0]].as_ref(), mat![[1.0]].as_ref()).unwrap();
+    t.err("condition, NaN observation", j.condition(col![f64::NAN].as_ref()), |e| {
+        matches!(e, E::Linalg(L::NonFinite { what: "observation y", .. }))
+    });
+    t.err(
+        "from_linear, H of the wrong width",
+        JointGaussian::from_linear(&g, mat![[1.0]].as_ref(), mat![[1.0]].as_ref()),
+        |e| matches!(e, E::Linalg(L::DimensionMismatch { what: "columns of H", .. })),
+    );
+    t.err(
+        "from_linear, NaN R",
+        JointGaussian::from_linear(&g, mat![[1.0, 0.0]].as_ref(), mat![[f64::NAN]].as_ref()),
+        |e| matches!(e, E::Linalg(L::NonFinite { what: "R", .. })),
+    );
+    let h = mat![[1.0, 0.0]];
+    let r = mat![[1.0]];
+    t.err(
+        "condition_linear, NaN mean",
+        condition_linear(
+            col![f64::NAN, 0.0].as_ref(),
+            id.as_ref(),
+            h.as_ref(),
+            r.as_ref(),
+            col![1.0].as_ref(),
+            CovarianceForm::Joseph,
+        ),
+        |e| matches!(e, E::Linalg(L::NonFinite { what: "mean", .. })),
+    );
+    t.err(
+        "condition_linear, singular S",
+        condition_linear(
+            zero.as_ref(),
+            Mat::<f64>::zeros(2, 2).as_ref(),
+            h.as_ref(),
+            mat![[0.0]].as_ref(),
+            col![1.0].as_ref(),
+            CovarianceForm::Joseph,
+        ),
+        |e| matches!(e, E::Linalg(L::NotPositiveDefinite { index: 0, .. })),
+    );
+    t.err("InformationEstimator, singular prior", InformationEstimator::new(&singular), |e| {
+        matches!(e, E::Singular { what: "prior" })
+    });
+    let mut est = InformationEstimator::new(&g).unwrap();
+    t.err(
+        "add_independent, zero variance",
+        est.add_independent(h.as_ref(), &[0.0], col![1.0].as_ref()),
+        |e| matches!(e, E::Linalg(L::NotPositiveDefinite { what: "variances", .. })),
+    );
+    t.err("add, NaN measurement", est.add(h.as_ref(), r.as_ref(), col![f64::NAN].as_ref()), |e| {
+        matches!(e, E::Linalg(L::NonFinite { what: "measurement y", .. }))
+    });
+    t.err("stationary_car, no measurements", stationary_car(&g, id.as_ref(), id.as_ref(), &[]), |e| {
+        matches!(e, E::Empty)
+    });
+    t.finish("vesta-estimate");
+}
+
+#[test]
+fn kalman() {
+    use vesta_kalman::faer::{Col, Mat, col, mat};
+    use vesta_kalman::{KalmanError as E, LinalgError as L, *};
+    let mut t = Table::default();
+    let id = Mat::<f64>::identity(2, 2);
+    let c = mat![[1.0, 0.0]];
+    let r = mat![[1.0]];
+    t.err(
+        "LinearSystem, C of the wrong width",
+        LinearSystem::new(id.as_ref(), None, mat![[1.0]].as_ref(), id.as_ref(), r.as_ref()),
+        |e| matches!(e, E::Linalg(L::DimensionMismatch { what: "columns of C", .. })),
+    );
+    t.err(
+        "LinearSystem, NaN in A",
+        LinearSystem::new(
+            mat![[f64::NAN, 0.0], [0.0, 1.0]].as_ref(),
+            None,
+            c.as_ref(),
+            id.as_ref(),
+            r.as_ref(),
+        ),
+        |e| matches!(e, E::Linalg(L::NonFinite { what: "A", .. })),
+    );
+    t.err(
+        "LinearSystem, Σw not square",
+        LinearSystem::new(id.as_ref(), None, c.as_ref(), Mat::<f64>::zeros(2, 3).as_ref(), r.as_ref()),
+        |e| matches!(e, E::Linalg(L::DimensionMismatch { what: "columns of Σw", .. })),
+    );
+    t.err(
+        "LinearSystem, negative Σv",
+        LinearSystem::new(id.as_ref(), None, c.as_ref(), id.as_ref(), mat![[-1.0]].as_ref()),
+        |e| matches!(e, E::Estimate(EstimateError::NotPositiveSemiDefinite { what: "Σv", .. })),
+    );
+    let cv = ConstantVelocity::default();
+    for bad in [
+        cv.with_axes(0),
+        cv.with_axes(usize::MAX),
+        cv.with_dt(0.0),
+        cv.with_dt(f64::NAN),
+        cv.with_accel_psd(-1.0),
+        cv.with_meas_var(0.0),
+    ] {
+        t.err("constant_velocity, bad parameter", LinearSystem::constant_velocity(&bad), |e| {
+            matches!(e, E::InvalidParameter { .. })
+        });
+    }
+    let sys = LinearSystem::new(id.as_ref(), None, c.as_ref(), id.as_ref(), r.as_ref()).unwrap();
+    let prior = Gaussian::new(Col::<f64>::zeros(2).as_ref(), id.as_ref()).unwrap();
+    let mut rng = <rand::rngs::StdRng as rand::SeedableRng>::seed_from_u64(1);
+    t.err("simulate, more steps than memory", sys.simulate(&prior, usize::MAX, |_| None, &mut rng), |e| {
+        matches!(e, E::InvalidParameter { what: "steps", .. })
+    });
+    let mut kf = KalmanFilter::new(&prior);
+    t.err("update, NaN", kf.update(&sys, col![f64::NAN].as_ref()), |e| {
+        matches!(e, E::Linalg(L::NonFinite { what: "measurement y", .. }))
+    });
+    t.err("update, wrong length", kf.update(&sys, col![1.0, 2.0].as_ref()), |e| {
+        matches!(e, E::Linalg(L::DimensionMismatch { .. }))
+    });
+    t.err("update_partial, wrong length", kf.update_partial(&sys, &[None, None]), |e| {
+        matches!(e, E::Linalg(L::DimensionMismatch { .. }))
+    });
+    let huge =
+        LinearSystem::new(mat![[1e200, 0.0], [0.0, 1.0]].as_ref(), None, c.as_ref(), id.as_ref(), r.as_ref())
+            .unwrap();
+    let before = kf.mean().to_owned();
+    t.err("predict, covariance overflowing", kf.predict(&huge, None), |e| {
+        matches!(e, E::Linalg(L::NonFinite { .. }))
+    });
+    t.holds("a failed predict leaves the estimate", kf.mean() == before.as_ref());
+    t.err("nees, NaN truth", kf.state().nees(col![f64::NAN, 0.0].as_ref()), |e| {
+        matches!(e, E::Linalg(L::NonFinite { .. }))
+    });
+    let fsys = FixedSystem::<2, 1, 0>::try_from(&huge).unwrap();
+    let mut fk = FixedKalman::<2, 1, 0>::new([0.0; 2], small::identity()).unwrap();
+    t.err("fixed predict, covariance overflowing", fk.predict(&fsys, &[]), |e| {
+        matches!(e, E::Linalg(L::NonFinite { .. }))
+    });
+    t.err("FixedSystem, dimension", FixedSystem::<3, 1, 0>::try_from(&sys), |e| {
+        matches!(e, E::Linalg(L::DimensionMismatch { .. }))
+    });
+    t.err("FixedKalman::from_gaussian, dimension", FixedKalman::<3, 1, 0>::from_gaussian(&prior), |e| {
+        matches!(e, E::Linalg(L::DimensionMismatch { .. }))
+    });
+    // a hand-built run with estimates of two shapes
+    let est = |n: usize| StateEstimate { mean: Col::zeros(n), cov: Mat::identity(n, n) };
+    let run = FilterRun {
+        predicted: vec![est(2), est(3)],
+        filtered: vec![est(2), est(2)],
+        innovations: vec![None, None],
+        log_likelihood: 0.0,
+    };
+    t.err("rts_smooth, inconsistent run", rts_smooth(&run, |_| &sys), |e| {
+        matches!(e, E::Linalg(L::DimensionMismatch { .. }))
+    });
+    let empty = FilterRun { predicted: vec![], filtered: vec![], innovations: vec![], log_likelihood: 0.0 };
+    t.err("rts_smooth, empty run", rts_smooth(&empty, |_| &sys), |e| matches!(e, E::Sequence { .. }));
+    t.err("filter, no observations", filter(KalmanFilter::new(&prior), |_| &sys, |_| None, &[]), |e| {
+        matches!(e, E::Sequence { .. })
+    });
+    t.err("chi_square_quantile, p = 1", chi_square_quantile(2, 1.0), |e| {
+        matches!(e, E::InvalidParameter { .. })
+    });
+    t.err("chi_square_quantile, no degrees of freedom", chi_square_quantile(0, 0.5), |e| {
+        matches!(e, E::InvalidParameter { .. })
+    });
+    t.finish("vesta-kalman");
+}
