@@ -23,6 +23,7 @@ fn dispatch() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("ci") => ci(),
+        Some("deep") => deep(&args[1..]),
         Some("report") => report_cmd(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             println!("{USAGE}");
@@ -37,6 +38,8 @@ const USAGE: &str = "usage: cargo xtask <task>
 tasks:
   ci       fmt, clippy (-D warnings), tests (with doctests), docs (-D warnings), benches compile,
            then the report into a temporary folder, verified
+  deep     the property tests with many more cases and a random seed (the seed is printed
+           on failure), optimised: cargo xtask deep [CASES] (default 4096)
   report   the homework report: index.html, REPORT.md and every figure
            --out DIR     where to write it (default target/report)
            --image PATH  run Problem 1 on your own photograph instead of assets/camera.png
@@ -106,7 +109,8 @@ const STEPS: &[Step] = &[
         args: &["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"],
         env: &[],
     },
-    Step { name: "tests", args: &["test", "--workspace"], env: &[] },
+    // property tests with a fixed seed: a red CI run is reproducible, never a coin toss
+    Step { name: "tests", args: &["test", "--workspace"], env: &[("PROPTEST_RNG_SEED", PROPTEST_SEED)] },
     Step {
         name: "docs",
         args: &["doc", "--workspace", "--no-deps"],
@@ -115,6 +119,31 @@ const STEPS: &[Step] = &[
     Step { name: "benches compile", args: &["bench", "--workspace", "--no-run"], env: &[] },
     Step { name: "pipeline example", args: &["run", "--quiet", "--example", "pipeline"], env: &[] },
 ];
+
+/// The seed of every property test in `cargo xtask ci`.
+const PROPTEST_SEED: &str = "20241214";
+
+/// `cargo xtask deep [CASES]`: every test, optimised, with `CASES` cases per property test
+/// that does not fix its own count and a fresh seed (proptest prints it with a failure).
+fn deep(args: &[String]) -> Result<()> {
+    let cases = match args.first() {
+        Some(n) => n.parse::<u32>().with_context(|| format!("CASES must be a number, got `{n}`"))?,
+        None => 4096,
+    };
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned());
+    eprintln!("==> cargo test --workspace --release, PROPTEST_CASES={cases}, random seed");
+    let status = Command::new(&cargo)
+        .args(["test", "--workspace", "--release"])
+        .env("PROPTEST_CASES", cases.to_string())
+        .env_remove("PROPTEST_RNG_SEED")
+        .current_dir(project_root())
+        .status()
+        .context("could not run cargo test")?;
+    if !status.success() {
+        bail!("deep tests failed ({status})");
+    }
+    Ok(())
+}
 
 fn ci() -> Result<()> {
     let root = project_root();
