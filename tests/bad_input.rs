@@ -288,6 +288,23 @@ fn features() {
     t.holds("refine_corners, a position far outside keeps it", far.is_ok_and(|c| c[0].row == 1e30));
     let far = refine_corners(&img, img.view(), &[corner(1e30, 3.0)], Refinement::Quadratic, Border::Zero);
     t.holds("refine_corners on the response, far outside: clamped, no panic", far.is_ok());
+    // found by fuzzing (fuzz/fuzz_targets/corners.rs): the gradient method could move a
+    // corner near the frame out of the image; it now keeps its position
+    let mut edge = Image::zeros(6, 6);
+    for row in 0..6 {
+        edge[(row, 0)] = 1.0;
+    }
+    let kept = refine_corners(
+        &edge,
+        edge.view(),
+        &[corner(0.0, 0.0)],
+        Refinement::Gradient { radius: 5 },
+        Border::Zero,
+    );
+    t.holds(
+        "refine_corners keeps corners inside the image",
+        kept.is_ok_and(|c| c[0].row >= -0.5 && c[0].col >= -0.5),
+    );
     t.err(
         "refine_corners, response of another shape",
         refine_corners(&img, empty.view(), &[], Refinement::Parabola, Border::Zero),
@@ -477,6 +494,22 @@ fn estimate() {
     t.err("add, NaN measurement", est.add(h.as_ref(), r.as_ref(), col![f64::NAN].as_ref()), |e| {
         matches!(e, E::Linalg(L::NonFinite { what: "measurement y", .. }))
     });
+    // found by fuzzing (fuzz/fuzz_targets/conditioning.rs): finite input, overflowing result
+    t.err("mahalanobis of a point near f64::MAX", g.mahalanobis(col![1e300, -1e300].as_ref()), |e| {
+        matches!(e, E::Linalg(L::Overflow { .. }))
+    });
+    t.err(
+        "condition_linear overflowing",
+        condition_linear(
+            zero.as_ref(),
+            id.as_ref(),
+            mat![[1e200, 0.0]].as_ref(),
+            r.as_ref(),
+            col![1e300].as_ref(),
+            CovarianceForm::Joseph,
+        ),
+        |e| matches!(e, E::Linalg(L::Overflow { .. })),
+    );
     t.err("stationary_car, no measurements", stationary_car(&g, id.as_ref(), id.as_ref(), &[]), |e| {
         matches!(e, E::Empty)
     });
@@ -562,6 +595,16 @@ fn kalman() {
     t.err("fixed predict, covariance overflowing", fk.predict(&fsys, &[]), |e| {
         matches!(e, E::Linalg(L::NonFinite { .. }))
     });
+    // found by fuzzing (fuzz/fuzz_targets/kalman.rs): an innovation covariance that
+    // overflows to ∞ passed the Cholesky pivot test and gave a log-likelihood of −∞
+    let steep =
+        LinearSystem::new(id.as_ref(), None, mat![[1e200, 0.0]].as_ref(), id.as_ref(), r.as_ref()).unwrap();
+    let fsteep = FixedSystem::<2, 1, 0>::try_from(&steep).unwrap();
+    let mut fk = FixedKalman::<2, 1, 0>::new([0.0; 2], [[1e200, 0.0], [0.0, 1.0]]).unwrap();
+    t.err("fixed update, S overflowing", fk.update(&fsteep, &[1.0]), |e| {
+        matches!(e, E::Linalg(L::Overflow { .. }))
+    });
+    t.holds("a failed fixed update leaves the estimate", fk.cov()[0][0] == 1e200);
     t.err("FixedSystem, dimension", FixedSystem::<3, 1, 0>::try_from(&sys), |e| {
         matches!(e, E::Linalg(L::DimensionMismatch { .. }))
     });

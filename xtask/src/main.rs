@@ -24,6 +24,7 @@ fn dispatch() -> Result<()> {
     match args.first().map(String::as_str) {
         Some("ci") => ci(),
         Some("deep") => deep(&args[1..]),
+        Some("fuzz") => fuzz(&args[1..]),
         Some("report") => report_cmd(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             println!("{USAGE}");
@@ -40,6 +41,8 @@ tasks:
            then the report into a temporary folder, verified
   deep     the property tests with many more cases and a random seed (the seed is printed
            on failure), optimised: cargo xtask deep [CASES] (default 4096)
+  fuzz     every cargo-fuzz target in fuzz/ for a while each (nightly and cargo-fuzz needed,
+           not run by ci): cargo xtask fuzz [--time SECONDS] [TARGET…] (default 60 s each)
   report   the homework report: index.html, REPORT.md and every figure
            --out DIR     where to write it (default target/report)
            --image PATH  run Problem 1 on your own photograph instead of assets/camera.png
@@ -141,6 +144,47 @@ fn deep(args: &[String]) -> Result<()> {
         .context("could not run cargo test")?;
     if !status.success() {
         bail!("deep tests failed ({status})");
+    }
+    Ok(())
+}
+
+/// The fuzz targets of `fuzz/`, in the order `cargo xtask fuzz` runs them.
+const FUZZ_TARGETS: &[&str] =
+    &["convolve", "smooth_gradients", "corners", "ransac", "conditioning", "kalman"];
+
+/// `cargo xtask fuzz [--time SECONDS] [TARGET…]`: each target in turn under libFuzzer for
+/// `SECONDS` (default 60), stopping at the first crash (its input is left in
+/// `fuzz/artifacts/TARGET/`; turn it into a regression test in `tests/`).
+fn fuzz(args: &[String]) -> Result<()> {
+    let mut time = 60u64;
+    let mut targets: Vec<&str> = Vec::new();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--time" => {
+                let v = it.next().context("--time needs a number of seconds")?;
+                time = v.parse().with_context(|| format!("--time must be a number of seconds, got `{v}`"))?;
+            }
+            other => match FUZZ_TARGETS.iter().find(|t| **t == other) {
+                Some(t) => targets.push(t),
+                None => bail!("unknown fuzz target `{other}` (targets: {})", FUZZ_TARGETS.join(", ")),
+            },
+        }
+    }
+    if targets.is_empty() {
+        targets = FUZZ_TARGETS.to_vec();
+    }
+    let dir = project_root().join("fuzz");
+    for t in targets {
+        eprintln!("==> fuzz {t} for {time} s");
+        let status = Command::new("cargo")
+            .args(["+nightly", "fuzz", "run", t, "--", &format!("-max_total_time={time}")])
+            .current_dir(&dir)
+            .status()
+            .context("could not run `cargo +nightly fuzz` (rustup toolchain install nightly; cargo install cargo-fuzz)")?;
+        if !status.success() {
+            bail!("fuzz target `{t}` failed ({status}): see fuzz/artifacts/{t}/");
+        }
     }
     Ok(())
 }

@@ -130,13 +130,20 @@ impl Gaussian {
     /// solve.
     ///
     /// # Errors
-    /// [`EstimateError::Singular`], [`EstimateError::Linalg`] with `DimensionMismatch`.
+    /// [`EstimateError::Singular`]; [`EstimateError::Linalg`]: `DimensionMismatch`,
+    /// `NonFinite` for a non-finite point, `Overflow` when the distance overflows.
     pub fn mahalanobis_squared(&self, x: ColRef<'_, f64>) -> Result<f64> {
         let chol = self.chol.as_ref().ok_or(EstimateError::Singular { what: "covariance" })?;
         check_len("length of the point x", self.dim(), x.nrows())?;
         check_finite(x.as_mat()).named("point x")?;
         let d = Col::from_fn(self.dim(), |i| x[i] - self.mean[i]);
-        Ok(chol.inv_quad_form(d.as_ref())?)
+        let q = chol.inv_quad_form(d.as_ref())?;
+        // a point so far out that the distance overflows is reported, not returned as ∞
+        if q.is_finite() {
+            Ok(q)
+        } else {
+            Err(vesta_linalg::LinalgError::Overflow { what: "Mahalanobis distance" }.into())
+        }
     }
 
     /// The Mahalanobis distance `√((x − μ)ᵀ Σ⁻¹ (x − μ))`.

@@ -137,8 +137,9 @@ impl JointGaussian {
     /// ```
     ///
     /// # Errors
-    /// [`crate::EstimateError::Linalg`] with `NotPositiveDefinite { index }` naming the
-    /// failing pivot of `Σyy`; a non-finite `y`; [`crate::EstimateError::Linalg`] with `DimensionMismatch`.
+    /// [`crate::EstimateError::Linalg`]: `NotPositiveDefinite { index }` naming the
+    /// failing pivot of `Σyy`; `NonFinite` for a non-finite `y`; `DimensionMismatch`;
+    /// `Overflow` when the posterior overflows.
     pub fn condition(&self, y: ColRef<'_, f64>) -> Result<Gaussian> {
         check_len("length of the observation y", self.dim_y(), y.nrows())?;
         check_finite(y.as_mat()).named("observation y")?;
@@ -192,7 +193,19 @@ pub(crate) fn condition_blocks(
     let mean = mean_x + w.transpose() * &whitened;
     let mut cov = sxx - w.transpose() * &w;
     symmetrize(cov.as_mut())?;
+    // finite input can still overflow (entries near f64::MAX): report it, never return ∞
+    overflow_check("conditional mean", mean.as_ref().as_mat())?;
+    overflow_check("conditional covariance", cov.as_ref())?;
+    overflow_check("whitened residual", whitened.as_ref().as_mat())?;
     Ok(Conditioned { mean, cov, residual, whitened, w, chol })
+}
+
+/// `Err(Overflow { what })` unless every entry of `m` is finite.
+fn overflow_check(what: &'static str, m: MatRef<'_, f64>) -> Result<()> {
+    match check_finite(m) {
+        Ok(()) => Ok(()),
+        Err(_) => Err(vesta_linalg::LinalgError::Overflow { what }.into()),
+    }
 }
 
 /// How the posterior covariance of a linear-Gaussian update is formed.
@@ -255,9 +268,10 @@ pub struct LinearUpdate {
 /// ```
 ///
 /// # Errors
-/// [`crate::EstimateError::Linalg`] with `DimensionMismatch`; a non-finite `y`;
-/// [`crate::EstimateError::Linalg`] with `NotPositiveDefinite { index }` for an
-/// innovation covariance that is not positive definite.
+/// [`crate::EstimateError::Linalg`]: `DimensionMismatch`; `NonFinite` for a non-finite
+/// `y`, mean or `H`; `NotPositiveDefinite { index }` for an innovation covariance that
+/// is not positive definite; `Overflow` when the posterior or the innovation statistics
+/// overflow.
 pub fn condition_linear(
     mean: ColRef<'_, f64>,
     cov: MatRef<'_, f64>,
@@ -279,6 +293,7 @@ pub fn condition_linear(
     let sxy = cov * h.transpose();
     let mut syy = h * &sxy + r;
     symmetrize(syy.as_mut())?;
+    overflow_check("innovation covariance Σyy", syy.as_ref())?;
     let hx = h * mean;
     let residual = Col::from_fn(m, |i| y[i] - hx[i]);
     let c = condition_blocks(mean, cov, sxy.as_ref(), syy.as_ref(), residual)?;
@@ -301,6 +316,10 @@ pub fn condition_linear(
     let nis = c.whitened.squared_norm_l2();
     let log_det = c.chol.log_det();
     let log_likelihood = -0.5 * (nis + log_det + m as f64 * (2.0 * std::f64::consts::PI).ln());
+    overflow_check("posterior covariance", cov_post.as_ref())?;
+    if !(nis.is_finite() && log_likelihood.is_finite()) {
+        return Err(vesta_linalg::LinalgError::Overflow { what: "innovation statistics" }.into());
+    }
     Ok(LinearUpdate {
         mean: c.mean,
         cov: cov_post,

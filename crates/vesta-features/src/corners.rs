@@ -485,7 +485,8 @@ pub fn detect_corners<'a>(
 /// over the pixels `p` of a `(2·radius + 1)²` window with Gaussian weights `w` of
 /// σ = `radius / 2` around the current estimate. The solve is iterated (at most 20
 /// times, until the update is below `10⁻³` px); a corner whose system is singular, or
-/// that would move more than `radius`, keeps its position. Gradients are the Sobel
+/// that would move more than `radius` or out of the image (beyond its pixels' outer
+/// edges), keeps its position. Gradients are the Sobel
 /// gradients of [`crate::gradients`] under `border`. The response is kept as is.
 ///
 /// # Errors
@@ -581,7 +582,11 @@ pub fn refine_corners<'a>(
                     break;
                 }
             }
-            if (q.0 - start.0).hypot(q.1 - start.1) > radius as f64 || !q.0.is_finite() || !q.1.is_finite() {
+            // a solution that moved too far, left the image or is not a number is no
+            // refinement: the corner keeps its position
+            let inside =
+                (-0.5..=rows as f64 - 0.5).contains(&q.0) && (-0.5..=cols as f64 - 0.5).contains(&q.1);
+            if (q.0 - start.0).hypot(q.1 - start.1) > radius as f64 || !inside {
                 q = start;
             }
             Corner { row: q.0 as f32, col: q.1 as f32, response: k.response }

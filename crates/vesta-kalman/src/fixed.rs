@@ -232,7 +232,8 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
     ///
     /// # Errors
     /// [`KalmanError::Linalg`]: `NonFinite` for a NaN in `y`, `NotPositiveDefinite` for an
-    /// innovation covariance that is not positive definite.
+    /// innovation covariance that is not positive definite, `Overflow` when the posterior
+    /// or the NIS overflows (the estimate is then left as it was).
     #[inline]
     pub fn update(&mut self, system: &FixedSystem<N, M, P>, y: &SVec<M>) -> Result<FixedInnovation<M>> {
         check_finite("measurement y", *y)?;
@@ -288,7 +289,17 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
         y: &SVec<M>,
         k: usize,
     ) -> Result<(SVec<M>, f64, SVec<M>)> {
-        update_in_place(&mut self.mean, &mut self.cov, self.form, c, r, y, k)
+        let (mut mean, mut cov) = (self.mean, self.cov);
+        let out = update_in_place(&mut mean, &mut cov, self.form, c, r, y, k)?;
+        // finite input can still overflow: report it and keep the estimate as it was
+        let finite = out.1.is_finite()
+            && out.2[..k].iter().all(|l| l.is_finite())
+            && (0..N).all(|i| mean[i].is_finite() && cov[i][i].is_finite());
+        if !finite {
+            return Err(LinalgError::Overflow { what: "posterior or innovation statistics" }.into());
+        }
+        (self.mean, self.cov) = (mean, cov);
+        Ok(out)
     }
 }
 
