@@ -207,6 +207,15 @@ fn conv() {
     t.err("separate_with, NaN tolerance", k3.separate_with(f64::NAN), |e| {
         matches!(e, E::InvalidTolerance { .. })
     });
+    // mirror periods of axes longer than isize::MAX / 2 overflowed
+    for b in [Border::Reflect, Border::Reflect101, Border::Wrap, Border::Replicate] {
+        t.holds("map_index on the longest axis", b.map_index(-1, usize::MAX).is_some_and(|p| p < usize::MAX));
+        t.holds("map_index far out", b.map_index(isize::MIN, usize::MAX / 2 + 7).is_some());
+        t.holds(
+            "map_index inside a long axis",
+            b.map_index(isize::MAX, usize::MAX) == Some(isize::MAX as usize),
+        );
+    }
     t.err("check_kernel_fits", check_kernel_fits(img.view(), 1027, 1), |e| {
         matches!(e, E::KernelTooLarge { .. })
     });

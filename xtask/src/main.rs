@@ -91,11 +91,22 @@ fn report_cmd(args: &[String]) -> Result<()> {
 }
 
 /// The workspace root: the parent of this crate's manifest directory.
+/// The checkout this run works in, found at run time: the nearest folder, from the
+/// working directory up, that holds vesta's workspace manifest and `assets/` (with a
+/// shared `CARGO_TARGET_DIR` or a moved checkout, the path the binary was built from may
+/// be another checkout, or none).
 fn project_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("xtask lives one level below the workspace root")
-        .to_path_buf()
+    let is_root = |d: &Path| {
+        d.join("assets/camera.png").is_file()
+            && std::fs::read_to_string(d.join("Cargo.toml")).is_ok_and(|t| t.contains("[workspace]"))
+    };
+    let cwd = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
+    if let Some(d) = cwd.ancestors().find(|d| is_root(d)) {
+        return d.to_path_buf();
+    }
+    // run from outside the checkout (an installed xtask): the folder it was built in
+    let built = Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf);
+    built.filter(|d| is_root(d)).unwrap_or(cwd)
 }
 
 /// One CI step: a name, a cargo command line, and extra environment.

@@ -65,6 +65,11 @@ pub(crate) fn validate(image: ImageView<'_>, border: Border) -> Result<(usize, u
     Ok((image.rows(), image.cols()))
 }
 
+/// `rows · cols`, panicking (never wrapping) when it overflows.
+fn pixel_count(rows: usize, cols: usize) -> usize {
+    rows.checked_mul(cols).unwrap_or_else(|| panic!("a {rows}x{cols} image has more pixels than usize holds"))
+}
+
 /// An owned grey image of `f32` pixels, row-major and contiguous.
 ///
 /// Values are usually intensities in `[0, 1]` (0 is black), but any finite value is
@@ -95,18 +100,27 @@ impl Image {
     }
 
     /// An image of zeros.
+    ///
+    /// # Panics
+    /// If `rows · cols` overflows or the memory cannot be had, as `vec!` panics.
     pub fn zeros(rows: usize, cols: usize) -> Self {
         Self::filled(rows, cols, 0.0)
     }
 
     /// An image with every pixel equal to `value`.
+    ///
+    /// # Panics
+    /// As [`Image::zeros`].
     pub fn filled(rows: usize, cols: usize, value: f32) -> Self {
-        Self { rows, cols, data: vec![value; rows * cols] }
+        Self { rows, cols, data: vec![value; pixel_count(rows, cols)] }
     }
 
     /// An image whose pixel `(row, col)` is `f(row, col)`.
+    ///
+    /// # Panics
+    /// As [`Image::zeros`].
     pub fn from_fn(rows: usize, cols: usize, mut f: impl FnMut(usize, usize) -> f32) -> Self {
-        let mut data = Vec::with_capacity(rows * cols);
+        let mut data = Vec::with_capacity(pixel_count(rows, cols));
         for row in 0..rows {
             for col in 0..cols {
                 data.push(f(row, col));

@@ -32,6 +32,18 @@
 //! `rayon` feature (`vesta_conv::par`), across thread counts. (On x86-64 CPUs without
 //! FMA, from before 2013, the fused operation is emulated and filtering is much slower.)
 //!
+//! # Errors and panics
+//! Every filter returns a typed [`ConvError`] for input it cannot serve: empty images, bad
+//! border constants, kernels far larger than the image ([`check_kernel_fits`]), sizes
+//! beyond [`MAX_KERNEL_SIDE`] or [`MAX_RING_VALUES`]. What panics is what panics in the
+//! standard library too, programmer errors documented under `# Panics` on each item:
+//! indexing a pixel, a row, a kernel tap or a window row out of range
+//! (`img[(row, col)]`, [`Image::row`], [`Kernel::at`], [`RowsView::row`]),
+//! [`Border::map_index`] on an axis of no pixels, converting to an `image` buffer an image
+//! with more than `u32::MAX` rows or columns, and asking for an image larger than memory
+//! ([`Image::zeros`], [`Image::filled`], [`Image::from_fn`] allocate as `vec!` does; build
+//! from a buffer with [`Image::new`] to check the size first).
+//!
 //! # Example
 //! ```
 //! use vesta_conv::{convolve, kernels, Border, Image};

@@ -94,6 +94,10 @@ impl Gaussian {
     }
 
     /// The standard normal `N(0, I)` of dimension `n`.
+    ///
+    /// # Panics
+    /// If the `n × n` identity cannot be allocated (`n²` overflowing or beyond memory),
+    /// as any matrix of that size would.
     pub fn standard(n: usize) -> Self {
         Self::from_owned(Col::zeros(n), Mat::identity(n, n)).expect("the identity is a covariance")
     }

@@ -148,7 +148,41 @@ fn load_photo(path: &Path, name: &str, stem: &str) -> Result<p1::Photo> {
     Ok(p1::Photo { name: name.to_string(), stem: stem.to_string(), image: Image::from_luma8(&gray) })
 }
 
-/// Builds the report. On error nothing is left at `opts.out` that was not there before.
+/// The file that marks a folder as a report this command wrote (and may replace).
+const MARKER: &str = ".vesta-report";
+
+/// What the marker file says.
+const MARKER_TEXT: &str =
+    "This folder was written by `cargo xtask report`, which replaces it on its next run.\n";
+
+/// Checks that `out` may receive a report: absent, an empty folder, or a folder holding
+/// an earlier report (its marker file present). Anything else, a user's folder or a file,
+/// is refused: the report never removes what it did not write.
+fn check_destination(out: &Path) -> Result<()> {
+    if !out.exists() {
+        return Ok(());
+    }
+    if !out.is_dir() {
+        bail!("--out {} is a file, not a folder: choose a new or empty folder", out.display());
+    }
+    if out.join(MARKER).is_file() {
+        return Ok(());
+    }
+    let mut entries =
+        std::fs::read_dir(out).with_context(|| format!("--out {}: cannot read the folder", out.display()))?;
+    if entries.next().is_some() {
+        bail!(
+            "--out {} holds files that are not a vesta report (it has no {MARKER} marker); \
+             nothing was written: choose a new or empty folder",
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+/// Builds the report. On error nothing is left at `opts.out` that was not there before,
+/// and no partial folder is left beside it; a folder that holds anything but an earlier
+/// report (one with the marker file) is never replaced.
 pub(crate) fn run(opts: &Options) -> Result<Summary> {
     let start = Instant::now();
     let root = super::project_root();
@@ -165,17 +199,24 @@ pub(crate) fn run(opts: &Options) -> Result<Summary> {
     };
     let second = load_photo(&assets.join("text.png"), "text photograph (assets/text.png)", "text")?;
     let out = &opts.out;
+    // refuse a destination that holds anything but an earlier report, before writing a byte
+    check_destination(out)?;
     let parent = match out.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    std::fs::create_dir_all(&parent).with_context(|| format!("cannot create {}", parent.display()))?;
+    if let Some(file) = parent.ancestors().find(|a| a.is_file()) {
+        bail!("--out {}: {} is a file, not a folder", out.display(), file.display());
+    }
+    std::fs::create_dir_all(&parent)
+        .with_context(|| format!("--out {}: cannot create the folder {}", out.display(), parent.display()))?;
     let file_name = out.file_name().ok_or_else(|| anyhow!("--out {} has no folder name", out.display()))?;
     let partial = parent.join(format!("{}.partial-{}", file_name.to_string_lossy(), std::process::id()));
     if partial.exists() {
         std::fs::remove_dir_all(&partial).ok();
     }
-    std::fs::create_dir(&partial).with_context(|| format!("cannot write to {}", parent.display()))?;
+    std::fs::create_dir(&partial)
+        .with_context(|| format!("--out {}: cannot write in {}", out.display(), parent.display()))?;
     let mut ctx = Ctx {
         dir: partial.clone(),
         seed: opts.seed,
@@ -183,17 +224,25 @@ pub(crate) fn run(opts: &Options) -> Result<Summary> {
         artifacts: Vec::new(),
         checks: Vec::new(),
     };
-    match build(&mut ctx, &main, &second, opts) {
-        Ok(()) => {}
-        Err(e) => {
-            std::fs::remove_dir_all(&partial).ok();
-            return Err(e);
-        }
+    let finished = build(&mut ctx, &main, &second, opts)
+        .and_then(|()| {
+            std::fs::write(partial.join(MARKER), MARKER_TEXT).context("writing the report's marker file")
+        })
+        // checked again: the destination may have changed while the report was built
+        .and_then(|()| check_destination(out))
+        .and_then(|()| {
+            if out.exists() {
+                std::fs::remove_dir_all(out)
+                    .with_context(|| format!("cannot replace the earlier report {}", out.display()))?;
+            }
+            std::fs::rename(&partial, out)
+                .with_context(|| format!("cannot move the report to {}", out.display()))
+        });
+    if let Err(e) = finished {
+        // every failure removes what this run wrote, and only that
+        std::fs::remove_dir_all(&partial).ok();
+        return Err(e);
     }
-    if out.exists() {
-        std::fs::remove_dir_all(out).with_context(|| format!("cannot replace {}", out.display()))?;
-    }
-    std::fs::rename(&partial, out).with_context(|| format!("cannot move the report to {}", out.display()))?;
     Ok(Summary {
         dir: out.clone(),
         artifacts: ctx.artifacts,
@@ -298,4 +347,80 @@ pub(crate) fn verify(summary: &Summary) -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fresh folder under the system's temporary folder.
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("vesta-report-test-{name}-{}", std::process::id()));
+        std::fs::remove_dir_all(&d).ok();
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn opts(out: PathBuf) -> Options {
+        Options { out, image: None, seed: 2024, verbose: false }
+    }
+
+    /// The error of a run that must fail.
+    fn failure(out: PathBuf) -> String {
+        match run(&opts(out)) {
+            Ok(s) => panic!("the report was written to {}", s.dir.display()),
+            Err(e) => format!("{e:#}"),
+        }
+    }
+
+    /// Nothing named `*.partial-*` beside `dir`'s contents.
+    fn no_partial(dir: &Path) -> bool {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .all(|e| !e.unwrap().file_name().to_string_lossy().contains(".partial-"))
+    }
+
+    #[test]
+    fn a_users_folder_is_never_replaced() {
+        let base = scratch("user");
+        let out = base.join("mine");
+        std::fs::create_dir(&out).unwrap();
+        std::fs::write(out.join("thesis.tex"), "my work").unwrap();
+        let e = failure(out.clone());
+        assert!(e.contains("not a vesta report"), "{e}");
+        assert_eq!(std::fs::read_to_string(out.join("thesis.tex")).unwrap(), "my work");
+        assert!(no_partial(&base));
+        std::fs::remove_dir_all(&base).ok();
+    }
+
+    #[test]
+    fn a_file_is_never_replaced_and_nothing_is_left_beside_it() {
+        let base = scratch("file");
+        let out = base.join("notes.txt");
+        std::fs::write(&out, "keep me").unwrap();
+        let e = failure(out.clone());
+        assert!(e.contains("is a file"), "{e}");
+        assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep me");
+        // under a file: said so, and nothing created
+        let e = failure(out.join("report"));
+        assert!(e.contains("is a file, not a folder"), "{e}");
+        assert!(no_partial(&base));
+        std::fs::remove_dir_all(&base).ok();
+    }
+
+    #[test]
+    fn destinations_that_may_be_written() {
+        let base = scratch("ok");
+        assert!(check_destination(&base.join("new")).is_ok(), "absent");
+        let empty = base.join("empty");
+        std::fs::create_dir(&empty).unwrap();
+        assert!(check_destination(&empty).is_ok(), "empty");
+        let earlier = base.join("earlier");
+        std::fs::create_dir(&earlier).unwrap();
+        std::fs::write(earlier.join("index.html"), "old").unwrap();
+        assert!(check_destination(&earlier).is_err(), "no marker");
+        std::fs::write(earlier.join(MARKER), MARKER_TEXT).unwrap();
+        assert!(check_destination(&earlier).is_ok(), "an earlier report");
+        std::fs::remove_dir_all(&base).ok();
+    }
 }
