@@ -631,6 +631,20 @@ fn kalman() {
     t.err("rts_smooth, inconsistent run", rts_smooth(&run, |_| &sys), |e| {
         matches!(e, E::Linalg(L::DimensionMismatch { .. }))
     });
+    // found by fuzzing (fuzz/fuzz_targets/kalman.rs): a huge smoother gain overflowed to Ok(∞)
+    let one =
+        LinearSystem::new(mat![[1.0]].as_ref(), None, mat![[1.0]].as_ref(), mat![[1.0]].as_ref(), r.as_ref())
+            .unwrap();
+    let e1 = |m: f64, v: f64| StateEstimate { mean: col![m], cov: mat![[v]] };
+    let steep = FilterRun {
+        predicted: vec![e1(0.0, 1.0), e1(1.0, 1e-300)],
+        filtered: vec![e1(0.0, 1e300), e1(2.0, 1.0)],
+        innovations: vec![None, None],
+        log_likelihood: 0.0,
+    };
+    t.err("rts_smooth, overflowing gain", rts_smooth(&steep, |_| &one), |e| {
+        matches!(e, E::Linalg(L::Overflow { .. }))
+    });
     let empty = FilterRun { predicted: vec![], filtered: vec![], innovations: vec![], log_likelihood: 0.0 };
     t.err("rts_smooth, empty run", rts_smooth(&empty, |_| &sys), |e| matches!(e, E::Sequence { .. }));
     t.err("filter, no observations", filter(KalmanFilter::new(&prior), |_| &sys, |_| None, &[]), |e| {

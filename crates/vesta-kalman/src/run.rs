@@ -3,7 +3,7 @@
 use crate::error::check_len;
 use crate::{Innovation, KalmanError, KalmanFilter, LinearSystem, Result, StateEstimate};
 use vesta_linalg::faer::{Col, Mat};
-use vesta_linalg::{Cholesky, Named, congruence, symmetrize};
+use vesta_linalg::{Cholesky, LinalgError, Named, congruence, symmetrize};
 
 /// The measurement of one step.
 #[derive(Clone, Debug, PartialEq)]
@@ -83,7 +83,8 @@ pub fn filter<'s>(
 ///
 /// # Errors
 /// [`KalmanError::Linalg`]: `NotPositiveDefinite` if a predicted covariance is singular (no
-/// smoother gain), `DimensionMismatch` for a system of another size.
+/// smoother gain), `DimensionMismatch` for a system of another size or a run whose
+/// estimates disagree in shape, `Overflow` when a smoothed estimate overflows.
 pub fn rts_smooth<'s>(
     run: &FilterRun,
     system: impl Fn(usize) -> &'s LinearSystem,
@@ -113,6 +114,11 @@ pub fn rts_smooth<'s>(
         symmetrize(dcov.as_mut())?;
         let mut cov: Mat<f64> = &f.cov + congruence(g.as_ref(), dcov.as_ref())?;
         symmetrize(cov.as_mut())?;
+        // finite estimates can still overflow through a huge gain: report it
+        let finite = mean.iter().all(|v| v.is_finite()) && vesta_linalg::check_finite(cov.as_ref()).is_ok();
+        if !finite {
+            return Err(LinalgError::Overflow { what: "smoothed estimate" }.into());
+        }
         out.push(StateEstimate { mean, cov });
     }
     out.reverse();
