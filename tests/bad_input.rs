@@ -596,6 +596,23 @@ fn kalman() {
         matches!(e, E::Linalg(L::NonFinite { .. }))
     });
     t.holds("a failed predict leaves the estimate", kf.mean() == before.as_ref());
+    // found by fuzzing (fuzz/fuzz_targets/kalman.rs): near f64::MAX an off-diagonal entry of
+    // the predicted covariance overflowed while the diagonal stayed finite
+    let near_max =
+        LinearSystem::new(mat![[1.0, 1.0], [0.0, 1.0]].as_ref(), None, c.as_ref(), id.as_ref(), r.as_ref())
+            .unwrap();
+    let mut kf_max = KalmanFilter::new(
+        &Gaussian::new(Col::<f64>::zeros(2).as_ref(), mat![[1e308, -1.7e308], [-1.7e308, 1.7e308]].as_ref())
+            .unwrap_or_else(|_| prior.clone()),
+    );
+    let r_max = kf_max.predict(&near_max, None);
+    t.holds(
+        "predict near f64::MAX: an error or a finite estimate",
+        r_max.is_err()
+            || vesta_kalman::faer::Mat::<f64>::from_fn(2, 2, |i, j| kf_max.cov()[(i, j)])
+                .norm_max()
+                .is_finite(),
+    );
     t.err("nees, NaN truth", kf.state().nees(col![f64::NAN, 0.0].as_ref()), |e| {
         matches!(e, E::Linalg(L::NonFinite { .. }))
     });

@@ -160,10 +160,10 @@ impl KalmanFilter {
         let mean = system.propagate(self.state.mean.as_ref(), u);
         let mut cov = congruence(system.a(), self.state.cov.as_ref())? + system.process_cov();
         symmetrize(cov.as_mut())?;
-        // an overflow anywhere in a positive semi-definite Σ shows on its diagonal; the
-        // estimate is left as it was
+        // every entry: near f64::MAX rounding can overflow an off-diagonal entry of a
+        // covariance whose diagonal is still finite; the estimate is left as it was
         check_finite("predicted mean", mean.iter().copied())?;
-        check_finite("predicted covariance (diagonal)", (0..cov.nrows()).map(|i| cov[(i, i)]))?;
+        vesta_linalg::check_finite(cov.as_ref()).map_err(|e| e.named("predicted covariance"))?;
         self.state = StateEstimate { mean, cov };
         Ok(())
     }

@@ -217,12 +217,12 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
     pub fn predict(&mut self, system: &FixedSystem<N, M, P>, u: &SVec<P>) -> Result<()> {
         let (mut mean, mut cov) = (self.mean, self.cov);
         predict_in_place(system, &mut mean, &mut cov, u);
-        // an overflow anywhere in a positive semi-definite Σ shows on its diagonal
-        // (|Σij| ≤ √(Σii Σjj)); a NaN input reaches the mean
-        if !(0..N).all(|i| mean[i].is_finite() && cov[i][i].is_finite()) {
+        // every entry (near f64::MAX rounding can overflow an off-diagonal entry of a
+        // covariance whose diagonal is finite); a NaN input reaches the mean
+        if !(mean.iter().all(|v| v.is_finite()) && cov.iter().flatten().all(|v| v.is_finite())) {
             check_finite("control input u", *u)?;
             check_finite("predicted mean", mean)?;
-            check_finite("predicted covariance (diagonal)", (0..N).map(|i| cov[i][i]))?;
+            check_finite("predicted covariance", cov.iter().flatten().copied())?;
         }
         (self.mean, self.cov) = (mean, cov);
         Ok(())
@@ -294,7 +294,8 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
         // finite input can still overflow: report it and keep the estimate as it was
         let finite = out.1.is_finite()
             && out.2[..k].iter().all(|l| l.is_finite())
-            && (0..N).all(|i| mean[i].is_finite() && cov[i][i].is_finite());
+            && mean.iter().all(|v| v.is_finite())
+            && cov.iter().flatten().all(|v| v.is_finite());
         if !finite {
             return Err(LinalgError::Overflow { what: "posterior or innovation statistics" }.into());
         }
