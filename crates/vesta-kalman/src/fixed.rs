@@ -219,7 +219,7 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
         predict_in_place(system, &mut mean, &mut cov, u);
         // every entry (near f64::MAX rounding can overflow an off-diagonal entry of a
         // covariance whose diagonal is finite); a NaN input reaches the mean
-        if !(mean.iter().all(|v| v.is_finite()) && cov.iter().flatten().all(|v| v.is_finite())) {
+        if !(mean.iter().all(|v| v.is_finite()) && cov_finite(&cov)) {
             check_finite("control input u", *u)?;
             check_finite("predicted mean", mean)?;
             check_finite("predicted covariance", cov.iter().flatten().copied())?;
@@ -295,13 +295,23 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
         let finite = out.1.is_finite()
             && out.2[..k].iter().all(|l| l.is_finite())
             && mean.iter().all(|v| v.is_finite())
-            && cov.iter().flatten().all(|v| v.is_finite());
+            && cov_finite(&cov);
         if !finite {
             return Err(LinalgError::Overflow { what: "posterior or innovation statistics" }.into());
         }
         (self.mean, self.cov) = (mean, cov);
         Ok(out)
     }
+}
+
+/// `true` when every entry of a covariance is finite. A (rounded) positive
+/// semi-definite matrix has `|Σij| ≤ √(Σii Σjj)`, so a diagonal well inside the range
+/// (below `10³⁰⁰`) vouches for the whole matrix at the cost of `N` tests; only near
+/// `f64::MAX`, where rounding can overflow an off-diagonal entry alone, is every entry
+/// looked at.
+#[inline(always)]
+fn cov_finite<const N: usize>(cov: &SMat<N, N>) -> bool {
+    (0..N).all(|i| cov[i][i].abs() < 1e300) || cov.iter().flatten().all(|v| v.is_finite())
 }
 
 /// The update with the leading `k` rows of `c`, block of `r` and entries of `y`;
