@@ -187,11 +187,39 @@ fn bold(s: &str) -> String {
         .collect()
 }
 
+/// Commands the MathML renderer does not know, and the ones it renders the same.
+const TEX_SYNONYMS: [(&str, &str); 4] =
+    [("le", "leq"), ("ge", "geq"), ("dots", "ldots"), ("mathcal", "mathscr")];
+
+/// `latex` with every command of [`TEX_SYNONYMS`] replaced by its synonym (a command is
+/// a backslash and the letters after it, so `\left` is not `\le`).
+fn normalise_tex(latex: &str) -> String {
+    let mut out = String::with_capacity(latex.len() + 8);
+    let mut rest = latex;
+    while let Some(at) = rest.find('\\') {
+        out.push_str(&rest[..at]);
+        let after = &rest[at + 1..];
+        let name_len = after.find(|c: char| !c.is_ascii_alphabetic()).unwrap_or(after.len());
+        let name = &after[..name_len];
+        let name = TEX_SYNONYMS.iter().find(|(from, _)| *from == name).map_or(name, |(_, to)| to);
+        out.push('\\');
+        out.push_str(name);
+        // a lone backslash-symbol (`\{`, `\\`): keep the symbol with it
+        let skip = if name_len == 0 { after.chars().next().map_or(0, char::len_utf8) } else { name_len };
+        out.push_str(&after[name_len..skip.max(name_len)]);
+        rest = &after[skip.max(name_len)..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// The MathML of `latex`; what the renderer cannot parse comes out as
+/// `<code class="tex-error">`, which [`super::verify`] refuses.
 fn mathml(latex: &str, block: bool) -> String {
     let style = if block { latex2mathml::DisplayStyle::Block } else { latex2mathml::DisplayStyle::Inline };
-    match latex2mathml::latex_to_mathml(latex, style) {
-        Ok(m) => m,
-        Err(_) => format!("<code>{}</code>", escape(latex)),
+    match latex2mathml::latex_to_mathml(&normalise_tex(latex), style) {
+        Ok(m) if !m.contains("PARSE ERROR") => m,
+        _ => format!("<code class=\"tex-error\">{}</code>", escape(latex)),
     }
 }
 
@@ -234,6 +262,26 @@ mod tests {
         ] {
             assert_eq!(base64(i.as_bytes()), o);
         }
+    }
+
+    #[test]
+    fn unsupported_commands_become_their_synonyms() {
+        assert_eq!(
+            normalise_tex(r"a \le b \ge c, y_0, \dots, \mathcal N"),
+            r"a \leq b \geq c, y_0, \ldots, \mathscr N"
+        );
+        // \left is not \le, \leq stays, symbols after a backslash stay
+        assert_eq!(normalise_tex(r"\left( \leq \{ \\ \right)"), r"\left( \leq \{ \\ \right)");
+        for tex in [
+            r"\mathcal N(\mu, \Sigma)",
+            r"x \le y",
+            r"a_1, \dots, a_n",
+            r"\begin{bmatrix} 1 & 2 \\ 3 & 4 \end{bmatrix}",
+        ] {
+            let m = mathml(tex, false);
+            assert!(!m.contains("tex-error") && !m.contains("PARSE ERROR"), "{tex}: {m}");
+        }
+        assert!(mathml(r"\undefinedcommand", false).contains("tex-error"));
     }
 
     #[test]

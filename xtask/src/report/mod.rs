@@ -320,12 +320,21 @@ pub(crate) fn verify(summary: &Summary) -> Result<()> {
         if a.ends_with(".png") {
             image::load_from_memory(&bytes).with_context(|| format!("artifact {a} does not decode"))?;
         } else if a.ends_with(".svg") {
-            let text = String::from_utf8(bytes).with_context(|| format!("artifact {a} is not UTF-8"))?;
+            let text =
+                String::from_utf8(bytes.clone()).with_context(|| format!("artifact {a} is not UTF-8"))?;
             if !(text.contains("<svg") && text.trim_end().ends_with("</svg>")) {
                 bail!("artifact {a} is not a complete SVG");
             }
         } else if bytes.is_empty() {
             bail!("artifact {a} is empty");
+        }
+        // every formula renders: no renderer error, no formula left as code
+        if a.ends_with(".html") {
+            let text = String::from_utf8_lossy(&bytes);
+            let bad = text.matches("tex-error").count() + text.matches("PARSE ERROR").count();
+            if bad > 0 {
+                bail!("artifact {a} has {bad} formula(s) the renderer could not parse");
+            }
         }
     }
     let failed: Vec<&Check> = summary.checks.iter().filter(|c| !c.ok).collect();
