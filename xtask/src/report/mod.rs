@@ -76,6 +76,17 @@ impl Ctx {
         self.checks.push(Check { name: name.to_string(), value, bound: bound.to_string(), ok });
     }
 
+    /// A check that depends on a photograph: a check on the repository's own, an
+    /// observation (recorded, never a failure) on a user's `--image`.
+    fn check_on(&mut self, photo: &p1::Photo, name: &str, value: f64, bound: &str, ok: bool) {
+        if photo.own {
+            self.check(name, value, bound, ok);
+        } else {
+            let seen = if ok { "met" } else { "not met" };
+            self.check(name, value, &format!("{bound} (observed on your image: {seen})"), true);
+        }
+    }
+
     /// Records a check that `value ≥ min`.
     fn at_least(&mut self, name: &str, value: f64, min: f64) {
         self.check(name, value, &format!("≥ {}", show(min)), value >= min);
@@ -134,7 +145,7 @@ impl Ctx {
     }
 }
 
-fn load_photo(path: &Path, name: &str, stem: &str) -> Result<p1::Photo> {
+fn load_photo(path: &Path, name: &str, stem: &str, own: bool) -> Result<p1::Photo> {
     let img = image::open(path).map_err(|e| anyhow!("cannot read image {}: {e}", path.display()))?;
     let gray = img.to_luma8();
     if gray.width() < 16 || gray.height() < 16 {
@@ -145,7 +156,7 @@ fn load_photo(path: &Path, name: &str, stem: &str) -> Result<p1::Photo> {
             gray.height()
         );
     }
-    Ok(p1::Photo { name: name.to_string(), stem: stem.to_string(), image: Image::from_luma8(&gray) })
+    Ok(p1::Photo { name: name.to_string(), stem: stem.to_string(), image: Image::from_luma8(&gray), own })
 }
 
 /// The file that marks a folder as a report this command wrote (and may replace).
@@ -193,11 +204,16 @@ pub(crate) fn run(opts: &Options) -> Result<Summary> {
             let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or("photo");
             let stem: String =
                 stem.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
-            load_photo(p, &format!("photograph {}", p.display()), &stem)?
+            // the file's name only: a user's folders stay out of the report
+            let file =
+                p.file_name().map_or_else(|| "photograph".to_string(), |f| f.to_string_lossy().into_owned());
+            load_photo(p, &format!("photograph {file}"), &stem, false)?
         }
-        None => load_photo(&assets.join("camera.png"), "camera photograph (assets/camera.png)", "camera")?,
+        None => {
+            load_photo(&assets.join("camera.png"), "camera photograph (assets/camera.png)", "camera", true)?
+        }
     };
-    let second = load_photo(&assets.join("text.png"), "text photograph (assets/text.png)", "text")?;
+    let second = load_photo(&assets.join("text.png"), "text photograph (assets/text.png)", "text", true)?;
     let out = &opts.out;
     // refuse a destination that holds anything but an earlier report, before writing a byte
     check_destination(out)?;
@@ -414,6 +430,23 @@ mod tests {
         let e = failure(out.join("report"));
         assert!(e.contains("is a file, not a folder"), "{e}");
         assert!(no_partial(&base));
+        std::fs::remove_dir_all(&base).ok();
+    }
+
+    #[test]
+    fn a_photograph_without_straight_edges_is_written_and_passes() {
+        let base = scratch("flat");
+        let photo = base.join("flat.png");
+        image::GrayImage::from_pixel(40, 30, image::Luma([128])).save(&photo).unwrap();
+        let out = base.join("report");
+        let summary =
+            run(&Options { out: out.clone(), image: Some(photo), seed: 2024, verbose: false }).unwrap();
+        verify(&summary).unwrap();
+        assert!(summary.checks.iter().all(|c| c.ok), "an optional check failed the run");
+        let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+        assert!(html.contains("No straight feature was found in the photograph flat.png"));
+        // the user's folders stay out of the report: the file's name only
+        assert!(!html.contains(&base.display().to_string()));
         std::fs::remove_dir_all(&base).ok();
     }
 

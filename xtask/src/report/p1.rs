@@ -18,6 +18,9 @@ pub(crate) struct Photo {
     pub(crate) stem: String,
     /// The pixels, in `[0, 1]`.
     pub(crate) image: Image,
+    /// `true` for the repository's own photographs (their checks are known answers);
+    /// `false` for a user's `--image`, whose checks are observations only.
+    pub(crate) own: bool,
 }
 
 pub(crate) fn run(ctx: &mut Ctx, main: &Photo, second: &Photo) -> Result<Vec<Block>> {
@@ -220,7 +223,8 @@ fn q2(ctx: &mut Ctx, b: &mut Vec<Block>, photo: &Photo) -> Result<()> {
     );
     ctx.at_most("P1 Q2: Gaussian noise factor vs 0.375", (sg - 0.375).abs(), 0.01);
     ctx.at_most("P1 Q2: average noise factor vs 1/3", (sa - 1.0 / 3.0).abs(), 0.01);
-    ctx.check(
+    ctx.check_on(
+        photo,
         "P1 Q2: Gaussian keeps more detail than the average",
         detail_a - detail_g,
         "> 0",
@@ -376,7 +380,8 @@ fn q4(ctx: &mut Ctx, b: &mut Vec<Block>, main: &Photo, second: &Photo) -> Result
             &name,
             format!("The {} strongest Harris corners of the {} (red rings)", corners.len(), photo.name),
         ));
-        ctx.check(
+        ctx.check_on(
+            photo,
             &format!("P1 Q4: corners found on the {}", photo.name),
             corners.len() as f64,
             "≥ 20",

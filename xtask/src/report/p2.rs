@@ -357,12 +357,21 @@ fn edge_lines(ctx: &mut Ctx, b: &mut Vec<Block>, photo: &Photo) -> Result<()> {
         photo.name,
         edges.len()
     )));
-    b.push(Block::Table(vec!["line".into(), "normal form".into(), "inliers".into()], rows));
-    b.push(figure(
-        &name,
-        format!("The {} lines found, each with its inlier pixels in a lighter shade", fits.len()),
-    ));
-    ctx.check(
+    if fits.is_empty() {
+        b.push(para(format!(
+            "No straight feature was found in the {} with these parameters (no line has {min_inliers} inliers).",
+            photo.name
+        )));
+        b.push(figure(&name, format!("The edge pixels of the {}; no straight feature found", photo.name)));
+    } else {
+        b.push(Block::Table(vec!["line".into(), "normal form".into(), "inliers".into()], rows));
+        b.push(figure(
+            &name,
+            format!("The {} lines found, each with its inlier pixels in a lighter shade", fits.len()),
+        ));
+    }
+    ctx.check_on(
+        photo,
         "P2 Q3: lines found by sequential RANSAC on edge pixels",
         fits.len() as f64,
         "≥ 1",
