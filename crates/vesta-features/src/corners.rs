@@ -212,35 +212,35 @@ impl CornerParams {
     /// The non-maximum suppression radius.
     #[must_use]
     pub fn with_nms_radius(mut self, r: usize) -> Self {
-        self.selection.nms_radius = r;
+        self.selection = self.selection.with_nms_radius(r);
         self
     }
 
     /// The quality level.
     #[must_use]
     pub fn with_quality_level(mut self, q: f64) -> Self {
-        self.selection.quality_level = q;
+        self.selection = self.selection.with_quality_level(q);
         self
     }
 
     /// The minimum distance between corners.
     #[must_use]
     pub fn with_min_distance(mut self, d: f64) -> Self {
-        self.selection.min_distance = d;
+        self.selection = self.selection.with_min_distance(d);
         self
     }
 
     /// At most `n` corners.
     #[must_use]
     pub fn with_max_corners(mut self, n: usize) -> Self {
-        self.selection.max_corners = Some(n);
+        self.selection = self.selection.with_max_corners(n);
         self
     }
 
     /// The margin (see [`Selection::margin`]).
     #[must_use]
     pub fn with_margin(mut self, margin: usize) -> Self {
-        self.selection.margin = Some(margin);
+        self.selection = self.selection.with_margin(margin);
         self
     }
 
