@@ -455,8 +455,10 @@ pub fn detect_corners<'a>(
     border: Border,
 ) -> Result<Vec<Corner>> {
     let image = image.into();
+    // the parts of CornerParams::validate, the window's taps kept for the margin
     let taps = params.harris.validate()?;
-    params.validate()?;
+    params.selection.validate()?;
+    check_refinement(params.refinement)?;
     if image.is_empty() {
         return Ok(Vec::new());
     }
