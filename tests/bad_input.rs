@@ -675,3 +675,69 @@ fn kalman() {
     });
     t.finish("vesta-kalman");
 }
+
+/// The words a user reads: each message names the argument at fault and says what is
+/// wrong with it in the terms of the maths (a NaN is a NaN, a negative variance is a
+/// negative variance), not in the terms of the step that tripped over it.
+#[test]
+fn messages() {
+    use vesta_kalman::faer::{Mat, col, mat};
+    use vesta_kalman::*;
+    let i2 = Mat::<f64>::identity(2, 2);
+    let z = col![0.0, 0.0];
+    let nan = mat![[f64::NAN, 0.0], [0.0, 1.0]];
+    let neg = mat![[-1.0, 0.0], [0.0, 1.0]];
+    let system = |sw: Mat<f64>, sv: Mat<f64>, c: Mat<f64>| {
+        LinearSystem::new(i2.as_ref(), None, c.as_ref(), sw.as_ref(), sv.as_ref()).unwrap_err().to_string()
+    };
+    let condition = |mean: &vesta_kalman::faer::Col<f64>, cov: &Mat<f64>, h: &Mat<f64>, r: &Mat<f64>| {
+        let y = col![1.0, 2.0];
+        vesta_estimate::condition_linear(
+            mean.as_ref(),
+            cov.as_ref(),
+            h.as_ref(),
+            r.as_ref(),
+            y.as_ref(),
+            CovarianceForm::Joseph,
+        )
+        .unwrap_err()
+        .to_string()
+    };
+    let cases = [
+        // Σw and Σv are told apart
+        (system(nan.clone(), i2.clone(), i2.clone()), "Σw entry (0, 0) is not finite"),
+        (system(i2.clone(), nan.clone(), i2.clone()), "Σv entry (0, 0) is not finite"),
+        (
+            system(i2.clone(), neg.clone(), i2.clone()),
+            "Σv is not positive semi-definite: smallest eigenvalue -1e0",
+        ),
+        // a NaN in C or H is a NaN, not a failed pivot
+        (system(i2.clone(), i2.clone(), nan.clone()), "C entry (0, 0) is not finite"),
+        (condition(&z, &i2, &nan, &i2), "H entry (0, 0) is not finite"),
+        // R's faults are R's, not the innovation covariance's
+        (condition(&z, &i2, &i2, &nan), "R entry (0, 0) is not finite"),
+        (condition(&z, &i2, &i2, &neg), "R entry (0, 0) is a variance and is negative: -1e0"),
+        (condition(&z, &neg, &i2, &i2), "covariance entry (0, 0) is a variance and is negative: -1e0"),
+        // an off-diagonal NaN of the prior is blamed on the prior, not on an overflow
+        (
+            condition(&z, &mat![[1.0, f64::NAN], [f64::NAN, 1.0]], &i2, &i2),
+            "covariance entry (0, 1) is not finite",
+        ),
+        (condition(&col![f64::NAN, 0.0], &i2, &i2, &i2), "mean entry (0, 0) is not finite"),
+        // a zero variance is allowed; the singular result is called singular where it matters
+        (
+            Gaussian::new(z.as_ref(), Mat::zeros(2, 2).as_ref())
+                .unwrap()
+                .log_pdf(z.as_ref())
+                .unwrap_err()
+                .to_string(),
+            "covariance is singular: no density",
+        ),
+    ];
+    let wrong: Vec<String> = cases
+        .iter()
+        .filter(|(got, want)| got != want)
+        .map(|(got, want)| format!("want {want:?}\n got {got:?}"))
+        .collect();
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}

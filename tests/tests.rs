@@ -6,9 +6,11 @@
 //!   (`fixtures/`), against filterpy's estimates.
 //! - `ransac_kit`: RANSAC on the peer kit's 10,000 points (`fixtures/`).
 //! - `par`: the threaded filters give the single-threaded bits.
+//! - `simd_levels`: every SIMD level gives the baseline's bits.
 mod assets;
 mod bad_input;
 mod corners;
 mod kalman_kit;
 mod par;
 mod ransac_kit;
+mod simd_levels;

@@ -74,10 +74,10 @@ impl Border {
     /// If `n == 0` (there is nothing to read; the filters reject empty images first).
     pub fn map_index(self, i: isize, n: usize) -> Option<usize> {
         assert!(n > 0, "an axis of length 0 has no pixels to read");
-        if let Ok(p) = usize::try_from(i) {
-            if p < n {
-                return Some(p);
-            }
+        if let Ok(p) = usize::try_from(i)
+            && p < n
+        {
+            return Some(p);
         }
         // in i128: the periods 2n and 2n − 2 of the mirror rules fit for any usize n
         let (i, ni) = (i128::from(i as i64), n as i128);

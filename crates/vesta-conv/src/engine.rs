@@ -15,7 +15,6 @@
 use crate::border::{Border, Source};
 use crate::images::ImageView;
 use crate::ring::{RowRing, RowsView};
-use multiversion::multiversion;
 use std::borrow::Cow;
 use std::ops::Range;
 
@@ -185,7 +184,7 @@ pub(crate) fn extend_row(src: ImageView<'_>, border: Border, v: isize, start: is
 #[inline(always)]
 fn chunk_plan<const L: usize>(n: usize) -> (impl Iterator<Item = usize>, Range<usize>) {
     let full = n / L;
-    let overlap = (n % L != 0 && n >= L).then(|| n - L);
+    let overlap = (!n.is_multiple_of(L) && n >= L).then(|| n - L);
     let scalar = if n < L { 0..n } else { n..n };
     ((0..full).map(|c| c * L).chain(overlap), scalar)
 }
@@ -196,17 +195,18 @@ fn lanes<const L: usize>(src: &[f32], at: usize) -> &[f32; L] {
     src[at..at + L].try_into().expect("chunk in range")
 }
 
-/// One output row of a 2-D correlation:
-/// `out[y] = Σ_a Σ_b w[a·kw + b] · buf[starts[a] + y + b]`, where tap row `a` is a buffer
-/// of `width = out.len() + kw − 1` pixels.
-#[multiversion(targets = "simd")]
-fn correlate_row(rows: RowsView<'_>, w: &[f32], kh: usize, kw: usize, out: &mut [f32]) {
-    debug_assert_eq!(rows.width(), out.len() + kw - 1);
-    let tap_row = |a: usize| rows.row(a);
-    match (kh, kw) {
-        (3, 3) => fixed::<3, 3>(std::array::from_fn(tap_row), w, out),
-        (5, 5) => fixed::<5, 5>(std::array::from_fn(tap_row), w, out),
-        _ => dynamic(rows, w, kh, kw, out),
+vesta_linalg::simd_fn! {
+    /// One output row of a 2-D correlation:
+    /// `out[y] = Σ_a Σ_b w[a·kw + b] · buf[starts[a] + y + b]`, where tap row `a` is a buffer
+    /// of `width = out.len() + kw − 1` pixels.
+    fn correlate_row(rows: RowsView<'_>, w: &[f32], kh: usize, kw: usize, out: &mut [f32]) {
+        debug_assert_eq!(rows.width(), out.len() + kw - 1);
+        let tap_row = |a: usize| rows.row(a);
+        match (kh, kw) {
+            (3, 3) => fixed::<3, 3>(std::array::from_fn(tap_row), w, out),
+            (5, 5) => fixed::<5, 5>(std::array::from_fn(tap_row), w, out),
+            _ => dynamic(rows, w, kh, kw, out),
+        }
     }
 }
 
@@ -296,43 +296,45 @@ fn dynamic(rows: RowsView<'_>, w: &[f32], kh: usize, kw: usize, out: &mut [f32])
 /// a Gaussian up to σ = 3 with the default truncation); longer kernels take the dynamic path.
 const MAX_FIXED_RADIUS: usize = 12;
 
-/// One row of the horizontal 1-D pass: `out[y] = Σ_b w[b] · src[y + b]`, with
-/// `src.len() = out.len() + w.len() − 1`.
-#[multiversion(targets = "simd")]
-pub(crate) fn horizontal_1d(src: &[f32], w: &[f32], sym: bool, out: &mut [f32]) {
-    macro_rules! dispatch {
-        ($($r:literal),*) => {
-            // the radius of an odd tap count; an even count (the public 1-D passes take
-            // any) has no unrolled form and runs the dynamic kernel
-            match (sym, (w.len() % 2 == 1).then_some(w.len() / 2)) {
-                $((true, Some($r)) => h_sym::<$r>(src, w, out),)*
-                (false, Some(1)) => fixed::<1, 3>([src], w, out),
-                (false, Some(2)) => fixed::<1, 5>([src], w, out),
-                _ => dynamic(RowsView::single(src), w, 1, w.len(), out),
-            }
-        };
+vesta_linalg::simd_fn! {
+    /// One row of the horizontal 1-D pass: `out[y] = Σ_b w[b] · src[y + b]`, with
+    /// `src.len() = out.len() + w.len() − 1`.
+    pub(crate) fn horizontal_1d(src: &[f32], w: &[f32], sym: bool, out: &mut [f32]) {
+        macro_rules! dispatch {
+            ($($r:literal),*) => {
+                // the radius of an odd tap count; an even count (the public 1-D passes take
+                // any) has no unrolled form and runs the dynamic kernel
+                match (sym, (w.len() % 2 == 1).then_some(w.len() / 2)) {
+                    $((true, Some($r)) => h_sym::<$r>(src, w, out),)*
+                    (false, Some(1)) => fixed::<1, 3>([src], w, out),
+                    (false, Some(2)) => fixed::<1, 5>([src], w, out),
+                    _ => dynamic(RowsView::single(src), w, 1, w.len(), out),
+                }
+            };
+        }
+        dispatch!(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12);
     }
-    dispatch!(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12);
 }
 
-/// One row of the vertical 1-D pass: `out[y] = Σ_a w[a] · buf[starts[a] + y]`.
-#[multiversion(targets = "simd")]
-pub(crate) fn vertical_1d(rows: RowsView<'_>, w: &[f32], sym: bool, out: &mut [f32]) {
-    let n = out.len();
-    let row = |a: usize| &rows.row(a)[..n];
-    macro_rules! dispatch {
-        ($($r:literal),*) => {
-            match (sym, (w.len() % 2 == 1).then_some(w.len() / 2)) {
-                $((true, Some($r)) => v_sym::<$r>(std::array::from_fn(|a| {
-                    if a < 2 * $r + 1 { row(a) } else { &[][..] }
-                }), w, out),)*
-                (false, Some(1)) => fixed::<3, 1>(std::array::from_fn(row), w, out),
-                (false, Some(2)) => fixed::<5, 1>(std::array::from_fn(row), w, out),
-                _ => dynamic(rows, w, w.len(), 1, out),
-            }
-        };
+vesta_linalg::simd_fn! {
+    /// One row of the vertical 1-D pass: `out[y] = Σ_a w[a] · buf[starts[a] + y]`.
+    pub(crate) fn vertical_1d(rows: RowsView<'_>, w: &[f32], sym: bool, out: &mut [f32]) {
+        let n = out.len();
+        let row = |a: usize| &rows.row(a)[..n];
+        macro_rules! dispatch {
+            ($($r:literal),*) => {
+                match (sym, (w.len() % 2 == 1).then_some(w.len() / 2)) {
+                    $((true, Some($r)) => v_sym::<$r>(std::array::from_fn(|a| {
+                        if a < 2 * $r + 1 { row(a) } else { &[][..] }
+                    }), w, out),)*
+                    (false, Some(1)) => fixed::<3, 1>(std::array::from_fn(row), w, out),
+                    (false, Some(2)) => fixed::<5, 1>(std::array::from_fn(row), w, out),
+                    _ => dynamic(rows, w, w.len(), 1, out),
+                }
+            };
+        }
+        dispatch!(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12);
     }
-    dispatch!(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12);
 }
 
 /// Horizontal pass with symmetric taps of radius `R`: mirrored pairs are added first,

@@ -12,7 +12,7 @@ pub const SEPARABLE_TOL: f64 = 1e-6;
 fn check_shape(rows: usize, cols: usize) -> Result<()> {
     if rows == 0 || cols == 0 {
         Err(ConvError::EmptyKernel { rows, cols })
-    } else if rows % 2 == 0 || cols % 2 == 0 {
+    } else if rows.is_multiple_of(2) || cols.is_multiple_of(2) {
         Err(ConvError::EvenKernel { rows, cols })
     } else {
         Ok(())

@@ -73,6 +73,8 @@ mod rows;
 /// The `image` crate, re-exported: [`Image::from_luma8`] and friends take its buffers,
 /// so this crate is the only dependency a user needs.
 pub use ::image;
+/// Which SIMD level the row kernels run on, and [`simd::set_max_simd_level`] to pin it.
+pub use vesta_linalg::simd;
 
 pub use border::Border;
 pub use error::{ConvError, Result};

@@ -27,6 +27,16 @@ pub enum EstimateError {
         /// Which Gaussian (`"covariance"`, `"prior"`).
         what: &'static str,
     },
+    /// A diagonal entry of a covariance, a variance, is negative.
+    #[error("{what} entry ({index}, {index}) is a variance and is negative: {value:e}")]
+    NegativeVariance {
+        /// Which covariance (`"R"`, `"covariance"`, `"Σv"`).
+        what: &'static str,
+        /// The index of the diagonal entry.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
     /// The eigendecomposition of a (symmetric, finite) covariance did not converge.
     #[error("the eigendecomposition of {what} did not converge")]
     Decomposition {
@@ -57,6 +67,9 @@ impl EstimateError {
             }
             Self::Singular { .. } => Self::Singular { what: name },
             Self::Decomposition { .. } => Self::Decomposition { what: name },
+            Self::NegativeVariance { index, value, .. } => {
+                Self::NegativeVariance { what: name, index, value }
+            }
             other => other,
         }
     }

@@ -2,7 +2,7 @@
 //! and 16.
 
 use crate::error::check_len;
-use crate::{Gaussian, Result};
+use crate::{EstimateError, Gaussian, Result};
 use vesta_linalg::faer::{Col, ColRef, Mat, MatRef};
 use vesta_linalg::{Cholesky, Named, SYMMETRY_TOL, check_finite, check_symmetric, congruence, symmetrize};
 
@@ -201,6 +201,21 @@ pub(crate) fn condition_blocks(
 }
 
 /// `Err(Overflow { what })` unless every entry of `m` is finite.
+/// The diagonal of a covariance `what` holds variances: finite and not negative (an
+/// O(n) check that catches the common slips before they surface as a failed pivot).
+fn check_variances(what: &'static str, m: MatRef<'_, f64>) -> Result<()> {
+    for index in 0..m.nrows().min(m.ncols()) {
+        let value = m[(index, index)];
+        if !value.is_finite() {
+            return Err(vesta_linalg::LinalgError::NonFinite { what, row: index, col: index }.into());
+        }
+        if value < 0.0 {
+            return Err(EstimateError::NegativeVariance { what, index, value });
+        }
+    }
+    Ok(())
+}
+
 fn overflow_check(what: &'static str, m: MatRef<'_, f64>) -> Result<()> {
     match check_finite(m) {
         Ok(()) => Ok(()),
@@ -255,7 +270,8 @@ pub struct LinearUpdate {
 /// the Kalman update (homework equations 28 and 29).
 ///
 /// `Σ` and `R` must be symmetric (the caller has validated them: a Gaussian's covariance,
-/// a validated system); `y` is checked here.
+/// a validated system); every input is checked for finiteness here, and the diagonals of
+/// `Σ` and `R` for negative variances.
 ///
 /// ```
 /// use vesta_estimate::{condition_linear, CovarianceForm};
@@ -269,9 +285,11 @@ pub struct LinearUpdate {
 ///
 /// # Errors
 /// [`crate::EstimateError::Linalg`]: `DimensionMismatch`; `NonFinite` for a non-finite
-/// `y`, mean or `H`; `NotPositiveDefinite { index }` for an innovation covariance that
+/// `y`, mean, `H`, `R` or covariance (named `"measurement y"`, `"mean"`, `"H"`, `"R"`,
+/// `"covariance"`); `NotPositiveDefinite { index }` for an innovation covariance that
 /// is not positive definite; `Overflow` when the posterior or the innovation statistics
-/// overflow.
+/// overflow. [`crate::EstimateError::NegativeVariance`] for a negative diagonal entry
+/// of `R` or of the covariance.
 pub fn condition_linear(
     mean: ColRef<'_, f64>,
     cov: MatRef<'_, f64>,
@@ -289,11 +307,20 @@ pub fn condition_linear(
     check_len("length of the measurement y", m, y.nrows())?;
     check_finite(mean.as_mat()).named("mean")?;
     check_finite(h).named("H")?;
+    check_finite(r).named("R")?;
+    check_variances("R", r)?;
+    check_variances("covariance", cov)?;
     check_finite(y.as_mat()).named("measurement y")?;
+    // a non-finite off-diagonal entry of Σ is found only if something overflows, so that
+    // the n² scan costs nothing on good input, and it is blamed rather than the overflow
+    let blame_cov = |e: EstimateError| match check_finite(cov) {
+        Err(bad) => bad.named("covariance").into(),
+        Ok(()) => e,
+    };
     let sxy = cov * h.transpose();
     let mut syy = h * &sxy + r;
     symmetrize(syy.as_mut())?;
-    overflow_check("innovation covariance Σyy", syy.as_ref())?;
+    overflow_check("innovation covariance Σyy", syy.as_ref()).map_err(blame_cov)?;
     let hx = h * mean;
     let residual = Col::from_fn(m, |i| y[i] - hx[i]);
     let c = condition_blocks(mean, cov, sxy.as_ref(), syy.as_ref(), residual)?;
@@ -316,9 +343,9 @@ pub fn condition_linear(
     let nis = c.whitened.squared_norm_l2();
     let log_det = c.chol.log_det();
     let log_likelihood = -0.5 * (nis + log_det + m as f64 * (2.0 * std::f64::consts::PI).ln());
-    overflow_check("posterior covariance", cov_post.as_ref())?;
+    overflow_check("posterior covariance", cov_post.as_ref()).map_err(blame_cov)?;
     if !(nis.is_finite() && log_likelihood.is_finite()) {
-        return Err(vesta_linalg::LinalgError::Overflow { what: "innovation statistics" }.into());
+        return Err(blame_cov(vesta_linalg::LinalgError::Overflow { what: "innovation statistics" }.into()));
     }
     Ok(LinearUpdate {
         mean: c.mean,

@@ -54,7 +54,7 @@ pub use joint::{CovarianceForm, JointGaussian, LinearUpdate, condition_linear};
 
 // What the public signatures use, so that this crate is the only dependency a user needs.
 pub use rand;
-pub use vesta_linalg::{Cholesky, LinalgError, faer};
+pub use vesta_linalg::{Cholesky, LinalgError, faer, simd};
 
 #[cfg(test)]
 mod tests;

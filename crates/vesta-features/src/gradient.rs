@@ -13,7 +13,6 @@
 //! returns the magnitude divided by `4√2`. The magnitude, equation (6), is the same for all.
 
 use crate::Result;
-use multiversion::multiversion;
 use vesta_conv::{Border, BorderedRows, Image, ImageView, ImageViewMut};
 
 /// The two Sobel gradient images of equation (5).
@@ -75,38 +74,39 @@ fn sobel_chunk(a: &[f32], b: &[f32], c: &[f32], y: usize) -> ([f32; L], [f32; L]
     (h, v)
 }
 
-/// One output row of the fused pass: the gradients of `n = out0.len()` pixels, then the
-/// chosen output (`out1` is used for `Both` only). The vector chunks perform the same
-/// operations as [`sobel_at`], lane by lane.
-#[multiversion(targets = "simd")]
-fn sobel_row(a: &[f32], b: &[f32], c: &[f32], output: Output, out0: &mut [f32], out1: &mut [f32]) {
-    let n = out0.len();
-    let finish = |h: f32, v: f32| match output {
-        Output::Magnitude => h.mul_add(h, v * v).sqrt(),
-        Output::Orientation => v.atan2(h),
-        Output::Both => h,
-    };
-    let mut y = 0;
-    if output != Output::Orientation {
-        while y + L <= n {
-            let (h, v) = sobel_chunk(a, b, c, y);
-            let dst = &mut out0[y..y + L];
-            if output == Output::Both {
-                dst.copy_from_slice(&h);
-                out1[y..y + L].copy_from_slice(&v);
-            } else {
-                for l in 0..L {
-                    dst[l] = h[l].mul_add(h[l], v[l] * v[l]).sqrt();
+vesta_linalg::simd_fn! {
+    /// One output row of the fused pass: the gradients of `n = out0.len()` pixels, then the
+    /// chosen output (`out1` is used for `Both` only). The vector chunks perform the same
+    /// operations as [`sobel_at`], lane by lane.
+    fn sobel_row(a: &[f32], b: &[f32], c: &[f32], output: Output, out0: &mut [f32], out1: &mut [f32]) {
+        let n = out0.len();
+        let finish = |h: f32, v: f32| match output {
+            Output::Magnitude => h.mul_add(h, v * v).sqrt(),
+            Output::Orientation => v.atan2(h),
+            Output::Both => h,
+        };
+        let mut y = 0;
+        if output != Output::Orientation {
+            while y + L <= n {
+                let (h, v) = sobel_chunk(a, b, c, y);
+                let dst = &mut out0[y..y + L];
+                if output == Output::Both {
+                    dst.copy_from_slice(&h);
+                    out1[y..y + L].copy_from_slice(&v);
+                } else {
+                    for l in 0..L {
+                        dst[l] = h[l].mul_add(h[l], v[l] * v[l]).sqrt();
+                    }
                 }
+                y += L;
             }
-            y += L;
         }
-    }
-    for k in y..n {
-        let (h, v) = sobel_at(a, b, c, k);
-        out0[k] = finish(h, v);
-        if output == Output::Both {
-            out1[k] = v;
+        for k in y..n {
+            let (h, v) = sobel_at(a, b, c, k);
+            out0[k] = finish(h, v);
+            if output == Output::Both {
+                out1[k] = v;
+            }
         }
     }
 }
@@ -196,32 +196,33 @@ pub fn gradient_orientation<'a>(image: impl Into<ImageView<'a>>, border: Border)
     Ok(out)
 }
 
-/// The gradient products `∇h², ∇v², ∇h∇v` of one extended row triple, for the
-/// structure tensor: `n` columns from rows of `n + 2` values, written side by side into
-/// `out` (`3n` values). The gradients exist only in registers.
-#[multiversion(targets = "simd")]
-pub(crate) fn sobel_products_row(a: &[f32], b: &[f32], c: &[f32], out: &mut [f32]) {
-    let n = out.len() / 3;
-    let (hh, rest) = out.split_at_mut(n);
-    let (vv, hv) = rest.split_at_mut(n);
-    let mut y = 0;
-    while y + L <= n {
-        let (h, v) = sobel_chunk(a, b, c, y);
-        let (mut ph, mut pv, mut phv) = ([0.0f32; L], [0.0f32; L], [0.0f32; L]);
-        for l in 0..L {
-            ph[l] = h[l] * h[l];
-            pv[l] = v[l] * v[l];
-            phv[l] = h[l] * v[l];
+vesta_linalg::simd_fn! {
+    /// The gradient products `∇h², ∇v², ∇h∇v` of one extended row triple, for the
+    /// structure tensor: `n` columns from rows of `n + 2` values, written side by side into
+    /// `out` (`3n` values). The gradients exist only in registers.
+    pub(crate) fn sobel_products_row(a: &[f32], b: &[f32], c: &[f32], out: &mut [f32]) {
+        let n = out.len() / 3;
+        let (hh, rest) = out.split_at_mut(n);
+        let (vv, hv) = rest.split_at_mut(n);
+        let mut y = 0;
+        while y + L <= n {
+            let (h, v) = sobel_chunk(a, b, c, y);
+            let (mut ph, mut pv, mut phv) = ([0.0f32; L], [0.0f32; L], [0.0f32; L]);
+            for l in 0..L {
+                ph[l] = h[l] * h[l];
+                pv[l] = v[l] * v[l];
+                phv[l] = h[l] * v[l];
+            }
+            hh[y..y + L].copy_from_slice(&ph);
+            vv[y..y + L].copy_from_slice(&pv);
+            hv[y..y + L].copy_from_slice(&phv);
+            y += L;
         }
-        hh[y..y + L].copy_from_slice(&ph);
-        vv[y..y + L].copy_from_slice(&pv);
-        hv[y..y + L].copy_from_slice(&phv);
-        y += L;
-    }
-    for k in y..n {
-        let (h, v) = sobel_at(a, b, c, k);
-        hh[k] = h * h;
-        vv[k] = v * v;
-        hv[k] = h * v;
+        for k in y..n {
+            let (h, v) = sobel_at(a, b, c, k);
+            hh[k] = h * h;
+            vv[k] = v * v;
+            hv[k] = h * v;
+        }
     }
 }

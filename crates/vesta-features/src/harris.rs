@@ -26,7 +26,6 @@
 
 use crate::gradient::sobel_products_row;
 use crate::{FeaturesError, Result};
-use multiversion::multiversion;
 use vesta_conv::{Border, BorderedRows, ConvError, Image, ImageView, RowRing, RowsView, filter_row, kernels};
 
 /// The window `w` of the structure tensor.
@@ -162,51 +161,52 @@ fn finish_px(a: f32, b: f32, c: f32, finish: Finish) -> f32 {
     }
 }
 
-/// The vertical window pass over the product ring and the response, fused: for each
-/// pixel `A = Σ_a w[a]·∇h²[a]` (fused multiply-adds from 0, taps in order), likewise
-/// `B` and `C`, then the response; the tensor never leaves registers unless asked for.
-#[multiversion(targets = "simd")]
-fn tensor_finish_row(rows: RowsView<'_>, taps: &[f32], finish: Finish, out: &mut [f32], bc: &mut [f32]) {
-    let cols = out.len();
-    let (chunks, tail) = (cols / L, cols % L);
-    for ch in 0..chunks {
-        let y = ch * L;
-        let (mut a, mut b, mut c) = ([0.0f32; L], [0.0f32; L], [0.0f32; L]);
-        for (t, &w) in taps.iter().enumerate() {
-            let row = rows.row(t);
-            let (pa, pb, pc) =
-                (&row[y..y + L], &row[cols + y..cols + y + L], &row[2 * cols + y..2 * cols + y + L]);
-            for l in 0..L {
-                a[l] = w.mul_add(pa[l], a[l]);
-                b[l] = w.mul_add(pb[l], b[l]);
-                c[l] = w.mul_add(pc[l], c[l]);
+vesta_linalg::simd_fn! {
+    /// The vertical window pass over the product ring and the response, fused: for each
+    /// pixel `A = Σ_a w[a]·∇h²[a]` (fused multiply-adds from 0, taps in order), likewise
+    /// `B` and `C`, then the response; the tensor never leaves registers unless asked for.
+    fn tensor_finish_row(rows: RowsView<'_>, taps: &[f32], finish: Finish, out: &mut [f32], bc: &mut [f32]) {
+        let cols = out.len();
+        let (chunks, tail) = (cols / L, cols % L);
+        for ch in 0..chunks {
+            let y = ch * L;
+            let (mut a, mut b, mut c) = ([0.0f32; L], [0.0f32; L], [0.0f32; L]);
+            for (t, &w) in taps.iter().enumerate() {
+                let row = rows.row(t);
+                let (pa, pb, pc) =
+                    (&row[y..y + L], &row[cols + y..cols + y + L], &row[2 * cols + y..2 * cols + y + L]);
+                for l in 0..L {
+                    a[l] = w.mul_add(pa[l], a[l]);
+                    b[l] = w.mul_add(pb[l], b[l]);
+                    c[l] = w.mul_add(pc[l], c[l]);
+                }
             }
-        }
-        let mut r = [0.0f32; L];
-        match finish {
-            Finish::Tensor => {
-                out[y..y + L].copy_from_slice(&a);
-                bc[y..y + L].copy_from_slice(&b);
-                bc[cols + y..cols + y + L].copy_from_slice(&c);
-                continue;
+            let mut r = [0.0f32; L];
+            match finish {
+                Finish::Tensor => {
+                    out[y..y + L].copy_from_slice(&a);
+                    bc[y..y + L].copy_from_slice(&b);
+                    bc[cols + y..cols + y + L].copy_from_slice(&c);
+                    continue;
+                }
+                Finish::Harris(_) => (0..L).for_each(|l| r[l] = finish_px(a[l], b[l], c[l], finish)),
+                Finish::ShiTomasi => (0..L).for_each(|l| r[l] = finish_px(a[l], b[l], c[l], Finish::ShiTomasi)),
             }
-            Finish::Harris(_) => (0..L).for_each(|l| r[l] = finish_px(a[l], b[l], c[l], finish)),
-            Finish::ShiTomasi => (0..L).for_each(|l| r[l] = finish_px(a[l], b[l], c[l], Finish::ShiTomasi)),
+            out[y..y + L].copy_from_slice(&r);
         }
-        out[y..y + L].copy_from_slice(&r);
-    }
-    for y in cols - tail..cols {
-        let (mut a, mut b, mut c) = (0.0f32, 0.0f32, 0.0f32);
-        for (t, &w) in taps.iter().enumerate() {
-            let row = rows.row(t);
-            a = w.mul_add(row[y], a);
-            b = w.mul_add(row[cols + y], b);
-            c = w.mul_add(row[2 * cols + y], c);
-        }
-        out[y] = finish_px(a, b, c, finish);
-        if finish == Finish::Tensor {
-            bc[y] = b;
-            bc[cols + y] = c;
+        for y in cols - tail..cols {
+            let (mut a, mut b, mut c) = (0.0f32, 0.0f32, 0.0f32);
+            for (t, &w) in taps.iter().enumerate() {
+                let row = rows.row(t);
+                a = w.mul_add(row[y], a);
+                b = w.mul_add(row[cols + y], b);
+                c = w.mul_add(row[2 * cols + y], c);
+            }
+            out[y] = finish_px(a, b, c, finish);
+            if finish == Finish::Tensor {
+                bc[y] = b;
+                bc[cols + y] = c;
+            }
         }
     }
 }

@@ -64,7 +64,7 @@ pub use smooth::{Smoothing, smooth, smooth_into};
 // What the public signatures use, so that this crate is the only dependency a user needs.
 pub use glam;
 pub use vesta_conv;
-pub use vesta_conv::{Border, ConvError, Image, ImageView, ImageViewMut, image};
+pub use vesta_conv::{Border, ConvError, Image, ImageView, ImageViewMut, image, simd};
 
 #[cfg(test)]
 mod tests;

@@ -77,7 +77,7 @@ pub use system::{ConstantVelocity, Control, LinearSystem, Simulation};
 pub use rand;
 pub use vesta_estimate::{CovarianceForm, EstimateError, Gaussian};
 pub use vesta_linalg::small::{self, SMat, SVec};
-pub use vesta_linalg::{Cholesky, LinalgError, faer};
+pub use vesta_linalg::{Cholesky, LinalgError, faer, simd};
 
 #[cfg(test)]
 mod tests;

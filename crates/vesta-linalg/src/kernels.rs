@@ -4,8 +4,6 @@
 //! the result does not depend on the SIMD level chosen at run time (plain multiplies and
 //! adds, never contracted into fused ones).
 
-use multiversion::multiversion;
-
 /// Partial sums per kernel: four 512-bit (or eight 256-bit) registers, enough to hide
 /// the latency of the additions.
 const LANES: usize = 32;
@@ -25,19 +23,20 @@ pub fn dot(u: &[f64], v: &[f64]) -> crate::Result<f64> {
     Ok(dot_kernel(u, v))
 }
 
-#[multiversion(targets = "simd")]
-fn dot_kernel(u: &[f64], v: &[f64]) -> f64 {
-    let n = u.len().min(v.len());
-    let (u, v) = (&u[..n], &v[..n]);
-    let mut acc = [0.0f64; LANES];
-    let (uc, vc) = (u.chunks_exact(LANES), v.chunks_exact(LANES));
-    let (ut, vt) = (uc.remainder(), vc.remainder());
-    for (a, b) in uc.zip(vc) {
-        for l in 0..LANES {
-            acc[l] += a[l] * b[l];
+crate::simd_fn! {
+    fn dot_kernel(u: &[f64], v: &[f64]) -> f64 {
+        let n = u.len().min(v.len());
+        let (u, v) = (&u[..n], &v[..n]);
+        let mut acc = [0.0f64; LANES];
+        let (uc, vc) = (u.chunks_exact(LANES), v.chunks_exact(LANES));
+        let (ut, vt) = (uc.remainder(), vc.remainder());
+        for (a, b) in uc.zip(vc) {
+            for l in 0..LANES {
+                acc[l] += a[l] * b[l];
+            }
         }
+        ut.iter().zip(vt).fold(lane_sum(acc), |s, (a, b)| s + a * b)
     }
-    ut.iter().zip(vt).fold(lane_sum(acc), |s, (a, b)| s + a * b)
 }
 
 /// `Σ_i w_i u_i v_i`: a weighted dot product.
@@ -54,41 +53,43 @@ pub fn weighted_dot(w: &[f64], u: &[f64], v: &[f64]) -> crate::Result<f64> {
     Ok(weighted_dot_kernel(w, u, v))
 }
 
-#[multiversion(targets = "simd")]
-fn weighted_dot_kernel(w: &[f64], u: &[f64], v: &[f64]) -> f64 {
-    let n = w.len().min(u.len()).min(v.len());
-    let (w, u, v) = (&w[..n], &u[..n], &v[..n]);
-    let mut acc = [0.0f64; LANES];
-    let (wc, uc, vc) = (w.chunks_exact(LANES), u.chunks_exact(LANES), v.chunks_exact(LANES));
-    let (wt, ut, vt) = (wc.remainder(), uc.remainder(), vc.remainder());
-    for ((c, a), b) in wc.zip(uc).zip(vc) {
-        for l in 0..LANES {
-            acc[l] += c[l] * a[l] * b[l];
+crate::simd_fn! {
+    fn weighted_dot_kernel(w: &[f64], u: &[f64], v: &[f64]) -> f64 {
+        let n = w.len().min(u.len()).min(v.len());
+        let (w, u, v) = (&w[..n], &u[..n], &v[..n]);
+        let mut acc = [0.0f64; LANES];
+        let (wc, uc, vc) = (w.chunks_exact(LANES), u.chunks_exact(LANES), v.chunks_exact(LANES));
+        let (wt, ut, vt) = (wc.remainder(), uc.remainder(), vc.remainder());
+        for ((c, a), b) in wc.zip(uc).zip(vc) {
+            for l in 0..LANES {
+                acc[l] += c[l] * a[l] * b[l];
+            }
         }
+        wt.iter().zip(ut).zip(vt).fold(lane_sum(acc), |s, ((c, a), b)| s + c * a * b)
     }
-    wt.iter().zip(ut).zip(vt).fold(lane_sum(acc), |s, ((c, a), b)| s + c * a * b)
 }
 
-/// Index of the first entry of `x` that is NaN or infinite, if any. The common case (all
-/// finite) is one branch-free pass: `x·0` is 0 for a finite `x` and NaN otherwise, and NaN
-/// survives the sum.
-///
-/// ```
-/// assert_eq!(vesta_linalg::first_non_finite(&[1.0, f64::INFINITY, f64::NAN]), Some(1));
-/// assert_eq!(vesta_linalg::first_non_finite(&[1.0, 2.0]), None);
-/// ```
-#[multiversion(targets = "simd")]
-pub fn first_non_finite(x: &[f64]) -> Option<usize> {
-    let mut acc = [0.0f64; LANES];
-    let chunks = x.chunks_exact(LANES);
-    let tail = chunks.remainder();
-    for c in chunks {
-        for l in 0..LANES {
-            acc[l] += c[l] * 0.0;
+crate::simd_fn! {
+    /// Index of the first entry of `x` that is NaN or infinite, if any. The common case (all
+    /// finite) is one branch-free pass: `x·0` is 0 for a finite `x` and NaN otherwise, and NaN
+    /// survives the sum.
+    ///
+    /// ```
+    /// assert_eq!(vesta_linalg::first_non_finite(&[1.0, f64::INFINITY, f64::NAN]), Some(1));
+    /// assert_eq!(vesta_linalg::first_non_finite(&[1.0, 2.0]), None);
+    /// ```
+    pub fn first_non_finite(x: &[f64]) -> Option<usize> {
+        let mut acc = [0.0f64; LANES];
+        let chunks = x.chunks_exact(LANES);
+        let tail = chunks.remainder();
+        for c in chunks {
+            for l in 0..LANES {
+                acc[l] += c[l] * 0.0;
+            }
         }
+        let probe = tail.iter().fold(lane_sum(acc), |s, v| s + v * 0.0);
+        if probe == 0.0 { None } else { x.iter().position(|v| !v.is_finite()) }
     }
-    let probe = tail.iter().fold(lane_sum(acc), |s, v| s + v * 0.0);
-    if probe == 0.0 { None } else { x.iter().position(|v| !v.is_finite()) }
 }
 
 /// Pairwise sum of the partial sums, in a fixed order.

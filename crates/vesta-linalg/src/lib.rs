@@ -11,6 +11,8 @@
 //! - [`sample_mean`], [`sample_covariance`] of a set of vectors, one sample per row.
 //! - [`dot`], [`weighted_dot`], [`first_non_finite`]: vectorised slice kernels.
 //! - [`small`]: fixed-size matrices as arrays, for the tiny matrices of filtering.
+//! - [`simd`]: which instruction set the vectorised kernels of every vesta crate run on,
+//!   and [`simd::set_max_simd_level`] to pin it (the results are the same bits on every level).
 //!
 //! Everything here is `f64`: covariances lose positive definiteness in `f32` far too early.
 //!
@@ -32,6 +34,7 @@ mod cholesky;
 mod error;
 mod kernels;
 mod ops;
+pub mod simd;
 pub mod small;
 mod stats;
 

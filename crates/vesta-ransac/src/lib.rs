@@ -73,6 +73,8 @@ pub use glam::{DVec2, DVec3};
 pub use line::{Line2, LineEstimator, slope_form_point, slope_form_squared_distance};
 pub use plane::{Plane3, PlaneEstimator};
 pub use rand;
+/// Which SIMD level the consensus kernels run on, and [`simd::set_max_simd_level`] to pin it.
+pub use vesta_linalg::simd;
 
 #[cfg(test)]
 mod tests;

@@ -4,7 +4,6 @@
 use crate::engine::consensus_by;
 use crate::{Consensus, Estimator, Model};
 use glam::DVec2;
-use multiversion::multiversion;
 
 /// A line in normal form, `a x + b y + c = 0` with `a² + b² = 1`: the unit normal
 /// `n = (a, b)` and the offset `c`, so that the signed distance of `p` is `n·p + c`.
@@ -119,14 +118,15 @@ impl Model<DVec2> for Line2 {
     }
 }
 
-/// The consensus kernel of a line, compiled per SIMD level: a multiply-add, a square,
-/// a comparison and a minimum per point, eight interleaved partial sums.
-#[multiversion(targets = "simd")]
-fn line_consensus(a: f64, b: f64, c: f64, points: &[DVec2], t2: f64) -> Consensus {
-    consensus_by::<DVec2, 8>(points, t2, |p| {
-        let d = a * p.x + b * p.y + c;
-        d * d
-    })
+vesta_linalg::simd_fn! {
+    /// The consensus kernel of a line, compiled per SIMD level: a multiply-add, a square,
+    /// a comparison and a minimum per point, eight interleaved partial sums.
+    fn line_consensus(a: f64, b: f64, c: f64, points: &[DVec2], t2: f64) -> Consensus {
+        consensus_by::<DVec2, 8>(points, t2, |p| {
+            let d = a * p.x + b * p.y + c;
+            d * d
+        })
+    }
 }
 
 /// The homework's equation 7: the point `l(t) = [t, m(t − x₁) + y₁]` of the line through

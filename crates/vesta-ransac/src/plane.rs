@@ -3,7 +3,6 @@
 use crate::engine::consensus_by;
 use crate::{Consensus, Estimator, Model};
 use glam::DVec3;
-use multiversion::multiversion;
 use vesta_linalg::faer::{Mat, Side};
 
 /// A plane `n·p + d = 0` with a unit normal `n`; the sign is fixed (the largest
@@ -89,13 +88,14 @@ impl Model<DVec3> for Plane3 {
     }
 }
 
-/// The consensus kernel of a plane, compiled per SIMD level.
-#[multiversion(targets = "simd")]
-fn plane_consensus(n: DVec3, d: f64, points: &[DVec3], t2: f64) -> Consensus {
-    consensus_by::<DVec3, 4>(points, t2, |p| {
-        let s = n.x * p.x + n.y * p.y + n.z * p.z + d;
-        s * s
-    })
+vesta_linalg::simd_fn! {
+    /// The consensus kernel of a plane, compiled per SIMD level.
+    fn plane_consensus(n: DVec3, d: f64, points: &[DVec3], t2: f64) -> Consensus {
+        consensus_by::<DVec3, 4>(points, t2, |p| {
+            let s = n.x * p.x + n.y * p.y + n.z * p.z + d;
+            s * s
+        })
+    }
 }
 
 /// Estimates [`Plane3`]s: three points per sample; the refit is total least squares.

@@ -177,7 +177,7 @@ fn inline(t: &str) -> String {
 
 fn bold(s: &str) -> String {
     let parts: Vec<&str> = s.split("**").collect();
-    if parts.len() < 3 || parts.len() % 2 == 0 {
+    if parts.len() < 3 || parts.len().is_multiple_of(2) {
         return s.to_string();
     }
     parts

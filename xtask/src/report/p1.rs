@@ -332,7 +332,8 @@ fn q4(ctx: &mut Ctx, b: &mut Vec<Block>, main: &Photo, second: &Photo) -> Result
     ));
     // a known answer: a blurred checkerboard's inner grid points
     let sq = 16usize;
-    let board = Image::from_fn(8 * sq, 8 * sq, |x, y| if (x / sq + y / sq) % 2 == 0 { 0.9 } else { 0.1 });
+    let board =
+        Image::from_fn(8 * sq, 8 * sq, |x, y| if (x / sq + y / sq).is_multiple_of(2) { 0.9 } else { 0.1 });
     let board = smooth(&board, Smoothing::Gaussian { sigma: 1.0 }, Border::Reflect101)?;
     let params = CornerParams::default().with_window(vesta_features::Window::Gaussian { sigma: 2.0 });
     let found = detect_corners(&board, &params, Border::Reflect101)?;
@@ -345,11 +346,10 @@ fn q4(ctx: &mut Ctx, b: &mut Vec<Block>, main: &Photo, second: &Photo) -> Result
                 .iter()
                 .map(|c| ((c.row - tx).powi(2) + (c.col - ty).powi(2)).sqrt())
                 .min_by(f32::total_cmp)
+                && d < 2.0
             {
-                if d < 2.0 {
-                    matched += 1;
-                    worst = worst.max(d);
-                }
+                matched += 1;
+                worst = worst.max(d);
             }
         }
     }
