@@ -107,6 +107,35 @@ fn linalg() {
     t.err("named error", check_finite(mat![[f64::NAN]].as_ref()).named("Σw"), |e| {
         e.to_string() == "Σw entry (0, 0) is not finite"
     });
+    // found in review: the slice kernels and small products returned Ok(NaN) or Ok(∞)
+    t.err("dot, NaN", dot(&[f64::NAN], &[1.0]), |e| matches!(e, E::NonFinite { what: "u", .. }));
+    t.err("dot, overflow", dot(&[1e200], &[1e200]), |e| matches!(e, E::Overflow { .. }));
+    t.err("weighted_dot, ∞·0", weighted_dot(&[f64::INFINITY], &[0.0], &[1.0]), |e| {
+        matches!(e, E::NonFinite { what: "w", .. })
+    });
+    t.err("quad_form, NaN", quad_form(id.as_ref(), col![f64::NAN, 0.0].as_ref()), |e| {
+        matches!(e, E::NonFinite { what: "vector", .. })
+    });
+    t.err("quad_form, overflow", quad_form(id.as_ref(), col![1e200, 0.0].as_ref()), |e| {
+        matches!(e, E::Overflow { .. })
+    });
+    t.err("congruence, overflow", congruence(mat![[1e200]].as_ref(), mat![[1.0]].as_ref()), |e| {
+        matches!(e, E::Overflow { .. })
+    });
+    t.err("congruence, NaN", congruence(mat![[f64::NAN]].as_ref(), mat![[1.0]].as_ref()), |e| {
+        matches!(e, E::NonFinite { what: "A", .. })
+    });
+    t.err("solve_vec, NaN", chol.solve_vec(col![f64::NAN, 0.0].as_ref()), |e| {
+        matches!(e, E::NonFinite { what: "right-hand side", .. })
+    });
+    let tiny = Cholesky::new(mat![[1e-300]].as_ref()).unwrap();
+    t.err("solve_vec, overflow", tiny.solve_vec(col![1e300].as_ref()), |e| matches!(e, E::Overflow { .. }));
+    t.err("solve_lower_in_place, overflow", tiny.solve_lower_in_place(mat![[1e300]].as_mut()), |e| {
+        matches!(e, E::Overflow { .. })
+    });
+    t.err("inv_quad_form, overflow", chol.inv_quad_form(col![1e200, 0.0].as_ref()), |e| {
+        matches!(e, E::Overflow { .. })
+    });
     t.finish("vesta-linalg");
 }
 
@@ -219,6 +248,11 @@ fn conv() {
     t.err("check_kernel_fits", check_kernel_fits(img.view(), 1027, 1), |e| {
         matches!(e, E::KernelTooLarge { .. })
     });
+    // found in review: a window at isize::MAX overflowed `first + a`
+    let mut rows = BorderedRows::new(img.view(), Border::Wrap, 1, 3).unwrap();
+    t.holds("BorderedRows::window(isize::MAX)", rows.window(isize::MAX).row(2).len() == rows.width());
+    let mut ring = RowRing::new(3, 4).unwrap();
+    t.holds("RowRing::advance(isize::MAX)", ring.advance(isize::MAX, |_, b| b.fill(1.0)).row(2) == [1.0; 4]);
     t.finish("vesta-conv");
 }
 
@@ -247,6 +281,15 @@ fn features() {
     t.err("harris, even box", harris_response(&img, &h(Window::Box { side: 4 }), Border::Zero), |e| {
         matches!(e, E::InvalidWindow { side: 4 })
     });
+    // found in review: a huge box side reached `vec!` before any size check
+    for side in [usize::MAX, (1 << 40) + 1] {
+        t.err("harris, huge box", harris_response(&img, &h(Window::Box { side }), Border::Zero), |e| {
+            matches!(e, E::Conv(ConvError::TooLarge { .. }))
+        });
+        t.err("Window::taps, huge box", Window::Box { side }.taps(), |e| {
+            matches!(e, E::Conv(ConvError::TooLarge { .. }))
+        });
+    }
     t.err(
         "harris, window far larger than the image",
         harris_response(&img, &h(Window::Gaussian { sigma: 1e4 }), Border::Zero),
@@ -340,6 +383,40 @@ fn features() {
         edge_points(Image::filled(2, 2, f32::NAN).view(), EdgeThreshold::Quantile(0.5), 0)
             .is_ok_and(|p| p.is_empty()),
     );
+    // found in review: a response overflowing f32 (contrast 10¹⁰) was skipped silently
+    let step = Image::from_fn(20, 20, |_, c| if c < 10 { 0.0 } else { 1e10 });
+    t.err(
+        "detect_corners, response overflows",
+        detect_corners(&step, &CornerParams::default(), Border::Zero),
+        |e| matches!(e, E::NonFiniteResponse { .. }),
+    );
+    let mut nan = Image::zeros(5, 5);
+    nan[(2, 3)] = f32::NAN;
+    t.err("select_corners, NaN response", select_corners(nan.view(), &Selection::default()), |e| {
+        matches!(e, E::NonFiniteResponse { row: 2, col: 3 })
+    });
+    // an empty image that claims usize::MAX rows of nothing: no loop over its rows (found
+    // in review: edge_points walked 2⁶⁴ empty rows)
+    let tall = ImageView::new(usize::MAX, 0, &[]).unwrap();
+    let p = CornerParams::default();
+    t.holds(
+        "edge_points, tall empty",
+        edge_points(tall, EdgeThreshold::Absolute(0.0), 0).is_ok_and(|v| v.is_empty()),
+    );
+    t.holds(
+        "edge_points, tall empty, quantile",
+        edge_points(tall, EdgeThreshold::Quantile(0.5), 0).is_ok_and(|v| v.is_empty()),
+    );
+    t.holds("select_corners, tall empty", select_corners(tall, &p.selection).is_ok_and(|v| v.is_empty()));
+    t.holds("detect_corners, tall empty", detect_corners(tall, &p, Border::Zero).is_ok_and(|v| v.is_empty()));
+    t.holds("gradients, tall empty", gradients(tall, Border::Zero).is_err());
+    t.holds("harris, tall empty", harris_response(tall, &HarrisParams::default(), Border::Zero).is_err());
+    t.holds("smooth, tall empty", smooth(tall, Smoothing::Gaussian3, Border::Zero).is_err());
+    t.err("refine_corners, tall empty", refine_corners(tall, tall, &[], p.refinement, Border::Zero), |e| {
+        matches!(e, E::Conv(ConvError::EmptyImage { .. }))
+    });
+    t.holds("Image::from_fn, tall empty", Image::from_fn(usize::MAX, 0, |_, _| 1.0).is_empty());
+    t.holds("to_luma8, tall empty", tall.to_luma8().is_empty());
     t.finish("vesta-features");
 }
 
@@ -397,6 +474,12 @@ fn ransac() {
         "ransac on coincident points: no consensus, not a panic",
         ransac(&LineEstimator, &[DVec2::ONE; 5], &p, rng).is_ok_and(|f| f.is_none()),
     );
+    // found in review: the slope form gave Some(NaN) for a near-vertical line or a NaN t
+    t.holds(
+        "slope_form_squared_distance, m = 1e200",
+        slope_form_squared_distance(DVec2::ZERO, DVec2::new(1e-200, 1.0), DVec2::X).is_none(),
+    );
+    t.holds("slope_form_point, NaN t", slope_form_point(DVec2::ZERO, DVec2::ONE, f64::NAN).is_none());
     t.finish("vesta-ransac");
 }
 
@@ -522,6 +605,28 @@ fn estimate() {
     t.err("stationary_car, no measurements", stationary_car(&g, id.as_ref(), id.as_ref(), &[]), |e| {
         matches!(e, E::Empty)
     });
+    // found in review: Λ = Σ₀⁻¹ of a subnormal prior was infinite and reported later as
+    // a failed factorisation
+    let sub = Gaussian::new(col![0.0].as_ref(), mat![[1e-310]].as_ref()).unwrap();
+    t.err("InformationEstimator, Σ₀⁻¹ overflows", InformationEstimator::new(&sub), |e| {
+        matches!(e, E::Linalg(L::Overflow { .. }))
+    });
+    let mut est =
+        InformationEstimator::new(&Gaussian::new(col![0.0].as_ref(), mat![[1.0]].as_ref()).unwrap()).unwrap();
+    t.err(
+        "InformationEstimator::add, Λ overflows",
+        est.add(mat![[1.0]].as_ref(), mat![[1e-320]].as_ref(), col![0.0].as_ref()),
+        |e| matches!(e, E::Linalg(L::Overflow { .. }) | E::Linalg(L::NotPositiveDefinite { .. })),
+    );
+    t.err(
+        "InformationEstimator::add_independent, Λ overflows",
+        est.add_independent(mat![[1e200]].as_ref(), &[1.0], col![0.0].as_ref()),
+        |e| matches!(e, E::Linalg(L::Overflow { .. })),
+    );
+    t.holds(
+        "a failed add leaves the estimator",
+        est.count() == 0 && est.estimate().is_ok_and(|g| g.cov()[(0, 0)] == 1.0),
+    );
     t.finish("vesta-estimate");
 }
 
@@ -593,7 +698,7 @@ fn kalman() {
             .unwrap();
     let before = kf.mean().to_owned();
     t.err("predict, covariance overflowing", kf.predict(&huge, None), |e| {
-        matches!(e, E::Linalg(L::NonFinite { .. }))
+        matches!(e, E::Linalg(L::Overflow { what: "predicted covariance" }))
     });
     t.holds("a failed predict leaves the estimate", kf.mean() == before.as_ref());
     // found by fuzzing (fuzz/fuzz_targets/kalman.rs): near f64::MAX an off-diagonal entry of
@@ -619,7 +724,20 @@ fn kalman() {
     let fsys = FixedSystem::<2, 1, 0>::try_from(&huge).unwrap();
     let mut fk = FixedKalman::<2, 1, 0>::new([0.0; 2], small::identity()).unwrap();
     t.err("fixed predict, covariance overflowing", fk.predict(&fsys, &[]), |e| {
-        matches!(e, E::Linalg(L::NonFinite { .. }))
+        matches!(e, E::Linalg(L::Overflow { what: "predicted covariance" }))
+    });
+    // found in review: a finite diagonal vouched for NaN off-diagonal entries
+    let skew = FixedSystem::<2, 1, 0>::new(
+        [[1e50, 0.0], [1e160, -1e160]],
+        [[], []],
+        [[1.0, 0.0]],
+        [[0.0; 2]; 2],
+        [[1.0]],
+    )
+    .unwrap();
+    let mut fk = FixedKalman::<2, 1, 0>::new([0.0; 2], [[1e100, 1e100], [1e100, 1e100]]).unwrap();
+    t.err("fixed predict, NaN off the diagonal", fk.predict(&skew, &[]), |e| {
+        matches!(e, E::Linalg(L::Overflow { what: "predicted covariance" }))
     });
     // found by fuzzing (fuzz/fuzz_targets/kalman.rs): an innovation covariance that
     // overflows to ∞ passed the Cholesky pivot test and gave a log-likelihood of −∞
@@ -672,6 +790,47 @@ fn kalman() {
     });
     t.err("chi_square_quantile, no degrees of freedom", chi_square_quantile(0, 0.5), |e| {
         matches!(e, E::InvalidParameter { .. })
+    });
+    // found in review: large dof hung (log Γ by a loop of dof/2 steps, series without end)
+    t.err("chi_square_quantile, dof = usize::MAX", chi_square_quantile(usize::MAX, 0.5), |e| {
+        matches!(e, E::InvalidParameter { .. })
+    });
+    t.holds(
+        "chi_square_quantile, dof = 10⁶",
+        chi_square_quantile(1_000_000, 0.5).is_ok_and(|q| (q - 999_999.33).abs() < 0.1),
+    );
+    // found in review: a 1e200 deviation gave NEES Ok(∞)
+    t.err("nees, overflow", kf.state().nees(col![1e200, 0.0].as_ref()), |e| {
+        matches!(e, E::Linalg(L::Overflow { .. }))
+    });
+    // found in review: simulate aborted on allocation (the cap counted values, not bytes)
+    let one =
+        LinearSystem::new(mat![[1.0]].as_ref(), None, mat![[1.0]].as_ref(), mat![[1.0]].as_ref(), r.as_ref())
+            .unwrap();
+    let p1 = Gaussian::new(col![0.0].as_ref(), mat![[1.0]].as_ref()).unwrap();
+    t.err("simulate, 2³⁰ steps of a scalar system", one.simulate(&p1, 1 << 30, |_| None, &mut rng), |e| {
+        matches!(e, E::InvalidParameter { what: "steps", .. })
+    });
+    // parameters in range whose products overflow are blamed by name
+    for (cv, what) in [
+        (ConstantVelocity::default().with_dt(1e103), "dt"),
+        (ConstantVelocity::default().with_dt(10.0).with_accel_psd(f64::MAX), "accel_psd"),
+    ] {
+        t.err(
+            "constant_velocity, overflowing product",
+            LinearSystem::constant_velocity(&cv),
+            |e| matches!(e, E::InvalidParameter { what: w, .. } if *w == what),
+        );
+    }
+    // found in review: a hand-built run's last step was never checked
+    let bad_last = FilterRun {
+        predicted: vec![StateEstimate { mean: col![0.0, 0.0], cov: id.clone() }],
+        filtered: vec![StateEstimate { mean: col![f64::NAN, 0.0], cov: id.clone() }],
+        innovations: vec![None],
+        log_likelihood: 0.0,
+    };
+    t.err("rts_smooth, NaN last step", rts_smooth(&bad_last, |_| &sys), |e| {
+        matches!(e, E::Linalg(L::NonFinite { what: "filtered", .. }))
     });
     t.finish("vesta-kalman");
 }

@@ -121,7 +121,8 @@ impl Image {
     /// As [`Image::zeros`].
     pub fn from_fn(rows: usize, cols: usize, mut f: impl FnMut(usize, usize) -> f32) -> Self {
         let mut data = Vec::with_capacity(pixel_count(rows, cols));
-        for row in 0..rows {
+        // an empty image has nothing to compute, however many rows of nothing it has
+        for row in 0..if cols == 0 { 0 } else { rows } {
             for col in 0..cols {
                 data.push(f(row, col));
             }

@@ -26,11 +26,20 @@
 //! # Speed and reproducibility
 //! Rows stream through a ring of border-padded lines, so the input is read once and the
 //! output written once; row kernels are compiled for several SIMD levels and chosen at
-//! run time (AVX-512, AVX2, SSE4.1, NEON, scalar). Each output pixel is summed in one
+//! run time ([`simd`]: x86-64-v4 with AVX-512, v3 with AVX2 and FMA, v2, and the
+//! baseline; [`simd::set_max_simd_level`] or `VESTA_SIMD` pins one). Each output pixel is summed in one
 //! fixed order on every path, with fused multiply-adds (`f32::mul_add`, exactly rounded
 //! on every platform), so results are bitwise identical across SIMD levels and, with the
 //! `rayon` feature (`vesta_conv::par`), across thread counts. (On x86-64 CPUs without
 //! FMA, from before 2013, the fused operation is emulated and filtering is much slower.)
+//!
+//! # Pixel values
+//! Pixels are `f32` and the filters are linear: a NaN or infinite pixel reaches exactly
+//! the outputs whose kernel covers it, as in OpenCV (check an image with
+//! [`Image::check_finite`] when that matters). Finite pixels of magnitude beyond about
+//! `1.7·10³⁸` (half of `f32::MAX`) can overflow to `±∞`: symmetric kernels add mirrored
+//! pixel pairs before weighting them. Any photometric range (`[0, 1]`, `[0, 65535]`) is
+//! far inside these limits.
 //!
 //! # Errors and panics
 //! Every filter returns a typed [`ConvError`] for input it cannot serve: empty images, bad

@@ -72,9 +72,12 @@ impl RowRing {
     }
 
     /// Makes the ring hold virtual rows `first .. first + slots`, calling `fill(v, buf)`
-    /// for each row `v` not already held, and returns them.
+    /// for each row `v` not already held, and returns them. A window that would reach past
+    /// `isize::MAX` is moved back to end there (no image has such rows).
     #[inline]
     pub fn advance(&mut self, first: isize, mut fill: impl FnMut(isize, &mut [f32])) -> RowsView<'_> {
+        // slots ≤ MAX_RING_VALUES, so the cast and the subtraction cannot overflow
+        let first = first.min(isize::MAX - (self.slots as isize - 1));
         for a in 0..self.slots {
             let v = first + a as isize;
             let s = v.rem_euclid(self.slots as isize) as usize;

@@ -59,7 +59,9 @@ impl<'a> BorderedRows<'a> {
         self.ring.width()
     }
 
-    /// Slides the window to virtual rows `first .. first + window` and returns them.
+    /// Slides the window to virtual rows `first .. first + window` and returns them (a
+    /// window reaching past `isize::MAX` is moved back to end there, as
+    /// [`RowRing::advance`](crate::RowRing::advance) does).
     #[inline]
     pub fn window(&mut self, first: isize) -> RowsView<'_> {
         let (src, border, start) = (self.src, self.border, -(self.pad as isize));

@@ -39,13 +39,17 @@ impl InformationEstimator {
     /// Starts from the prior: `Λ = Σ₀⁻¹`, `η = Σ₀⁻¹ μ₀` (by Cholesky solves).
     ///
     /// # Errors
-    /// [`EstimateError::Singular`] for a prior without a density (a singular `Σ₀`).
+    /// [`EstimateError::Singular`] for a prior without a density (a singular `Σ₀`);
+    /// [`EstimateError::Linalg`] with `Overflow` when `Σ₀⁻¹` overflows (a covariance near
+    /// the smallest `f64`).
     pub fn new(prior: &Gaussian) -> Result<Self> {
         let chol = prior.cholesky().ok_or(EstimateError::Singular { what: "prior" })?;
         let n = prior.dim();
-        let mut info = chol.solve(Mat::<f64>::identity(n, n).as_ref())?;
+        // a prior covariance near the smallest f64 has an information beyond the largest
+        let mut info =
+            chol.solve(Mat::<f64>::identity(n, n).as_ref()).named("information matrix Λ = Σ₀⁻¹")?;
         symmetrize(info.as_mut())?;
-        let eta = chol.solve_vec(prior.mean())?;
+        let eta = chol.solve_vec(prior.mean()).named("information vector η = Σ₀⁻¹ μ₀")?;
         Ok(Self { info, eta, count: 0 })
     }
 
@@ -63,17 +67,17 @@ impl InformationEstimator {
     ///
     /// # Errors
     /// [`EstimateError::Linalg`] with `DimensionMismatch`; [`EstimateError::Linalg`] for an `R` that is
-    /// not symmetric positive definite (naming the pivot) or non-finite input.
+    /// not symmetric positive definite (naming the pivot) or non-finite input, and
+    /// `Overflow` when `Λ` or `η` would overflow (the estimator is then left as it was).
     pub fn add(&mut self, h: MatRef<'_, f64>, r: MatRef<'_, f64>, y: ColRef<'_, f64>) -> Result<()> {
         self.check(h, y)?;
         check_len("rows of R", h.nrows(), r.nrows())?;
         let chol = Cholesky::new(r).named("R")?;
         let mut hw = h.to_owned();
-        chol.solve_lower_in_place(hw.as_mut())?;
+        chol.solve_lower_in_place(hw.as_mut()).named("whitened H")?;
         let mut yw = y.to_owned();
-        chol.solve_lower_in_place(yw.as_mat_mut())?;
-        self.accumulate(hw.as_ref(), yw.as_ref(), |_| 1.0);
-        Ok(())
+        chol.solve_lower_in_place(yw.as_mat_mut()).named("whitened y")?;
+        self.accumulate(hw.as_ref(), yw.as_ref(), |_| 1.0)
     }
 
     /// Adds `m` independent scalar measurements `y_i = h_iᵀ X + v_i`, `v_i ~ N(0, r_i)`
@@ -82,7 +86,8 @@ impl InformationEstimator {
     /// # Errors
     /// [`EstimateError::Linalg`]: `DimensionMismatch`; `NonFinite` or `NotPositiveDefinite`
     /// naming `"variances"` for a variance that is not finite and positive; non-finite
-    /// input.
+    /// input; `Overflow` when `Λ` or `η` would overflow (the estimator is then left as it
+    /// was).
     pub fn add_independent(
         &mut self,
         h: MatRef<'_, f64>,
@@ -99,8 +104,7 @@ impl InformationEstimator {
         if let Some(i) = variances.iter().position(|&v| v <= 0.0) {
             return Err(LinalgError::NotPositiveDefinite { what: "variances", index: i }.into());
         }
-        self.accumulate(h, y, |i| 1.0 / variances[i]);
-        Ok(())
+        self.accumulate(h, y, |i| 1.0 / variances[i])
     }
 
     fn check(&self, h: MatRef<'_, f64>, y: ColRef<'_, f64>) -> Result<()> {
@@ -114,33 +118,48 @@ impl InformationEstimator {
     /// `Λ += Σ_i w_i h_i h_iᵀ`, `η += Σ_i w_i h_i y_i` over the rows `h_i` of `H`: the
     /// `n(n+3)/2` weighted dot products over the (contiguous) columns of `H`, vectorised,
     /// in blocks of rows small enough for all the columns of a block to stay in L1.
-    fn accumulate(&mut self, h: MatRef<'_, f64>, y: ColRef<'_, f64>, weight: impl Fn(usize) -> f64) {
+    fn accumulate(
+        &mut self,
+        h: MatRef<'_, f64>,
+        y: ColRef<'_, f64>,
+        weight: impl Fn(usize) -> f64,
+    ) -> Result<()> {
         const BLOCK: usize = 512;
         let (m, n) = (h.nrows(), self.dim());
         let cols: Vec<Cow<'_, [f64]>> = (0..n).map(|a| contiguous(h.col(a))).collect();
         let y = contiguous(y);
         let w: Vec<f64> = (0..m).map(&weight).collect();
+        // the inputs are finite (checked), so a dot product fails only by overflowing,
+        // and so does a weight 1/r of a subnormal r
+        let overflow = || EstimateError::from(LinalgError::Overflow { what: "information matrix Λ" });
+        if w.iter().any(|v| !v.is_finite()) {
+            return Err(overflow());
+        }
         let mut sums = vec![0.0; n * (n + 1)];
         for start in (0..m).step_by(BLOCK) {
             let r = start..m.min(start + BLOCK);
             let w = &w[r.clone()];
             for a in 0..n {
                 let ca = &cols[a][r.clone()];
-                sums[a * (n + 1) + n] += weighted_dot(w, ca, &y[r.clone()]).expect("one length per block");
+                sums[a * (n + 1) + n] += weighted_dot(w, ca, &y[r.clone()]).map_err(|_| overflow())?;
                 for b in 0..=a {
                     sums[a * (n + 1) + b] +=
-                        weighted_dot(w, ca, &cols[b][r.clone()]).expect("one length per block");
+                        weighted_dot(w, ca, &cols[b][r.clone()]).map_err(|_| overflow())?;
                 }
             }
         }
-        for a in 0..n {
-            self.eta[a] += sums[a * (n + 1) + n];
-            for b in 0..=a {
-                self.info[(a, b)] += sums[a * (n + 1) + b];
-                self.info[(b, a)] = self.info[(a, b)];
-            }
+        // commit only a finite result
+        let eta = Col::from_fn(n, |a| self.eta[a] + sums[a * (n + 1) + n]);
+        let info = Mat::from_fn(n, n, |a, b| {
+            let (a, b) = (a.max(b), a.min(b));
+            self.info[(a, b)] + sums[a * (n + 1) + b]
+        });
+        if eta.iter().chain(info.col_iter().flat_map(|c| c.iter())).any(|v| !v.is_finite()) {
+            return Err(overflow());
         }
+        (self.eta, self.info) = (eta, info);
         self.count += m;
+        Ok(())
     }
 
     /// The posterior `N(Λ⁻¹η, Λ⁻¹)`, by a Cholesky factorisation of `Λ` (the covariance

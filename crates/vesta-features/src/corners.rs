@@ -279,22 +279,27 @@ fn check_refinement(refinement: Refinement) -> Result<()> {
 /// or one with no positive response, yields no corners.
 ///
 /// # Errors
-/// [`FeaturesError::InvalidParameter`] from [`Selection::validate`].
+/// [`FeaturesError::InvalidParameter`] from [`Selection::validate`];
+/// [`FeaturesError::NonFiniteResponse`] for a NaN or infinite response pixel.
 pub fn select_corners(response: ImageView<'_>, selection: &Selection) -> Result<Vec<Corner>> {
     selection.validate()?;
-    Ok(peaks(response, selection, selection.margin.unwrap_or(0))
+    Ok(peaks(response, selection, selection.margin.unwrap_or(0))?
         .into_iter()
         .map(|(v, x, y)| Corner { row: x as f32, col: y as f32, response: v })
         .collect())
 }
 
 /// The selected integer peaks `(response, row, col)`, strongest first.
-fn peaks(response: ImageView<'_>, params: &Selection, margin: usize) -> Vec<(f32, usize, usize)> {
+fn peaks(response: ImageView<'_>, params: &Selection, margin: usize) -> Result<Vec<(f32, usize, usize)>> {
     let (rows, cols) = (response.rows(), response.cols());
     let r = response.data();
-    let max = max_response(r);
+    let (max, finite) = max_response(r);
+    if !finite {
+        let at = r.iter().position(|v| !v.is_finite()).expect("a non-finite pixel was seen");
+        return Err(FeaturesError::NonFiniteResponse { row: at / cols, col: at % cols });
+    }
     if max <= 0.0 || rows == 0 || cols == 0 {
-        return Vec::new();
+        return Ok(Vec::new());
     }
     // quality_level ≥ 0, so anything above the threshold is also positive
     let threshold = (params.quality_level * f64::from(max)) as f32;
@@ -311,22 +316,25 @@ fn peaks(response: ImageView<'_>, params: &Selection, margin: usize) -> Vec<(f32
         }
     }
     candidates.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    space_out(&candidates, params.min_distance, params.max_corners.unwrap_or(usize::MAX), rows, cols)
+    Ok(space_out(&candidates, params.min_distance, params.max_corners.unwrap_or(usize::MAX), rows, cols))
 }
 
-/// The largest finite response (0 if none is positive), sixteen lanes at a time; a NaN
-/// never wins a comparison and so is ignored.
-fn max_response(r: &[f32]) -> f32 {
-    let mut lanes = [0.0f32; 16];
+/// The largest response (0 if none is positive), and whether every pixel is finite,
+/// sixteen lanes at a time: `v·0` is 0 for a finite `v` and NaN otherwise, and NaN
+/// survives the sum.
+fn max_response(r: &[f32]) -> (f32, bool) {
+    let (mut lanes, mut probe) = ([0.0f32; 16], [0.0f32; 16]);
     let chunks = r.chunks_exact(16);
     let tail = chunks.remainder();
     for c in chunks {
         for l in 0..16 {
-            lanes[l] = if c[l] > lanes[l] && c[l].is_finite() { c[l] } else { lanes[l] };
+            lanes[l] = if c[l] > lanes[l] { c[l] } else { lanes[l] };
+            probe[l] += c[l] * 0.0;
         }
     }
-    let m = tail.iter().fold(0.0f32, |m, &v| if v > m && v.is_finite() { v } else { m });
-    lanes.iter().fold(m, |m, &v| m.max(v))
+    let m = tail.iter().fold(0.0f32, |m, &v| if v > m { v } else { m });
+    let p = tail.iter().fold(probe.iter().sum::<f32>(), |p, &v| p + v * 0.0);
+    (lanes.iter().fold(m, |m, &v| m.max(v)), p == 0.0)
 }
 
 /// `true` if `(x, y)` beats every neighbour within Chebyshev radius `nr`: strictly, or
@@ -448,7 +456,8 @@ fn refine(r: &[f32], rows: usize, cols: usize, x: usize, y: usize, hessian: bool
 ///
 /// # Errors
 /// The errors of [`CornerParams::validate`], and of [`harris_response`] for a non-empty
-/// image.
+/// image; [`FeaturesError::NonFiniteResponse`] when the response overflows `f32` (an
+/// image of very large contrast; see that variant).
 pub fn detect_corners<'a>(
     image: impl Into<ImageView<'a>>,
     params: &CornerParams,
@@ -465,7 +474,7 @@ pub fn detect_corners<'a>(
     let response = harris_response(image, &params.harris, border)?;
     let support = 1 + taps.len() / 2;
     let margin = params.selection.margin.unwrap_or(support);
-    let integer: Vec<Corner> = peaks(response.view(), &params.selection, margin)
+    let integer: Vec<Corner> = peaks(response.view(), &params.selection, margin)?
         .into_iter()
         .map(|(v, x, y)| Corner { row: x as f32, col: y as f32, response: v })
         .collect();

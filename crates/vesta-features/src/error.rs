@@ -38,6 +38,17 @@ pub enum FeaturesError {
         /// Columns of the argument.
         got_cols: usize,
     },
+    /// A corner response that is NaN or infinite. From [`crate::harris_response`] on a
+    /// finite image this means the intensities were too large: the response grows as the
+    /// fourth power of the contrast and overflows `f32` near a contrast of `1e9`; scale
+    /// the image to a photometric range (`[0, 1]` or `[0, 255]`) first.
+    #[error("the corner response at ({row}, {col}) is not finite (the image's contrast too large for f32?)")]
+    NonFiniteResponse {
+        /// Row of the first such pixel (row-major scan).
+        row: usize,
+        /// Its column.
+        col: usize,
+    },
     /// A parameter outside its documented range.
     #[error("parameter `{name}` must be {expected}, got {value}")]
     InvalidParameter {

@@ -49,14 +49,16 @@ fn sobel_at(a: &[f32], b: &[f32], c: &[f32], k: usize) -> (f32, f32) {
 /// The Sobel stencil of equation (5), the one place its arithmetic is written: from the
 /// rows above (`a`), at (`b`, its left and right pixels) and below (`c`) a pixel, each
 /// at the columns left, at and right of it,
-/// `∇h = (a₋ + 2b₋ + c₋) − (a₊ + 2b₊ + c₊)` and `∇v = (a₋ − c₋) + 2(a₀ − c₀) + (a₊ − c₊)`,
-/// with fused multiply-adds in this order on every path.
+/// `∇h = (a₋ − a₊) + 2(b₋ − b₊) + (c₋ − c₊)` and `∇v = (a₋ − c₋) + 2(a₀ − c₀) + (a₊ − c₊)`,
+/// with fused multiply-adds in this order on every path. The two are one formula, the
+/// second on the transposed neighbourhood, so transposing an image swaps its gradients
+/// exactly; and the differences come first, so that a flat image of any finite level
+/// (even near `f32::MAX`) has gradient 0, not `inf − inf`.
 #[inline(always)]
 fn stencil(a: [f32; 3], b: [f32; 2], c: [f32; 3]) -> (f32, f32) {
-    let left = b[0].mul_add(2.0, a[0]) + c[0];
-    let right = b[1].mul_add(2.0, a[2]) + c[2];
+    let (e0, e1, e2) = (a[0] - a[2], b[0] - b[1], c[0] - c[2]);
     let (d0, d1, d2) = (a[0] - c[0], a[1] - c[1], a[2] - c[2]);
-    (left - right, d1.mul_add(2.0, d0) + d2)
+    (e1.mul_add(2.0, e0) + e2, d1.mul_add(2.0, d0) + d2)
 }
 
 /// The stencil at the `L` pixels from column `y`: the same operations as [`sobel_at`],

@@ -57,12 +57,17 @@ impl Window {
     ///
     /// # Errors
     /// [`FeaturesError::InvalidWindow`] for an even or zero side,
-    /// [`FeaturesError::Conv`] with `InvalidSigma` for a σ out of range.
+    /// [`FeaturesError::Conv`] with `TooLarge` for a side beyond
+    /// [`vesta_conv::MAX_KERNEL_SIDE`] and `InvalidSigma` for a σ out of range.
     pub fn taps(self) -> Result<Vec<f32>> {
         match self {
             Window::Box { side } => {
-                if side == 0 || side % 2 == 0 {
+                if side == 0 || side.is_multiple_of(2) {
                     return Err(FeaturesError::InvalidWindow { side });
+                }
+                if side > vesta_conv::MAX_KERNEL_SIDE {
+                    let max = vesta_conv::MAX_KERNEL_SIDE;
+                    return Err(ConvError::TooLarge { what: "box window side", requested: side, max }.into());
                 }
                 Ok(vec![1.0 / side as f32; side])
             }
@@ -297,6 +302,11 @@ fn response(image: ImageView<'_>, taps: &[f32], border: Border, finish: Finish) 
 /// assert!(r[(10, 20)] < 0.0); // edge
 /// assert!(r[(2, 2)].abs() < 1e-6); // flat
 /// ```
+///
+/// Intensities in any photometric range are fine; since the response grows as the fourth
+/// power of the contrast, a contrast beyond about `10⁹` overflows `f32` to `±∞` here,
+/// which [`crate::select_corners`] and [`crate::detect_corners`] report
+/// ([`FeaturesError::NonFiniteResponse`]).
 ///
 /// # Errors
 /// [`FeaturesError::InvalidK`], [`FeaturesError::InvalidWindow`], and

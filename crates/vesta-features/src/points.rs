@@ -40,7 +40,8 @@ pub enum EdgeThreshold {
 /// [`FeaturesError::InvalidParameter`] for a threshold that is negative or not finite,
 /// or a quantile outside `[0, 1]`.
 pub fn edge_points(magnitude: ImageView<'_>, threshold: EdgeThreshold, margin: usize) -> Result<Vec<DVec2>> {
-    let (rows, cols) = (magnitude.rows(), magnitude.cols());
+    // an empty image has no rows worth walking, however many it claims
+    let (rows, cols) = if magnitude.is_empty() { (0, 0) } else { (magnitude.rows(), magnitude.cols()) };
     let rows_in = margin..rows.saturating_sub(margin);
     let cols_in = margin..cols.saturating_sub(margin);
     let keep: Box<dyn Fn(f32) -> bool> = match threshold {

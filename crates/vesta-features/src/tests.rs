@@ -339,8 +339,34 @@ fn bad_input_is_typed() {
     ));
 }
 
+#[test]
+fn flat_images_of_any_finite_level_have_no_gradient() {
+    // found in review: ∇h summed 2b + a + c before subtracting, inf − inf = NaN near f32::MAX
+    for level in [1.0f32, 1e30, 3e38, -f32::MAX] {
+        let img = Image::filled(9, 40, level);
+        let g = gradients(&img, Border::Replicate).unwrap();
+        assert!(g.h.data().iter().chain(g.v.data()).all(|&v| v == 0.0), "level {level}");
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// ∇h and ∇v are one stencil on transposed neighbourhoods: transposing the image
+    /// swaps them, bit for bit, under every border.
+    #[test]
+    fn transposing_swaps_the_gradients(
+        (rows, cols, data) in (1usize..20, 1usize..90).prop_flat_map(|(r, c)| (Just(r), Just(c), proptest::collection::vec(-1.0f32..1.0, r * c))),
+        b in 0usize..6,
+    ) {
+        let border = [Border::Zero, Border::Constant(0.25), Border::Replicate, Border::Reflect, Border::Reflect101, Border::Wrap][b];
+        let img = Image::new(rows, cols, data).unwrap();
+        let t = Image::from_fn(cols, rows, |x, y| img[(y, x)]);
+        let (g, gt) = (gradients(&img, border).unwrap(), gradients(&t, border).unwrap());
+        let swap = |m: &Image| Image::from_fn(rows, cols, |x, y| m[(y, x)]);
+        prop_assert_eq!(swap(&gt.v), g.h);
+        prop_assert_eq!(swap(&gt.h), g.v);
+    }
 
     /// The fused magnitude agrees with the two convolutions on any image, within the
     /// rounding of a 6-term sum per gradient.

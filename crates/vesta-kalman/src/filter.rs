@@ -152,18 +152,27 @@ impl KalmanFilter {
     ///
     /// # Errors
     /// [`crate::KalmanError::Linalg`]: `DimensionMismatch` for a system of another state
-    /// size or an input of the wrong size; `NonFinite` for a NaN input, or for a predicted
-    /// mean or covariance that overflows (the estimate is then left as it was).
+    /// size or an input of the wrong size; `NonFinite` for a NaN input; `Overflow` for a
+    /// predicted mean or covariance that overflows (the estimate is then left as it was).
     pub fn predict(&mut self, system: &LinearSystem, u: Option<ColRef<'_, f64>>) -> Result<()> {
         check_len("state of the system", self.state.mean.nrows(), system.state_dim())?;
         system.check_input(u)?;
         let mean = system.propagate(self.state.mean.as_ref(), u);
-        let mut cov = congruence(system.a(), self.state.cov.as_ref())? + system.process_cov();
+        // the inputs are finite (a validated system and estimate, a checked u), so anything
+        // non-finite here is an overflow; the estimate is then left as it was
+        let overflow = |what| KalmanError::from(vesta_linalg::LinalgError::Overflow { what });
+        let mut cov = congruence(system.a(), self.state.cov.as_ref())
+            .map_err(|_| overflow("predicted covariance"))?
+            + system.process_cov();
         symmetrize(cov.as_mut())?;
         // every entry: near f64::MAX rounding can overflow an off-diagonal entry of a
-        // covariance whose diagonal is still finite; the estimate is left as it was
-        check_finite("predicted mean", mean.iter().copied())?;
-        vesta_linalg::check_finite(cov.as_ref()).map_err(|e| e.named("predicted covariance"))?;
+        // covariance whose diagonal is still finite
+        if !mean.iter().all(|v| v.is_finite()) {
+            return Err(overflow("predicted mean"));
+        }
+        if vesta_linalg::check_finite(cov.as_ref()).is_err() {
+            return Err(overflow("predicted covariance"));
+        }
         self.state = StateEstimate { mean, cov };
         Ok(())
     }

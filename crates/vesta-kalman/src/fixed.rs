@@ -221,8 +221,10 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
         // covariance whose diagonal is finite); a NaN input reaches the mean
         if !(mean.iter().all(|v| v.is_finite()) && cov_finite(&cov)) {
             check_finite("control input u", *u)?;
-            check_finite("predicted mean", mean)?;
-            check_finite("predicted covariance", cov.iter().flatten().copied())?;
+            // the system and the estimate are finite: anything else is an overflow
+            let what =
+                if mean.iter().all(|v| v.is_finite()) { "predicted covariance" } else { "predicted mean" };
+            return Err(LinalgError::Overflow { what }.into());
         }
         (self.mean, self.cov) = (mean, cov);
         Ok(())
@@ -304,14 +306,12 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
     }
 }
 
-/// `true` when every entry of a covariance is finite. A (rounded) positive
-/// semi-definite matrix has `|Σij| ≤ √(Σii Σjj)`, so a diagonal well inside the range
-/// (below `10³⁰⁰`) vouches for the whole matrix at the cost of `N` tests; only near
-/// `f64::MAX`, where rounding can overflow an off-diagonal entry alone, is every entry
-/// looked at.
+/// `true` when every entry of a covariance is finite. Every entry is looked at: a
+/// diagonal in range does not vouch for the rest (found in review: a predicted covariance
+/// with a finite diagonal and NaN off it, from a badly scaled `A`).
 #[inline(always)]
 fn cov_finite<const N: usize>(cov: &SMat<N, N>) -> bool {
-    (0..N).all(|i| cov[i][i].abs() < 1e300) || cov.iter().flatten().all(|v| v.is_finite())
+    cov.iter().flatten().all(|v| v.is_finite())
 }
 
 /// The update with the leading `k` rows of `c`, block of `r` and entries of `y`;

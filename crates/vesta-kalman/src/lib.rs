@@ -70,7 +70,7 @@ pub use error::{KalmanError, Result};
 pub use filter::{Innovation, KalmanFilter, StateEstimate};
 pub use fixed::{FixedInnovation, FixedKalman, FixedSystem};
 pub use run::{FilterRun, Observation, filter, rts_smooth};
-pub use stats::chi_square_quantile;
+pub use stats::{MAX_CHI_SQUARE_DOF, chi_square_quantile};
 pub use system::{ConstantVelocity, Control, LinearSystem, Simulation};
 
 // What the public signatures use, so that this crate is the only dependency a user needs.

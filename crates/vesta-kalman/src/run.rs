@@ -37,7 +37,8 @@ pub struct FilterRun {
 ///
 /// # Errors
 /// [`KalmanError::Sequence`] for no observations, and those of
-/// [`KalmanFilter::predict`] and [`KalmanFilter::update`].
+/// [`KalmanFilter::predict`] and [`KalmanFilter::update`]; `Overflow` when the summed
+/// log-likelihood overflows.
 pub fn filter<'s>(
     mut kf: KalmanFilter,
     system: impl Fn(usize) -> &'s LinearSystem,
@@ -70,6 +71,10 @@ pub fn filter<'s>(
             kf.predict(sys, u.as_ref().map(|u| u.as_ref()))?;
         }
     }
+    // each term is finite; their sum can still overflow (found in review)
+    if !run.log_likelihood.is_finite() {
+        return Err(LinalgError::Overflow { what: "log-likelihood of the run" }.into());
+    }
     Ok(run)
 }
 
@@ -84,7 +89,9 @@ pub fn filter<'s>(
 /// # Errors
 /// [`KalmanError::Linalg`]: `NotPositiveDefinite` if a predicted covariance is singular (no
 /// smoother gain), `DimensionMismatch` for a system of another size or a run whose
-/// estimates disagree in shape, `Overflow` when a smoothed estimate overflows.
+/// estimates disagree in shape, `NonFinite` (`"filtered"` or `"predicted"`) for an
+/// estimate of the run holding a NaN or an infinity, `Overflow` when a smoothed estimate
+/// overflows.
 pub fn rts_smooth<'s>(
     run: &FilterRun,
     system: impl Fn(usize) -> &'s LinearSystem,
@@ -93,12 +100,17 @@ pub fn rts_smooth<'s>(
     if n == 0 || run.predicted.len() != n {
         return Err(KalmanError::Sequence { what: "a filter run with as many predictions as steps" });
     }
-    // the run's fields are public: check that every estimate has one shape
+    // the run's fields are public: check that every estimate has one shape and is finite
+    // (found in review: a hand-built last step of NaN came back as the smoothed one)
     let dim = run.filtered[0].mean.nrows();
-    for e in run.filtered.iter().chain(&run.predicted) {
-        check_len("length of an estimate's mean", dim, e.mean.nrows())?;
-        check_len("rows of an estimate's covariance", dim, e.cov.nrows())?;
-        check_len("columns of an estimate's covariance", dim, e.cov.ncols())?;
+    for (what, list) in [("filtered", &run.filtered), ("predicted", &run.predicted)] {
+        for e in list {
+            check_len("length of an estimate's mean", dim, e.mean.nrows())?;
+            check_len("rows of an estimate's covariance", dim, e.cov.nrows())?;
+            check_len("columns of an estimate's covariance", dim, e.cov.ncols())?;
+            vesta_linalg::check_finite(e.mean.as_mat()).named(what)?;
+            vesta_linalg::check_finite(e.cov.as_ref()).named(what)?;
+        }
     }
     let mut out = vec![run.filtered[n - 1].clone()];
     for k in (0..n - 1).rev() {

@@ -2,9 +2,20 @@
 
 use crate::{KalmanError, Result};
 
-/// `log Γ(a)` for `a` a positive multiple of ½ (all that chi-square needs), exactly by
-/// the recursion `Γ(a) = (a − 1) Γ(a − 1)` from `Γ(1) = 1` or `Γ(½) = √π`.
+/// The most degrees of freedom [`chi_square_quantile`] takes, `10⁶` (a NEES summed over
+/// many runs stays far below).
+pub const MAX_CHI_SQUARE_DOF: usize = 1_000_000;
+
+/// `log Γ(a)` for `a` a positive multiple of ½ (all that chi-square needs): up to
+/// `a = 32` exactly by the recursion `Γ(a) = (a − 1) Γ(a − 1)` from `Γ(1) = 1` or
+/// `Γ(½) = √π`; above, by Stirling's series to the `a⁻⁷` term, whose error is below
+/// `1/(1188 a⁹) < 10⁻¹⁶`, so that the cost does not grow with `a`.
 fn ln_gamma_half(a: f64) -> f64 {
+    if a > 32.0 {
+        let (inv, inv2) = (1.0 / a, 1.0 / (a * a));
+        let series = inv * (1.0 / 12.0 - inv2 * (1.0 / 360.0 - inv2 * (1.0 / 1260.0 - inv2 / 1680.0)));
+        return (a - 0.5) * a.ln() - a + 0.5 * (2.0 * std::f64::consts::PI).ln() + series;
+    }
     let mut x = a;
     let mut acc = 0.0;
     while x > 1.0 {
@@ -77,25 +88,41 @@ fn gamma_p(a: f64, x: f64) -> f64 {
 /// assert!((chi_square_quantile(2, 0.95).unwrap() + 2.0 * 0.05f64.ln()).abs() < 1e-10);
 /// ```
 ///
+/// The bracket is found by doubling (or, for a quantile near 0, by steps of `1/16`) and
+/// then halved in the logarithm, so that quantiles of tiny `p` (`10⁻⁴⁰` with one degree
+/// of freedom is about `1.6·10⁻⁸⁰`) keep their relative accuracy.
+///
 /// # Errors
-/// [`KalmanError::InvalidParameter`] for `dof = 0` or `p` outside `(0, 1)`.
+/// [`KalmanError::InvalidParameter`] for `dof = 0` or above [`MAX_CHI_SQUARE_DOF`] (the
+/// series behind `P` need `O(√dof)` terms), or `p` outside `(0, 1)`.
 pub fn chi_square_quantile(dof: usize, p: f64) -> Result<f64> {
-    if dof == 0 {
-        return Err(KalmanError::InvalidParameter { what: "degrees of freedom", value: 0.0 });
+    if dof == 0 || dof > MAX_CHI_SQUARE_DOF {
+        return Err(KalmanError::InvalidParameter { what: "degrees of freedom", value: dof as f64 });
     }
     if !(p > 0.0 && p < 1.0) {
         return Err(KalmanError::InvalidParameter { what: "probability p", value: p });
     }
     let a = dof as f64 / 2.0;
     let cdf = |x: f64| gamma_p(a, x / 2.0);
-    let (mut lo, mut hi) = (0.0, dof as f64 + 10.0);
-    while cdf(hi) < p {
-        lo = hi;
-        hi *= 2.0;
+    let (mut lo, mut hi) = (dof as f64 + 10.0, dof as f64 + 10.0);
+    if cdf(hi) < p {
+        // P(a, ·) reaches 1.0 in f64 well before x overflows, and p < 1
+        while cdf(hi) < p {
+            lo = hi;
+            hi *= 2.0;
+        }
+    } else {
+        // down in steps of 1/16 until below the quantile, or to 0 (a quantile that
+        // underflows: ~70 steps reach 1e-80, 270 the smallest subnormal)
+        while lo > 0.0 && cdf(lo) >= p {
+            hi = lo;
+            lo /= 16.0;
+        }
     }
-    // 200 halvings take any bracket below one ulp
+    // halving: the geometric mean while the bracket is away from 0, so that each step
+    // halves its logarithm; 200 steps take any bracket below the tolerance
     for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
+        let mid = if lo > 0.0 { lo.sqrt() * hi.sqrt() } else { 0.5 * (lo + hi) };
         if cdf(mid) < p {
             lo = mid;
         } else {
@@ -137,8 +164,45 @@ mod tests {
             assert!((chi_square_quantile(2, p).unwrap() - exact).abs() <= 1e-11 * exact);
         }
         assert!(chi_square_quantile(0, 0.5).is_err());
+        assert!(chi_square_quantile(MAX_CHI_SQUARE_DOF + 1, 0.5).is_err());
+        assert!(chi_square_quantile(usize::MAX, 0.5).is_err());
         for p in [0.0, 1.0, f64::NAN, -0.1] {
             assert!(chi_square_quantile(3, p).is_err());
+        }
+    }
+
+    /// For `dof = 2k` the upper tail has a closed form, `Q = e^{−x/2} Σ_{i<k} (x/2)ⁱ / i!`,
+    /// summed here in logarithms: an independent check of the quantile where Stirling's
+    /// series and long continued fractions take over (found in review: large `dof` hung).
+    #[test]
+    fn large_even_dof_against_the_closed_form() {
+        for (dof, p) in [(64usize, 0.95), (200, 0.025), (2_000, 0.5), (20_000, 0.975), (200_000, 0.05)] {
+            let q = chi_square_quantile(dof, p).unwrap();
+            let (k, h) = (dof / 2, q / 2.0);
+            let logs: Vec<f64> = (0..k)
+                .scan(0.0f64, |lf, i| {
+                    if i > 0 {
+                        *lf += (i as f64).ln();
+                    }
+                    Some(i as f64 * h.ln() - *lf)
+                })
+                .collect();
+            let top = logs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let upper = (top - h + logs.iter().map(|l| (l - top).exp()).sum::<f64>().ln()).exp();
+            let cdf = 1.0 - upper;
+            // the CDF's slope at the quantile turns a tolerance on x into one on P
+            assert!((cdf - p).abs() < 1e-8, "dof {dof}, p {p}: P(quantile {q}) = {cdf}");
+        }
+    }
+
+    /// Near 0 with one degree of freedom `P = erf(√(x/2)) ≈ √(2x/π)`, so the quantile of
+    /// `p` is `π p² / 2` to a relative `p²`.
+    #[test]
+    fn tiny_quantiles_keep_their_relative_accuracy() {
+        for p in [1e-10, 1e-40, 1e-100] {
+            let want = std::f64::consts::PI * p * p / 2.0;
+            let got = chi_square_quantile(1, p).unwrap();
+            assert!((got - want).abs() <= 1e-9 * want, "p {p}: {got} vs {want}");
         }
     }
 }

@@ -117,6 +117,14 @@ impl LinearSystem {
         if !(r.is_finite() && r > 0.0) {
             return bad("meas_var", r);
         }
+        // each parameter in range, their products out of it: blame the step or the noise
+        // (found in review: dt = 1e103 was reported as a non-finite Σw)
+        if !(dt * dt * dt).is_finite() {
+            return bad("dt", dt);
+        }
+        if !(q * dt * dt * dt / 3.0).is_finite() || !(q * dt).is_finite() {
+            return bad("accel_psd", q);
+        }
         let n = 2 * axes;
         // block (a, b) of a 2x2 block matrix of axes × axes identities
         let blocks = |k: [[f64; 2]; 2]| {
@@ -207,7 +215,9 @@ impl LinearSystem {
     /// # Errors
     /// [`KalmanError::Linalg`] with `DimensionMismatch` for an `initial` or an input of
     /// the wrong size, `NonFinite` for a non-finite input; [`KalmanError::InvalidParameter`]
-    /// for a run of more than `2³¹` values (`steps · (n + m)`), which would not fit in memory.
+    /// (`"steps"`) for a run that would take more than 4 GiB
+    /// (`steps · (8 (n + m) + 128)` bytes: the values and two vectors' own overhead per
+    /// step), or that the allocator refuses.
     pub fn simulate<R: Rng + ?Sized>(
         &self,
         initial: &Gaussian,
@@ -216,14 +226,16 @@ impl LinearSystem {
         rng: &mut R,
     ) -> Result<Simulation> {
         check_len("initial state", self.state_dim(), initial.dim())?;
-        // the run is kept in memory: refuse one that could not be
-        let values = steps.checked_mul(self.state_dim() + self.measurement_dim());
-        if values.is_none_or(|v| v > MAX_SIMULATED_VALUES) {
-            return Err(KalmanError::InvalidParameter { what: "steps", value: steps as f64 });
+        // the run is kept in memory: refuse one that could not be, before a byte is taken
+        let too_long = || KalmanError::InvalidParameter { what: "steps", value: steps as f64 };
+        let per_step = 8 * (self.state_dim() + self.measurement_dim()) + SIMULATED_STEP_OVERHEAD;
+        if steps.checked_mul(per_step).is_none_or(|bytes| bytes > MAX_SIMULATION_BYTES) {
+            return Err(too_long());
         }
+        let (mut states, mut measurements) = (Vec::new(), Vec::new());
+        states.try_reserve_exact(steps).map_err(|_| too_long())?;
+        measurements.try_reserve_exact(steps).map_err(|_| too_long())?;
         let mut x = initial.sample(rng);
-        let mut states = Vec::with_capacity(steps);
-        let mut measurements = Vec::with_capacity(steps);
         for k in 0..steps {
             let v = self.measurement.sample(rng);
             measurements.push(&self.c * &x + v);
@@ -249,8 +261,12 @@ pub struct Simulation {
 /// The most axes [`LinearSystem::constant_velocity`] builds (a state of 2,048 entries).
 const MAX_AXES: usize = 1024;
 
-/// The most values (`steps · (n + m)`) [`LinearSystem::simulate`] keeps, `2³¹` (16 GiB).
-const MAX_SIMULATED_VALUES: usize = 1 << 31;
+/// The most bytes a run of [`LinearSystem::simulate`] may take, 4 GiB.
+const MAX_SIMULATION_BYTES: usize = 1 << 32;
+
+/// What each step of a simulated run costs beyond its values: two `Col` headers and two
+/// heap blocks' bookkeeping, rounded up.
+const SIMULATED_STEP_OVERHEAD: usize = 128;
 
 /// The parameters of [`LinearSystem::constant_velocity`]. The default is the peer kit's
 /// scenario: two axes, `dt = 0.1`, `accel_psd = 0.5`, `meas_var = 0.25`, no control.

@@ -52,6 +52,16 @@ pub fn check_finite(a: MatRef<'_, f64>) -> Result<()> {
     }
 }
 
+/// Why a result computed from `inputs` is not finite: the first input holding a NaN or
+/// an infinity (named), or else an overflow of `result`. Called only on the error path,
+/// so that good input pays for one check of the result and never for a scan of the inputs.
+pub(crate) fn blame(result: &'static str, inputs: &[(&'static str, MatRef<'_, f64>)]) -> LinalgError {
+    inputs
+        .iter()
+        .find_map(|&(what, m)| check_finite(m).err().map(|e| e.named(what)))
+        .unwrap_or(LinalgError::Overflow { what: result })
+}
+
 /// Largest absolute entry, `max_ij |a_ij|` (0 for an empty matrix).
 pub fn max_abs(a: MatRef<'_, f64>) -> f64 {
     let mut m = 0.0_f64;

@@ -111,7 +111,8 @@ impl Cholesky {
     /// Solves `A x = b` for one right-hand side.
     ///
     /// # Errors
-    /// [`LinalgError::DimensionMismatch`] if `b` does not have length `n`.
+    /// [`LinalgError::DimensionMismatch`] if `b` does not have length `n`; `NonFinite` and
+    /// `Overflow` as for [`Cholesky::solve_in_place`].
     pub fn solve_vec(&self, b: ColRef<'_, f64>) -> Result<Col<f64>> {
         check_dim("right-hand side", self.dim(), b.nrows())?;
         let mut x = b.to_owned();
@@ -122,12 +123,30 @@ impl Cholesky {
     /// Solves `A X = B` in place, overwriting `B` with `X`.
     ///
     /// # Errors
-    /// [`LinalgError::DimensionMismatch`] if `B` does not have `n` rows.
+    /// [`LinalgError::DimensionMismatch`] if `B` does not have `n` rows;
+    /// [`LinalgError::NonFinite`] (`"right-hand side"`, `B` left as it was) if `B` holds a
+    /// NaN or an infinity; [`LinalgError::Overflow`] if the solution overflows (a nearly
+    /// singular `A`; `B` then holds the overflowed solution).
     pub fn solve_in_place(&self, b: MatMut<'_, f64>) -> Result<()> {
+        self.checked(b, |l, mut b| {
+            solve_lower_triangular_in_place(l, b.as_mut(), Par::Seq);
+            solve_upper_triangular_in_place(l.transpose(), b, Par::Seq);
+        })
+    }
+
+    /// Runs a triangular solve `f(L, B)` in place between the checks every solve makes:
+    /// `B` has `n` rows and is finite before, and the result is finite after.
+    fn checked(
+        &self,
+        mut b: MatMut<'_, f64>,
+        f: impl FnOnce(MatRef<'_, f64>, MatMut<'_, f64>),
+    ) -> Result<()> {
         check_dim("right-hand side rows", self.dim(), b.nrows())?;
-        let mut b = b;
-        solve_lower_triangular_in_place(self.l(), b.as_mut(), Par::Seq);
-        solve_upper_triangular_in_place(self.l().transpose(), b, Par::Seq);
+        crate::check_finite(b.as_ref()).map_err(|e| e.named("right-hand side"))?;
+        f(self.l(), b.as_mut());
+        if crate::check_finite(b.as_ref()).is_err() {
+            return Err(LinalgError::Overflow { what: "solution" });
+        }
         Ok(())
     }
 
@@ -135,21 +154,17 @@ impl Cholesky {
     /// `Cov[L⁻¹x] = I`).
     ///
     /// # Errors
-    /// [`LinalgError::DimensionMismatch`] if `B` does not have `n` rows.
+    /// As [`Cholesky::solve_in_place`].
     pub fn solve_lower_in_place(&self, b: MatMut<'_, f64>) -> Result<()> {
-        check_dim("right-hand side rows", self.dim(), b.nrows())?;
-        solve_lower_triangular_in_place(self.l(), b, Par::Seq);
-        Ok(())
+        self.checked(b, |l, b| solve_lower_triangular_in_place(l, b, Par::Seq))
     }
 
     /// Applies `L⁻ᵀ` in place (the second half of a solve: `A⁻¹ B = L⁻ᵀ (L⁻¹ B)`).
     ///
     /// # Errors
-    /// [`LinalgError::DimensionMismatch`] if `B` does not have `n` rows.
+    /// As [`Cholesky::solve_in_place`].
     pub fn solve_lower_transpose_in_place(&self, b: MatMut<'_, f64>) -> Result<()> {
-        check_dim("right-hand side rows", self.dim(), b.nrows())?;
-        solve_upper_triangular_in_place(self.l().transpose(), b, Par::Seq);
-        Ok(())
+        self.checked(b, |l, b| solve_upper_triangular_in_place(l.transpose(), b, Par::Seq))
     }
 
     /// The inverse quadratic form (squared Mahalanobis norm) through one triangular solve:
@@ -157,13 +172,19 @@ impl Cholesky {
     /// $$ x^\top A^{-1} x = \lVert L^{-1} x \rVert^2 $$
     ///
     /// # Errors
-    /// [`LinalgError::DimensionMismatch`] if `x` does not have length `n`.
+    /// [`LinalgError::DimensionMismatch`] if `x` does not have length `n`;
+    /// [`LinalgError::NonFinite`] (`"vector"`) for a NaN or infinite entry;
+    /// [`LinalgError::Overflow`] if the form overflows.
     pub fn inv_quad_form(&self, x: ColRef<'_, f64>) -> Result<f64> {
         check_dim("vector", self.dim(), x.nrows())?;
         crate::check_finite(x.as_mat()).map_err(|e| e.named("vector"))?;
         let mut z = x.to_owned();
         solve_lower_triangular_in_place(self.l(), z.as_mat_mut(), Par::Seq);
-        Ok(z.iter().map(|v| v * v).sum())
+        let q: f64 = z.iter().map(|v| v * v).sum();
+        if !q.is_finite() {
+            return Err(LinalgError::Overflow { what: "inverse quadratic form" });
+        }
+        Ok(q)
     }
 
     /// `log det A = 2 Σᵢ log lᵢᵢ`, without forming the determinant (which over- or

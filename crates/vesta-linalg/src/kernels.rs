@@ -17,10 +17,25 @@ const LANES: usize = 32;
 ///
 /// # Errors
 /// [`crate::LinalgError::DimensionMismatch`] unless the two have one length (they are
-/// never silently truncated).
+/// never silently truncated); [`crate::LinalgError::NonFinite`] naming `"u"` or `"v"`
+/// when one holds a NaN or an infinity; [`crate::LinalgError::Overflow`] when the sum of
+/// finite products overflows.
 pub fn dot(u: &[f64], v: &[f64]) -> crate::Result<f64> {
     crate::check_dim("length of v", u.len(), v.len())?;
-    Ok(dot_kernel(u, v))
+    finite_or_blame(dot_kernel(u, v), "dot product", &[("u", u), ("v", v)])
+}
+
+/// `value` if it is finite, else the reason it is not (a non-finite input, or overflow).
+fn finite_or_blame(value: f64, what: &'static str, inputs: &[(&'static str, &[f64])]) -> crate::Result<f64> {
+    if value.is_finite() {
+        return Ok(value);
+    }
+    Err(inputs
+        .iter()
+        .find_map(|&(name, x)| {
+            first_non_finite(x).map(|row| crate::LinalgError::NonFinite { what: name, row, col: 0 })
+        })
+        .unwrap_or(crate::LinalgError::Overflow { what }))
 }
 
 crate::simd_fn! {
@@ -46,11 +61,13 @@ crate::simd_fn! {
 /// ```
 ///
 /// # Errors
-/// [`crate::LinalgError::DimensionMismatch`] unless the three have one length.
+/// [`crate::LinalgError::DimensionMismatch`] unless the three have one length;
+/// [`crate::LinalgError::NonFinite`] naming `"w"`, `"u"` or `"v"`, or
+/// [`crate::LinalgError::Overflow`], as for [`dot`].
 pub fn weighted_dot(w: &[f64], u: &[f64], v: &[f64]) -> crate::Result<f64> {
     crate::check_dim("length of u", w.len(), u.len())?;
     crate::check_dim("length of v", w.len(), v.len())?;
-    Ok(weighted_dot_kernel(w, u, v))
+    finite_or_blame(weighted_dot_kernel(w, u, v), "weighted dot product", &[("w", w), ("u", u), ("v", v)])
 }
 
 crate::simd_fn! {

@@ -1,7 +1,7 @@
 //! Small symmetric-matrix operations: symmetrisation, quadratic forms, congruence `A S Aᵀ`.
 
 use crate::Result;
-use crate::check::{check_dim, check_square};
+use crate::check::{blame, check_dim, check_finite, check_square};
 use faer::{ColRef, Mat, MatMut, MatRef};
 
 /// Replaces `a` by its symmetric part in place:
@@ -30,7 +30,9 @@ pub fn symmetrize(mut a: MatMut<'_, f64>) -> Result<()> {
 /// $$ x^\top A x = \sum_{ij} x_i a_{ij} x_j $$
 ///
 /// # Errors
-/// [`crate::LinalgError::NotSquare`] or [`crate::LinalgError::DimensionMismatch`].
+/// [`crate::LinalgError::NotSquare`] or [`crate::LinalgError::DimensionMismatch`];
+/// [`crate::LinalgError::NonFinite`] naming `"A"` or `"vector"` when one holds a NaN or
+/// an infinity, [`crate::LinalgError::Overflow`] when the finite sum overflows.
 pub fn quad_form(a: MatRef<'_, f64>, x: ColRef<'_, f64>) -> Result<f64> {
     let n = check_square(a)?;
     check_dim("vector", n, x.nrows())?;
@@ -42,6 +44,9 @@ pub fn quad_form(a: MatRef<'_, f64>, x: ColRef<'_, f64>) -> Result<f64> {
         }
         s += t * x[j];
     }
+    if !s.is_finite() {
+        return Err(blame("quadratic form", &[("A", a), ("vector", x.as_mat())]));
+    }
     Ok(s)
 }
 
@@ -50,12 +55,17 @@ pub fn quad_form(a: MatRef<'_, f64>, x: ColRef<'_, f64>) -> Result<f64> {
 ///
 /// # Errors
 /// [`crate::LinalgError::NotSquare`] if `S` is not square, or
-/// [`crate::LinalgError::DimensionMismatch`] if `A` does not have as many columns as `S` has rows.
+/// [`crate::LinalgError::DimensionMismatch`] if `A` does not have as many columns as `S` has rows;
+/// [`crate::LinalgError::NonFinite`] naming `"A"` or `"S"` when one holds a NaN or an
+/// infinity, [`crate::LinalgError::Overflow`] when the finite product overflows.
 pub fn congruence(a: MatRef<'_, f64>, s: MatRef<'_, f64>) -> Result<Mat<f64>> {
     let n = check_square(s)?;
     check_dim("columns of A", n, a.ncols())?;
     let mut out = a * s * a.transpose();
     symmetrize(out.as_mut())?;
+    if check_finite(out.as_ref()).is_err() {
+        return Err(blame("congruence A S Aᵀ", &[("A", a), ("S", s)]));
+    }
     Ok(out)
 }
 

@@ -131,10 +131,11 @@ vesta_linalg::simd_fn! {
 
 /// The homework's equation 7: the point `l(t) = [t, m(t − x₁) + y₁]` of the line through
 /// `p1` and `p2`, `m = (y₂ − y₁)/(x₂ − x₁)`. `None` for a vertical line (`x₁ = x₂`),
-/// which this form cannot express.
+/// which this form cannot express, and for a point that is not finite (a NaN or
+/// infinite `t` or input, or a slope so steep that the product overflows).
 pub fn slope_form_point(p1: DVec2, p2: DVec2, t: f64) -> Option<DVec2> {
     let m = slope_of(p1, p2)?;
-    Some(DVec2::new(t, m * (t - p1.x) + p1.y))
+    Some(DVec2::new(t, m * (t - p1.x) + p1.y)).filter(|p| p.is_finite())
 }
 
 /// The homework's equation 8, as written: the squared distance of `p` to the line
@@ -142,8 +143,10 @@ pub fn slope_form_point(p1: DVec2, p2: DVec2, t: f64) -> Option<DVec2> {
 ///
 /// $$ d^2 = \frac{(p_y - y_1 - m p_x + m x_1)^2}{m^2 + 1}. $$
 ///
-/// `None` for a vertical line. [`Line2`] computes the same number in normal form (the
-/// tests check that the two agree), and handles vertical lines too.
+/// `None` for a vertical line, and where the slope form itself breaks down: a
+/// non-finite input or a slope so steep that `m²` overflows (`∞/∞`). [`Line2`] computes
+/// the same number in normal form (the tests check that the two agree), and handles
+/// vertical and steep lines too.
 ///
 /// ```
 /// use vesta_ransac::DVec2;
@@ -156,7 +159,7 @@ pub fn slope_form_point(p1: DVec2, p2: DVec2, t: f64) -> Option<DVec2> {
 pub fn slope_form_squared_distance(p1: DVec2, p2: DVec2, p: DVec2) -> Option<f64> {
     let m = slope_of(p1, p2)?;
     let num = p.y - p1.y - m * p.x + m * p1.x;
-    Some(num * num / (m * m + 1.0))
+    Some(num * num / (m * m + 1.0)).filter(|d| d.is_finite())
 }
 
 fn slope_of(p1: DVec2, p2: DVec2) -> Option<f64> {
