@@ -48,26 +48,54 @@ pub(crate) fn markdown(blocks: &[Block]) -> String {
                 let _ = writeln!(out, "{} {t}\n", "#".repeat(usize::from(*l)));
             }
             Block::Para(t) => {
-                let _ = writeln!(out, "{t}\n");
+                let _ = writeln!(out, "{}\n", md_text(t));
             }
             Block::Math(m) => {
                 let _ = writeln!(out, "$$\n{m}\n$$\n");
             }
             Block::Figures(figs) => {
                 for (file, cap) in figs {
-                    let _ = writeln!(out, "![{}]({file})\n\n*{cap}*\n", strip_math(cap));
+                    let _ = writeln!(out, "![{}]({file})\n\n*{}*\n", strip_math(cap), md_text(cap));
                 }
             }
             Block::Table(head, rows) => {
-                let _ = writeln!(out, "| {} |", head.join(" | "));
+                // a `|` inside a cell (an absolute value, a norm) would end the cell on
+                // GitHub: escaped, also inside math and code spans, as GFM requires
+                let cells = |r: &[String]| {
+                    r.iter().map(|c| md_text(c).replace('|', "\\|")).collect::<Vec<_>>().join(" | ")
+                };
+                let _ = writeln!(out, "| {} |", cells(head));
                 let _ = writeln!(out, "|{}|", vec!["---"; head.len()].join("|"));
                 for r in rows {
-                    let _ = writeln!(out, "| {} |", r.join(" | "));
+                    let _ = writeln!(out, "| {} |", cells(r));
                 }
                 out.push('\n');
             }
         }
     }
+    out
+}
+
+/// Markdown prose: [`minus_signs`] outside `$…$` math and `` `…` `` code (GitHub's math
+/// renderer draws its own minus signs; code keeps what was typed).
+fn md_text(t: &str) -> String {
+    let mut out = String::new();
+    let mut rest = t;
+    while let Some(i) = rest.find(['$', '`']) {
+        out.push_str(&minus_signs(&rest[..i]));
+        let delim = &rest[i..=i];
+        match rest[i + 1..].find(delim) {
+            Some(j) => {
+                out.push_str(&rest[i..i + j + 2]);
+                rest = &rest[i + j + 2..];
+            }
+            None => {
+                out.push_str(&rest[i..]);
+                rest = "";
+            }
+        }
+    }
+    out.push_str(&minus_signs(rest));
     out
 }
 
@@ -81,8 +109,9 @@ pub(crate) fn html(title: &str, blocks: &[Block], dir: &Path) -> anyhow::Result<
     let mut out = String::new();
     let _ = write!(
         out,
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<main>\n",
-        escape(title)
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n<style>@font-face{{font-family:'STIX Math';src:url(data:font/otf;base64,{}) format('opentype')}}{STYLE}</style>\n</head>\n<body>\n<main>\n",
+        escape(title),
+        base64(MATH_FONT)
     );
     for b in blocks {
         match b {
@@ -137,10 +166,16 @@ pub(crate) fn html(title: &str, blocks: &[Block], dir: &Path) -> anyhow::Result<
     Ok(out)
 }
 
+/// The math font the page embeds: STIX Math, with the OpenType `MATH` table browsers
+/// stretch brackets and build fractions and radicals from (`assets/LICENSES.md`).
+static MATH_FONT: &[u8] = include_bytes!("../../../assets/fonts/STIXMath-Regular.otf");
+
 const STYLE: &str = "body{font-family:system-ui,sans-serif;line-height:1.5;color:#222;background:#fff}\
 main{max-width:1100px;margin:2em auto;padding:0 1em}\
 h1{border-bottom:2px solid #444}h2{border-bottom:1px solid #aaa;margin-top:2em}\
 .math{overflow-x:auto;margin:1em 0;font-size:1.1em}\
+math{font-family:'STIX Math',math}\
+@media print{main{max-width:none;margin:0}.math{overflow:visible;font-size:.95em}h2{break-before:auto}figure,table,.math{break-inside:avoid}}\
 .figures{display:flex;flex-wrap:wrap;gap:1em}\
 figure{margin:0;flex:1 1 240px;max-width:100%}figure img{max-width:100%;border:1px solid #ccc}\
 figcaption{font-size:.9em;color:#444}\
@@ -152,7 +187,7 @@ fn inline(t: &str) -> String {
     let mut out = String::new();
     let mut rest = t;
     while let Some(i) = rest.find(['$', '`']) {
-        out.push_str(&bold(&escape(&rest[..i])));
+        out.push_str(&bold(&escape(&minus_signs(&rest[..i]))));
         let delim = &rest[i..=i];
         let after = &rest[i + 1..];
         match after.find(delim) {
@@ -171,7 +206,7 @@ fn inline(t: &str) -> String {
             }
         }
     }
-    out.push_str(&bold(&escape(rest)));
+    out.push_str(&bold(&escape(&minus_signs(rest))));
     out
 }
 
@@ -218,9 +253,41 @@ fn normalise_tex(latex: &str) -> String {
 fn mathml(latex: &str, block: bool) -> String {
     let style = if block { latex2mathml::DisplayStyle::Block } else { latex2mathml::DisplayStyle::Inline };
     match latex2mathml::latex_to_mathml(&normalise_tex(latex), style) {
-        Ok(m) if !m.contains("PARSE ERROR") => m,
+        // the renderer writes the hyphen-minus it was given; a browser draws it as a
+        // hyphen, so operators and negative numbers get the minus sign U+2212
+        // and a bare bracket (not `\left`/`\right`, not a matrix's) keeps the size of its
+        // text instead of stretching to the height of the whole row, with a fence's spacing
+        Ok(m) if !m.contains("PARSE ERROR") => m
+            .replace("<mo>-</mo>", "<mo>\u{2212}</mo>")
+            .replace("<mn>-", "<mn>\u{2212}")
+            .replace("<mo>(</mo>", "<mo stretchy=\"false\" form=\"prefix\">(</mo>")
+            .replace("<mo>)</mo>", "<mo stretchy=\"false\" form=\"postfix\">)</mo>")
+            .replace("<mo>[</mo>", "<mo stretchy=\"false\" form=\"prefix\">[</mo>")
+            .replace("<mo>]</mo>", "<mo stretchy=\"false\" form=\"postfix\">]</mo>")
+            // a minus after an opening bracket, a comma or a relation is a sign, not a
+            // subtraction: no space on its sides
+            .replace(">(</mo><mo>\u{2212}</mo>", ">(</mo><mo form=\"prefix\">\u{2212}</mo>")
+            .replace(">[</mo><mo>\u{2212}</mo>", ">[</mo><mo form=\"prefix\">\u{2212}</mo>")
+            .replace("<mo>,</mo><mo>\u{2212}</mo>", "<mo>,</mo><mo form=\"prefix\">\u{2212}</mo>")
+            .replace("<mo>=</mo><mo>\u{2212}</mo>", "<mo>=</mo><mo form=\"prefix\">\u{2212}</mo>"),
         _ => format!("<code class=\"tex-error\">{}</code>", escape(latex)),
     }
+}
+
+/// Prose with the minus sign U+2212 for the hyphen-minus of a negative number: a `-`
+/// that starts a word (after a space, an opening bracket, `=`, `,`, `/` or at the start)
+/// and is followed by a digit or by `.` and a digit. Hyphens inside words (`x-axis`,
+/// `p1q2-camera`) and ranges (`2-3`) are left alone.
+pub(crate) fn minus_signs(s: &str) -> String {
+    let chars: Vec<char> = s.chars().collect();
+    let mut out = String::with_capacity(s.len() + 8);
+    for (i, &c) in chars.iter().enumerate() {
+        let starts_word = i == 0 || matches!(chars[i - 1], ' ' | '(' | '[' | '=' | ',' | '/' | '\u{a0}');
+        let digit = |k: usize| chars.get(k).is_some_and(char::is_ascii_digit);
+        let number = digit(i + 1) || (chars.get(i + 1) == Some(&'.') && digit(i + 2));
+        out.push(if c == '-' && starts_word && number { '\u{2212}' } else { c });
+    }
+    out
 }
 
 fn escape(s: &str) -> String {
@@ -248,6 +315,18 @@ pub(crate) fn base64(bytes: &[u8]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn negative_numbers_get_minus_signs_and_hyphens_stay() {
+        assert_eq!(
+            minus_signs("-8 and (-0.5, -.25) = -3"),
+            "\u{2212}8 and (\u{2212}0.5, \u{2212}.25) = \u{2212}3"
+        );
+        assert_eq!(minus_signs("x-axis, p1q2-2.png, 2-3, a - b, --5"), "x-axis, p1q2-2.png, 2-3, a - b, --5");
+        assert_eq!(md_text("-1 `-1` $-1$ -1"), "\u{2212}1 `-1` $-1$ \u{2212}1");
+        assert!(mathml("a - 1 = -2", false).contains("<mo>\u{2212}</mo>"));
+        assert!(!mathml("a - 1 = -2", false).contains(">-<"));
+    }
 
     #[test]
     fn base64_matches_rfc_4648_vectors() {
