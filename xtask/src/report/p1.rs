@@ -203,17 +203,22 @@ fn q2(ctx: &mut Ctx, b: &mut Vec<Block>, photo: &Photo) -> Result<()> {
                 format!("{sa:.4} (theory 0.3333)"),
             ],
             vec![
-                format!("detail lost: RMS change of the clean {} (intensities in [0, 1])", photo.name),
+                format!(
+                    "detail lost: RMS change of the clean {} (intensities in [0, 1], border `Reflect101`, frame left out)",
+                    photo.name
+                ),
                 format!("{detail_g:.4}"),
                 format!("{detail_a:.4}"),
             ],
         ],
     ));
     b.push(para(format!(
-        "The Gaussian keeps {:.0} % more of the detail of the clean photograph than the average (its RMS change is \
-         {detail_g:.4} against {detail_a:.4}) and removes a little less noise ({sg:.3} against {sa:.3} of it), as argued \
-         above; the mean intensity after smoothing is {mean_ratio:.5} of the original's.",
-        100.0 * (detail_a / detail_g - 1.0)
+        "Smoothing alters the clean photograph less with the Gaussian than with the average: an RMS change of \
+         {detail_g:.4} against {detail_a:.4}, so the average's change is {:.2} times the Gaussian's (the Gaussian's is \
+         {:.0} % smaller). The Gaussian removes a little less noise in exchange ({sg:.3} of it is left against {sa:.3}), \
+         as argued above; the mean intensity after Gaussian smoothing is {mean_ratio:.5} of the original's.",
+        detail_a / detail_g,
+        100.0 * (1.0 - detail_g / detail_a)
     )));
     ctx.check(
         "P1 Q2: kernel sums",
@@ -258,7 +263,7 @@ fn q2(ctx: &mut Ctx, b: &mut Vec<Block>, photo: &Photo) -> Result<()> {
     ]));
     b.push(figure(
         &format!("p1q2_smoothed_gaussian_sigma2_{s}.png"),
-        "Noisy, Gaussian of σ = 2 (17 taps, separable): stronger smoothing, more blur",
+        "Noisy, Gaussian of σ = 2 (17 taps, separable, zero padding): stronger smoothing, more blur",
     ));
     b.push(para("`p1q2_smoothed.png` holds the four panels above side by side, in that order. The dark frame of the zero-padded results is the padding at work: outside the image the sum sees zeros."));
     Ok(())
@@ -291,7 +296,7 @@ fn q3(ctx: &mut Ctx, b: &mut Vec<Block>, main: &Photo, second: &Photo) -> Result
         b.push(figure(
             &name,
             format!(
-                "Gradient magnitude of the {} (scaled to its range: the smallest, {min:.2}, black, the largest, {max:.2}, white)",
+                "Gradient magnitude of the {} (border `Reflect101`, the image mirrored about its edge pixels; scaled to its range: the smallest, {min:.2}, black, the largest, {max:.2}, white)",
                 photo.name
             ),
         ));
@@ -366,8 +371,10 @@ fn q4(ctx: &mut Ctx, b: &mut Vec<Block>, main: &Photo, second: &Photo) -> Result
         worst <= 0.25,
     );
     b.push(para(format!(
-        "A check with a known answer: on a blurred 8x8 checkerboard of 16 px squares the detector finds {} corners, \
-         {matched} of them at the 49 inner grid points, the worst {worst:.3} px from the true position.",
+        "A check with a known answer: on an 8x8 checkerboard of 16 px squares, blurred by a Gaussian of σ = 1 \
+         (border `Reflect101`), the detector with a wider window (σ = 2, to span the blurred edges) finds {} corners, \
+         {matched} of them at the 49 inner grid points (the pixel corners where four squares meet, at half-integer \
+         positions), the worst {worst:.3} px from the true position (the board is symmetric about each of them).",
         found.len()
     )));
     for (photo, tag) in [(main, ""), (second, "_2")] {
@@ -378,7 +385,11 @@ fn q4(ctx: &mut Ctx, b: &mut Vec<Block>, main: &Photo, second: &Photo) -> Result
         ctx.rgb(&draw_corners(&photo.image, &pts), &name)?;
         b.push(figure(
             &name,
-            format!("The {} strongest Harris corners of the {} (red rings)", corners.len(), photo.name),
+            format!(
+                "The {} strongest Harris corners of the {} (red rings; border `Reflect101`, the image mirrored about its edge pixels)",
+                corners.len(),
+                photo.name
+            ),
         ));
         ctx.check_on(
             photo,

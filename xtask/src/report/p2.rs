@@ -350,7 +350,7 @@ fn edge_lines(ctx: &mut Ctx, b: &mut Vec<Block>, photo: &Photo) -> Result<()> {
     let name = format!("p2q3_sequential_lines_{}.png", photo.stem);
     ctx.rgb(&img, &name)?;
     b.push(para(format!(
-        "The edge pixels of the {} (the 4 % with the largest gradient magnitude, {} pixels) hold several straight \
+        "The edge pixels of the {} (the 4 % with the largest gradient magnitude, border `Reflect101`, {} pixels) hold several straight \
          features. Sequential RANSAC fits a line (threshold 1 px, 3000 iterations, refit), removes its inliers, and \
          repeats while a line has at least {min_inliers} inliers (at most six). Lines are in pixel coordinates \
          ($x$ = column, $y$ = row).",

@@ -19,11 +19,23 @@ pub(crate) fn run(ctx: &mut Ctx) -> Result<Vec<Block>> {
 fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     b.push(heading(3, "Q1. Expanding the conditional squared error (equation 13)"));
     b.push(para(
-        "For a deterministic $z$, expand the squared norm as an inner product. Conditional expectation given $Y = y$ is \
-         linear, and a deterministic quantity comes out of it unchanged ($\\mathbb{E}[z \\mid Y = y] = z$, so also \
-         $\\mathbb{E}[z^T X \\mid Y = y] = z^T \\mathbb{E}[X \\mid Y = y]$):",
+        "Let $z$ be a deterministic vector. **Step 1**, inside the expectation: the squared norm is an inner product, \
+         and multiplying it out gives four terms, of which the two cross terms are equal, because each is a scalar and \
+         a scalar is its own transpose ($X^T z = (X^T z)^T = z^T X$):",
     ));
-    b.push(math("\\mathbb{E}[\\|X - z\\|^2 \\mid Y = y] = \\mathbb{E}[X^T X - 2 z^T X + z^T z \\mid Y = y] = \\mathbb{E}[X^T X \\mid Y = y] - 2 z^T \\mathbb{E}[X \\mid Y = y] + z^T z"));
+    b.push(math("\\|X - z\\|^2 = (X - z)^T (X - z) = X^T X - X^T z - z^T X + z^T z = X^T X - 2 z^T X + z^T z"));
+    b.push(para(
+        "**Step 2**, linearity: the conditional expectation given $Y = y$ of a sum is the sum of the conditional \
+         expectations, and a constant factor comes out of it:",
+    ));
+    b.push(math("\\mathbb{E}[\\|X - z\\|^2 \\mid Y = y] = \\mathbb{E}[X^T X \\mid Y = y] - 2\\, \\mathbb{E}[z^T X \\mid Y = y] + \\mathbb{E}[z^T z \\mid Y = y]"));
+    b.push(para(
+        "**Step 3**, the deterministic parts: $z^T X = \\sum_i z_i X_i$ with constant $z_i$, so \
+         $\\mathbb{E}[z^T X \\mid Y = y] = \\sum_i z_i\\, \\mathbb{E}[X_i \\mid Y = y] = z^T\\, \\mathbb{E}[X \\mid Y = y]$; \
+         and $z^T z$ is a number that does not depend on $X$, so its conditional expectation is itself. Substituting \
+         both gives equation 13:",
+    ));
+    b.push(math("\\mathbb{E}[\\|X - z\\|^2 \\mid Y = y] = \\mathbb{E}[X^T X \\mid Y = y] - 2 z^T \\mathbb{E}[X \\mid Y = y] + z^T z"));
     b.push(heading(3, "Q2. The minimiser is the conditional mean (equation 15)"));
     b.push(para(
         "Write $\\mu = \\mathbb{E}[X \\mid Y = y]$. The right side of equation 13 is a quadratic in $z$ whose gradient \
@@ -71,7 +83,8 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     }
     b.push(para(format!(
         "Monte Carlo check. A 2-D car with prior $\\mathcal N((1, -2), [[9, 1.5], [1.5, 4]])$ measured three times \
-         (noise variance 2, correlation 0.5 between the two coordinates of a reading) has the conditional law \
+         (noise variance 2 in each coordinate and covariance 0.5 between the two coordinates of a reading, a \
+         correlation of 0.25) has the conditional law \
          $\\mathcal N(\\mu, \\Sigma)$ with $\\mu = ({:.4}, {:.4})$ and $\\operatorname{{tr}} \\Sigma = {tr:.4}$ (vesta-estimate, \
          equation 16). From {n} draws of $X$ given $Y = y$, the left side of equation 13 (with one standard error) against \
          its right side:",
@@ -117,6 +130,27 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
 
 fn car(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     b.push(heading(3, "Q3. The stationary car, measurement after measurement"));
+    b.push(para(
+        "The car's position $X \\in \\mathbb{R}^2$ has the prior $\\mathcal N(\\mu_0, \\Sigma_0)$ and each reading is \
+         $y_i = H X + v_i$ with $H = I$ and independent $v_i \\sim \\mathcal N(0, R)$. Stacking the first $k$ readings, \
+         $\\mathbf y = \\mathbf H X + \\mathbf v$ with $\\mathbf H = [I; I; \\ldots; I]$ ($2k \\times 2$) and \
+         $\\mathbf R = \\operatorname{diag}(R, \\ldots, R)$, so $(X, \\mathbf y)$ is jointly Gaussian with the blocks below, and \
+         equation 16 gives the estimate:",
+    ));
+    b.push(math(
+        "\\Sigma_{xy} = \\Sigma_0 \\mathbf H^T = \\begin{bmatrix} \\Sigma_0 & \\Sigma_0 & \\cdots & \\Sigma_0 \\end{bmatrix}, \\qquad \\Sigma_{yy} = \\mathbf H \\Sigma_0 \\mathbf H^T + \\mathbf R = \\begin{bmatrix} \\Sigma_0 + R & \\Sigma_0 & \\cdots & \\Sigma_0 \\\\ \\Sigma_0 & \\Sigma_0 + R & \\cdots & \\Sigma_0 \\\\ \\vdots & & \\ddots & \\vdots \\\\ \\Sigma_0 & \\Sigma_0 & \\cdots & \\Sigma_0 + R \\end{bmatrix}",
+    ));
+    b.push(math(
+        "\\mathbb{E}[X \\mid \\mathbf y] = \\mu_0 + \\Sigma_{xy} \\Sigma_{yy}^{-1} (\\mathbf y - \\mathbf H \\mu_0), \\qquad \\operatorname{Cov}[X \\mid \\mathbf y] = \\Sigma_0 - \\Sigma_{xy} \\Sigma_{yy}^{-1} \\Sigma_{xy}^T",
+    ));
+    b.push(para(
+        "This dense route factorises the $2k \\times 2k$ matrix $\\Sigma_{yy}$. The matrix inversion lemma turns the \
+         same two formulas into the information form, which only ever handles $2 \\times 2$ matrices and so can take \
+         the readings one at a time:",
+    ));
+    b.push(math(
+        "\\operatorname{Cov}[X \\mid \\mathbf y] = \\left(\\Sigma_0^{-1} + \\textstyle\\sum_{i=1}^k H^T R^{-1} H\\right)^{-1} = \\left(\\Sigma_0^{-1} + k R^{-1}\\right)^{-1}, \\qquad \\mathbb{E}[X \\mid \\mathbf y] = \\operatorname{Cov}[X \\mid \\mathbf y] \\left(\\Sigma_0^{-1} \\mu_0 + R^{-1} \\textstyle\\sum_{i=1}^k y_i\\right)",
+    ));
     let prior = Gaussian::new(col![0.0, 0.0].as_ref(), mat![[25.0, 0.0], [0.0, 25.0]].as_ref())?;
     let r = mat![[4.0, 1.0], [1.0, 2.0]];
     let h = Mat::<f64>::identity(2, 2);
@@ -133,13 +167,32 @@ fn car(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         .solve(Mat::<f64>::identity(2, 2).as_ref())?;
     let last = &posts[k - 1];
     let cov_gap = (last.cov() - &closed).norm_max();
-    let hs = Mat::from_fn(2 * k, 2, |i, j| if i % 2 == j { 1.0 } else { 0.0 });
-    let rs = Mat::from_fn(2 * k, 2 * k, |i, j| if i / 2 == j / 2 { r[(i % 2, j % 2)] } else { 0.0 });
-    let stacked = Col::from_fn(2 * k, |i| ys[i / 2][i % 2]);
-    let dense = JointGaussian::from_linear(&prior, hs.as_ref(), rs.as_ref())?.condition(stacked.as_ref())?;
-    let route_gap = (dense.mean() - last.mean()).norm_max().max((dense.cov() - last.cov()).norm_max());
+    // equation 16 on the first j readings stacked: H = [I; …; I], R block-diagonal, so
+    // Σxy = Σ₀Hᵀ and Σyy = HΣ₀Hᵀ + R, conditioned by the dense route (JointGaussian)
+    let dense_after = |j: usize| -> Result<Gaussian> {
+        let hs = Mat::from_fn(2 * j, 2, |i, c| if i % 2 == c { 1.0 } else { 0.0 });
+        let rs = Mat::from_fn(2 * j, 2 * j, |a, c| if a / 2 == c / 2 { r[(a % 2, c % 2)] } else { 0.0 });
+        let stacked = Col::from_fn(2 * j, |i| ys[i / 2][i % 2]);
+        let joint = JointGaussian::from_linear(&prior, hs.as_ref(), rs.as_ref())?;
+        Ok(joint.condition(stacked.as_ref())?)
+    };
+    let mut route_gap = 0.0f64;
+    let mut route_rows = Vec::new();
+    for j in [1usize, 2, 5, 20, k] {
+        let (d, p) = (dense_after(j)?, &posts[j - 1]);
+        let gap = (d.mean() - p.mean()).norm_max().max((d.cov() - p.cov()).norm_max());
+        route_gap = route_gap.max(gap);
+        route_rows.push(vec![
+            format!("{j}"),
+            format!("({:.4}, {:.4})", d.mean()[0], d.mean()[1]),
+            format!("({:.4}, {:.4})", p.mean()[0], p.mean()[1]),
+            format!("{:.4}, {:.4}, {:.4}", d.cov()[(0, 0)], d.cov()[(0, 1)], d.cov()[(1, 1)]),
+            format!("{:.4}, {:.4}, {:.4}", p.cov()[(0, 0)], p.cov()[(0, 1)], p.cov()[(1, 1)]),
+            format!("{gap:.1e}"),
+        ]);
+    }
     ctx.at_most("P3 Q3: covariance after k measurements vs (Σ₀⁻¹ + k R⁻¹)⁻¹", cov_gap, 1e-12);
-    ctx.at_most("P3 Q3: information route vs dense conditioning on all 120 values", route_gap, 1e-9);
+    ctx.at_most("P3 Q3: information route vs dense conditioning (equation 16), k = 1 to 60", route_gap, 1e-9);
     let mut worst_z = 0.0f64;
     for (c, coord) in ["x", "y"].iter().enumerate() {
         let est: Vec<(f64, f64)> =
@@ -189,6 +242,22 @@ fn car(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         last.mean()[1],
         2 * k
     )));
+    b.push(para(
+        "The two routes side by side, on the first $k$ readings: equation 16 by `JointGaussian::condition` on the \
+         stacked vector, and the information form (`stationary_car`, one reading at a time); covariance entries \
+         $(\\Sigma_{11}, \\Sigma_{12}, \\Sigma_{22})$.",
+    ));
+    b.push(Block::Table(
+        vec![
+            "$k$".into(),
+            "mean, equation 16".into(),
+            "mean, information form".into(),
+            "covariance, equation 16".into(),
+            "covariance, information form".into(),
+            "largest difference".into(),
+        ],
+        route_rows,
+    ));
     ctx.at_most("P3 Q3: final estimate within 3σ of the truth (worst coordinate, in σ)", worst_z, 3.0);
     Ok(())
 }

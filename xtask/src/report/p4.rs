@@ -39,23 +39,42 @@ fn cv1(dt: f64, q: f64, r: f64) -> Result<LinearSystem> {
 fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     b.push(heading(3, "Q1. The predicted mean (equation 22)"));
     b.push(para(
-        "$X_1 = A X_0 + B u_0 + W_0$. The input is known, and $W_0$ is independent of $X_0$ and of the measurement \
-         noise $V_0$, hence of $y_0 = C X_0 + V_0$; so $\\mathbb{E}[W_0 \\mid y_0] = \\mathbb{E}[W_0] = 0$. By linearity \
+        "$X_1 = A X_0 + B u_0 + w_0$. The input is known, and $w_0$ is independent of $X_0$ and of the measurement \
+         noise $v_0$, hence of $y_0 = C X_0 + v_0$; so $\\mathbb{E}[w_0 \\mid y_0] = \\mathbb{E}[w_0] = 0$. By linearity \
          of conditional expectation:",
     ));
-    b.push(math("\\mu_{1|0} = \\mathbb{E}[X_1 \\mid y_0] = A\\,\\mathbb{E}[X_0 \\mid y_0] + B u_0 + \\mathbb{E}[W_0 \\mid y_0] = A \\mu_{0|0} + B u_0"));
+    b.push(math("\\mu_{1|0} = \\mathbb{E}[X_1 \\mid y_0] = A\\,\\mathbb{E}[X_0 \\mid y_0] + B u_0 + \\mathbb{E}[w_0 \\mid y_0] = A \\mu_{0|0} + B u_0"));
     b.push(heading(3, "Q2. The predicted covariance (equation 25)"));
     b.push(para(
-        "Subtracting, $X_1 - \\mu_{1|0} = A (X_0 - \\mu_{0|0}) + W_0$. In the outer product the cross terms have \
-         conditional expectation $A\\,\\mathbb{E}[(X_0 - \\mu_{0|0}) \\mid y_0]\\,\\mathbb{E}[W_0]^T = 0$ (independence, and \
-         $\\mathbb{E}[W_0] = 0$), leaving",
+        "Write $e = X_0 - \\mu_{0|0}$ for the error of the estimate at step 0 (the expectations below are all given \
+         $y_0$, as in equations 23 and 24). Subtracting equation 22 from $X_1 = A X_0 + B u_0 + w_0$, the known input \
+         cancels:",
     ));
-    b.push(math("\\Sigma_{1|0} = A\\,\\mathbb{E}[(X_0 - \\mu_{0|0})(X_0 - \\mu_{0|0})^T \\mid y_0]\\,A^T + \\mathbb{E}[W_0 W_0^T] = A \\Sigma_{0|0} A^T + \\Sigma_w"));
+    b.push(math("X_1 - \\mu_{1|0} = A X_0 + B u_0 + w_0 - (A \\mu_{0|0} + B u_0) = A e + w_0"));
+    b.push(para("The outer product has four terms, two of them the cross terms between $e$ and $w_0$:"));
+    b.push(math("(X_1 - \\mu_{1|0})(X_1 - \\mu_{1|0})^T = (A e + w_0)(A e + w_0)^T = A e e^T A^T + A e\\, w_0^T + w_0 e^T A^T + w_0 w_0^T"));
     b.push(para(
-        "The same two steps at any $k$ give the prediction (equations 26 and 27), and the update (28 and 29) is \
-         Problem 3's equation 16 applied to $X_k$ and $y_k$, whose joint has $\\Sigma_{xy} = \\Sigma C^T$ and \
-         $\\Sigma_{yy} = C \\Sigma C^T + \\Sigma_v$: in vesta the Kalman update calls the same conditioning code. \
-         (vesta-kalman's tests check the filter against conditioning the stacked joint Gaussian of a whole trajectory.)",
+        "Take the expectation term by term; the constant $A$ comes out on either side. The first term gives \
+         $A\\,\\mathbb{E}[e e^T]\\,A^T = A \\Sigma_{0|0} A^T$ (equation 23), the last $\\mathbb{E}[w_0 w_0^T] = \\Sigma_w$, and \
+         the homework's hypothesis that $X_0$ and $w_k$ are uncorrelated, $\\mathbb{E}[e\\, w_0^T] = \\mathbb{E}[w_0 e^T] = 0$, \
+         removes both cross terms:",
+    ));
+    b.push(math("\\Sigma_{1|0} = A\\,\\mathbb{E}[e e^T]\\,A^T + A\\,\\underbrace{\\mathbb{E}[e\\, w_0^T]}_{0} + \\underbrace{\\mathbb{E}[w_0 e^T]}_{0}\\,A^T + \\mathbb{E}[w_0 w_0^T] = A \\Sigma_{0|0} A^T + \\Sigma_w"));
+    b.push(para(
+        "Only second moments enter, so uncorrelated is all the proof needs (independence, which the simulation below \
+         uses, implies it). The same two steps at any $k$, with the update in between, give the Kalman filter the \
+         homework states as equations 26 to 29 and vesta implements (`KalmanFilter::predict` and `update`):",
+    ));
+    b.push(math("\\mu_{k+1|k} = A \\mu_{k|k} + B u_k \\quad (26), \\qquad \\Sigma_{k+1|k} = A \\Sigma_{k|k} A^T + \\Sigma_w \\quad (27)"));
+    b.push(math("\\mu_{k+1|k+1} = \\mu_{k+1|k} + \\Sigma_{k+1|k} C^T (C \\Sigma_{k+1|k} C^T + \\Sigma_v)^{-1} (y_{k+1} - C \\mu_{k+1|k}) \\quad (28)"));
+    b.push(math("\\Sigma_{k+1|k+1} = \\Sigma_{k+1|k} - \\Sigma_{k+1|k} C^T (C \\Sigma_{k+1|k} C^T + \\Sigma_v)^{-1} C \\Sigma_{k+1|k} \\quad (29)"));
+    b.push(para(
+        "The update (28 and 29) is Problem 3's equation 16 applied to $X_{k+1}$ and $y_{k+1}$, whose joint has \
+         $\\Sigma_{xy} = \\Sigma_{k+1|k} C^T$ and $\\Sigma_{yy} = C \\Sigma_{k+1|k} C^T + \\Sigma_v$: in vesta the Kalman update \
+         calls the same conditioning code, and by default forms the covariance in the Joseph form \
+         $(I - K C) \\Sigma_{k+1|k} (I - K C)^T + K \\Sigma_v K^T$, equal to equation 29 in exact arithmetic and positive \
+         semi-definite under rounding. (vesta-kalman's tests check the filter against conditioning the stacked joint \
+         Gaussian of a whole trajectory.)",
     ));
     // Monte Carlo of 22 and 25
     let sys = cv1(0.5, 0.6, 0.4)?;
