@@ -84,9 +84,8 @@ fn report_cmd(args: &[String]) -> Result<()> {
         summary.seconds,
         summary.dir.join("index.html").display()
     );
-    if failed > 0 {
-        report::verify(&summary)?;
-    }
+    // every file decodes, every formula renders, every check holds
+    report::verify(&summary)?;
     Ok(())
 }
 
@@ -223,14 +222,16 @@ fn ci() -> Result<()> {
         eprintln!("    ok in {:.1} s", t.elapsed().as_secs_f64());
     }
     eprintln!(
-        "==> [{}/{}] report: built into a temporary folder and verified",
+        "==> [{}/{}] report: built into a temporary folder, verified, built again and compared byte for byte",
         STEPS.len() + 1,
         STEPS.len() + 1
     );
     let t = Instant::now();
     let dir = std::env::temp_dir().join(format!("vesta-report-ci-{}", std::process::id()));
     let opts = report::Options { out: dir.clone(), image: None, seed: 2024, verbose: false };
-    let result = report::run(&opts).and_then(|s| report::verify(&s).map(|()| s));
+    let result = report::run(&opts)
+        .and_then(|s| report::verify(&s).map(|()| s))
+        .and_then(|s| report::verify_reproducible(&s, &opts).map(|()| s));
     std::fs::remove_dir_all(&dir).ok();
     let summary = result.context("ci failed at step `report`")?;
     eprintln!(

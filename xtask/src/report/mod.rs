@@ -19,6 +19,7 @@ use std::time::Instant;
 use vesta_conv::Image;
 
 /// What the user asked for.
+#[derive(Clone)]
 pub(crate) struct Options {
     /// Output folder.
     pub(crate) out: PathBuf,
@@ -372,6 +373,32 @@ pub(crate) fn verify(summary: &Summary) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The README's promise that a seed gives the same files: builds the report again with
+/// the options of `summary`'s run into a sibling folder and compares every file, byte for
+/// byte; the sibling is removed whatever the outcome.
+pub(crate) fn verify_reproducible(summary: &Summary, opts: &Options) -> Result<()> {
+    let again = summary.dir.with_file_name(format!(
+        "{}.again-{}",
+        summary.dir.file_name().map_or("report".into(), |n| n.to_string_lossy().into_owned()),
+        std::process::id()
+    ));
+    let result = (|| {
+        let second = run(&Options { out: again.clone(), ..opts.clone() })?;
+        if second.artifacts != summary.artifacts {
+            bail!("a second build with seed {} wrote other files: {:?}", opts.seed, second.artifacts);
+        }
+        for a in &summary.artifacts {
+            let (x, y) = (std::fs::read(summary.dir.join(a))?, std::fs::read(again.join(a))?);
+            if x != y {
+                bail!("{a} differs between two builds with seed {}", opts.seed);
+            }
+        }
+        Ok(())
+    })();
+    std::fs::remove_dir_all(&again).ok();
+    result
 }
 
 #[cfg(test)]

@@ -13,8 +13,8 @@ use rand_distr::{Distribution, Normal};
 use vesta_conv::Border;
 use vesta_features::{EdgeThreshold, edge_points, gradient_magnitude};
 use vesta_ransac::{
-    Line2, LineEstimator, Model, RansacParams, ransac, sequential, slope_form_point,
-    slope_form_squared_distance,
+    Line2, LineEstimator, Model, RansacParams, TrialCount, ransac, sequential, slope_form_point,
+    slope_form_squared_distance, trial_count,
 };
 
 pub(crate) fn run(ctx: &mut Ctx, photo: &Photo) -> Result<Vec<Block>> {
@@ -142,53 +142,92 @@ fn line_segment(l: &Line2, x0: f64, x1: f64) -> Vec<(f64, f64)> {
 }
 
 fn q3(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
-    b.push(heading(3, "Q3. The fitted line: K tuned until at least 15 inliers"));
+    b.push(heading(3, "Q3. The fitted line: K chosen for at least 15 inliers with probability 0.99"));
     let mut rng = StdRng::seed_from_u64(ctx.seed ^ 0x73);
     let (pts, truth) = homework_points(&mut rng, 17, 13);
     let d = 0.3;
-    let mut tried = Vec::new();
-    let mut chosen = None;
-    for k in 1..=500 {
-        let fit = ransac(
-            &LineEstimator,
-            &pts,
-            &RansacParams::new(d, k),
-            &mut StdRng::seed_from_u64(ctx.seed ^ 0x74),
-        )?;
-        let n = fit.as_ref().map_or(0, |f| f.inliers.len());
-        tried.push((k, n));
-        if n >= 15 {
-            chosen = fit.map(|f| (k, f));
-            break;
+    let target = 15;
+    // RANSAC succeeds once one drawn pair's line has `target` inliers. Every pair is
+    // equally likely, so the chance per iteration is the share q of such pairs among all
+    // C(30, 2), counted here; after K independent iterations P = 1 − (1 − q)^K
+    let n = pts.len();
+    let mut good = 0usize;
+    for i in 0..n {
+        for j in i + 1..n {
+            if let Some(l) = Line2::through(pts[i], pts[j]) {
+                let count = pts.iter().filter(|p| l.squared_residual(p) <= d * d).count();
+                good += usize::from(count >= target);
+            }
         }
     }
-    let Some((k, fit)) = chosen else {
-        ctx.check("P2 Q3: inliers of the fitted line", 0.0, "≥ 15", false);
+    let pairs = n * (n - 1) / 2;
+    let q = good as f64 / pairs as f64;
+    let p_of = |k: usize| 1.0 - (1.0 - q).powi(k as i32);
+    let k_exact = (1..=1000).find(|&k| p_of(k) >= 0.99).unwrap_or(1000);
+    // the textbook rule, with w the true inlier share (17 of 30) and s = 2
+    let w = truth.iter().filter(|&&t| t).count() as f64 / n as f64;
+    let k_formula = trial_count(&TrialCount { confidence: 0.99, inlier_ratio: w, sample_size: 2 })?;
+    // measured: the share of seeds for which RANSAC with K iterations finds ≥ 15 inliers
+    let seeds = 2000u64;
+    let rate = |k: usize| -> Result<f64> {
+        let mut ok = 0u32;
+        for s in 0..seeds {
+            let fit = ransac(&LineEstimator, &pts, &RansacParams::new(d, k), &mut StdRng::seed_from_u64(s))?;
+            ok += u32::from(fit.is_some_and(|f| f.inliers.len() >= target));
+        }
+        Ok(f64::from(ok) / seeds as f64)
+    };
+    let mut rows = Vec::new();
+    for k in [1usize, 2, 5, k_formula, k_exact, 2 * k_exact] {
+        if rows.iter().any(|r: &Vec<String>| r[0] == format!("{k}")) {
+            continue;
+        }
+        let m = rate(k)?;
+        let se = (m * (1.0 - m) / seeds as f64).sqrt().max(1.0 / seeds as f64);
+        rows.push(vec![format!("{k}"), format!("{:.4}", p_of(k)), format!("{m:.4} ± {se:.4}")]);
+    }
+    let measured = rate(k_exact)?;
+    let se = (0.99 * 0.01 / seeds as f64).sqrt();
+    b.push(para(format!(
+        "Thirty points: 17 near the line $y = 0.6 x + 1.5$ (noise σ = 0.15 in $y$) and 13 outliers uniform in the box, \
+         threshold $d = {d}$. How many iterations $K$ make at least {target} inliers likely? An iteration succeeds when \
+         the line through its two points has {target} inliers; each of the {pairs} pairs is drawn equally often, and \
+         {good} of them succeed here (counted), so one iteration succeeds with probability $q = {good}/{pairs} = {q:.4}$ \
+         and $K$ iterations with $1 - (1 - q)^K$. The smallest $K$ for which that reaches 0.99 is $K = {k_exact}$. The \
+         textbook rule $K = \\lceil \\log(1 - 0.99) / \\log(1 - w^2) \\rceil$ with the inlier share $w = 17/30$ gives \
+         {k_formula}: it counts every pair of true inliers as a success, but with noise not every such pair's line \
+         reaches {target} inliers. Measured over {seeds} seeds, the share of runs that find at least {target} inliers:",
+    )));
+    b.push(Block::Table(
+        vec!["$K$".into(), "$1 - (1 - q)^K$".into(), format!("measured over {seeds} seeds")],
+        rows,
+    ));
+    ctx.check(
+        "P2 Q3: success rate at the chosen K (measured over 2000 seeds, needs ≥ 0.99 − 3 s.e.)",
+        measured,
+        "≥ 0.99 − 3 s.e.",
+        measured >= 0.99 - 3.0 * se,
+    );
+    let k = k_exact;
+    let Some(fit) =
+        ransac(&LineEstimator, &pts, &RansacParams::new(d, k), &mut StdRng::seed_from_u64(ctx.seed ^ 0x74))?
+    else {
+        ctx.check("P2 Q3: inliers of the fitted line at the chosen K", 0.0, "≥ 15", false);
         return Ok(());
     };
     let true_in = fit.inliers.iter().filter(|&&i| truth[i]).count();
     b.push(para(format!(
-        "Thirty points: 17 near the line $y = 0.6 x + 1.5$ (noise σ = 0.15 in $y$) and 13 outliers uniform in the box, \
-         threshold $d = {d}$. Running the homework's procedure with $K = 1, 2, \\dots$ (the same random stream each time), \
-         the largest inlier set was {}; $K = {k}$ is the first with at least 15, giving {} inliers ({true_in} of them true \
-         inliers). Its line is $y = {:.4} x + {:.4}$. How large a $K$ it takes depends on the draw; the next section \
-         measures the probability of success as $K$ grows.",
-        tried
-            .iter()
-            .enumerate()
-            .filter(|(i, (_, n))| *i == 0 || tried[i - 1].1 != *n)
-            .map(|(_, (k, n))| format!("{n} from $K = {k}$"))
-            .collect::<Vec<_>>()
-            .join(", "),
+        "With $K = {k}$ and this report's seed, the fit has {} inliers ({true_in} of them true inliers), and its line \
+         is $y = {:.4} x + {:.4}$.",
         fit.inliers.len(),
         fit.model.slope().unwrap_or(f64::NAN),
         fit.model.y_at(0.0).unwrap_or(f64::NAN),
     )));
     ctx.check(
-        "P2 Q3: inliers of the fitted line (K tuned)",
+        "P2 Q3: inliers of the fitted line at the chosen K (this seed)",
         fit.inliers.len() as f64,
         "≥ 15",
-        fit.inliers.len() >= 15,
+        fit.inliers.len() >= target,
     );
     let is_in: Vec<bool> = (0..pts.len()).map(|i| fit.inliers.binary_search(&i).is_ok()).collect();
     let chart = Chart::new(

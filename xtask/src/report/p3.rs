@@ -23,7 +23,9 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
          and multiplying it out gives four terms, of which the two cross terms are equal, because each is a scalar and \
          a scalar is its own transpose ($X^T z = (X^T z)^T = z^T X$):",
     ));
-    b.push(math("\\|X - z\\|^2 = (X - z)^T (X - z) = X^T X - X^T z - z^T X + z^T z = X^T X - 2 z^T X + z^T z"));
+    b.push(math(
+        "\\|X - z\\|^2 = (X - z)^T (X - z) = X^T X - X^T z - z^T X + z^T z = X^T X - 2 z^T X + z^T z",
+    ));
     b.push(para(
         "**Step 2**, linearity: the conditional expectation given $Y = y$ of a sum is the sum of the conditional \
          expectations, and a constant factor comes out of it:",
@@ -149,7 +151,7 @@ fn car(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
          the readings one at a time:",
     ));
     b.push(math(
-        "\\operatorname{Cov}[X \\mid \\mathbf y] = \\left(\\Sigma_0^{-1} + \\textstyle\\sum_{i=1}^k H^T R^{-1} H\\right)^{-1} = \\left(\\Sigma_0^{-1} + k R^{-1}\\right)^{-1}, \\qquad \\mathbb{E}[X \\mid \\mathbf y] = \\operatorname{Cov}[X \\mid \\mathbf y] \\left(\\Sigma_0^{-1} \\mu_0 + R^{-1} \\textstyle\\sum_{i=1}^k y_i\\right)",
+        "\\operatorname{Cov}[X \\mid \\mathbf y] = \\left(\\Sigma_0^{-1} + \\sum_{i=1}^k H^T R^{-1} H\\right)^{-1} = \\left(\\Sigma_0^{-1} + k R^{-1}\\right)^{-1}, \\qquad \\mathbb{E}[X \\mid \\mathbf y] = \\operatorname{Cov}[X \\mid \\mathbf y] \\left(\\Sigma_0^{-1} \\mu_0 + R^{-1} \\sum_{i=1}^k y_i\\right)",
     ));
     let prior = Gaussian::new(col![0.0, 0.0].as_ref(), mat![[25.0, 0.0], [0.0, 25.0]].as_ref())?;
     let r = mat![[4.0, 1.0], [1.0, 2.0]];
