@@ -232,8 +232,8 @@ fn q3(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     let is_in: Vec<bool> = (0..pts.len()).map(|i| fit.inliers.binary_search(&i).is_ok()).collect();
     let chart = Chart::new(
         &format!("RANSAC line fit: K = {k}, d = {d}, {} inliers of 30", fit.inliers.len()),
-        "x",
-        "y",
+        "x (units of the data)",
+        "y (units of the data)",
     )
     .with(Series::new("true line y = 0.6x + 1.5", colors::TRUTH, Kind::Dashed(vec![(0.0, 1.5), (10.0, 7.5)])))
     .with(Series::new("fitted line", colors::ESTIMATE, Kind::Line(line_segment(&fit.model, 0.0, 10.0))))

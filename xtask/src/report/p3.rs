@@ -211,7 +211,7 @@ fn car(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         let chart = Chart::new(
             &format!("Stationary car: estimate of its {coord} position"),
             "measurements k",
-            &format!("{coord} position"),
+            &format!("{coord} position (m)"),
         )
         .with(Series::new("±2σ band", colors::ESTIMATE, Kind::Band(band)))
         .with(Series::new("measurements", colors::MEASURED, Kind::Points(meas, 3)))

@@ -174,14 +174,26 @@ fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     let chart = Chart {
         equal_aspect: true,
         size: (900, 700),
-        ..Chart::new("Moving target: true, measured, filtered and smoothed paths", "x position", "y position")
+        ..Chart::new(
+            "Moving target: true, measured, filtered and smoothed paths",
+            "x position (m)",
+            "y position (m)",
+        )
     }
     .with(Series::new(
         "measurements",
         colors::MEASURED,
         Kind::Points(path(&|k| (sim.measurements[k][0], sim.measurements[k][1])), 2),
     ))
-    .with(Series::new("truth", colors::TRUTH, Kind::Line(path(&|k| (sim.states[k][0], sim.states[k][1])))))
+    // wide and underneath, so that it shows around the estimates drawn on it
+    .with(
+        Series::new(
+            "truth (wide, underneath)",
+            colors::TRUTH,
+            Kind::Line(path(&|k| (sim.states[k][0], sim.states[k][1]))),
+        )
+        .width(6),
+    )
     .with(Series::new(
         "filtered",
         colors::ESTIMATE,
@@ -202,7 +214,7 @@ fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         })
         .collect();
     let chart =
-        Chart::new("Error in x position with the filter's ±2σ bounds", "time (s)", "estimate − truth")
+        Chart::new("Error in x position with the filter's ±2σ bounds", "time (s)", "estimate − truth (m)")
             .with(Series::new("filter ±2σ", colors::ESTIMATE, Kind::Band(band)))
             .with(Series::new(
                 "filtered error",
@@ -221,31 +233,46 @@ fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         })
         .count();
     // NIS with its chi-square bounds
-    let mut nis_pts = Vec::new();
+    let (mut nis_pts, mut nis_pts_1) = (Vec::new(), Vec::new());
     let mut nis_inside = 0;
     let mut nis_count = 0usize;
+    let (mut first_1, mut last_1) = (f64::INFINITY, f64::NEG_INFINITY);
     for (k, inn) in run.innovations.iter().enumerate() {
         if let Some(inn) = inn {
             let d = inn.dim();
             let (lo, hi) = (chi_square_quantile(d, 0.025)?, chi_square_quantile(d, 0.975)?);
             nis_count += 1;
             nis_inside += usize::from((lo..=hi).contains(&inn.nis));
-            nis_pts.push((t(k), inn.nis));
+            if d == 2 {
+                nis_pts.push((t(k), inn.nis));
+            } else {
+                nis_pts_1.push((t(k), inn.nis));
+                (first_1, last_1) = (first_1.min(t(k)), last_1.max(t(k)));
+            }
         }
     }
-    let hi2 = chi_square_quantile(2, 0.975)?;
-    let chart = Chart::new("Normalised innovation squared", "time (s)", "NIS")
-        .with(Series::new("NIS", colors::ESTIMATE, Kind::Points(nis_pts, 2)))
+    let (lo2, hi2) = (chi_square_quantile(2, 0.025)?, chi_square_quantile(2, 0.975)?);
+    let hi1 = chi_square_quantile(1, 0.975)?;
+    let end = t(steps - 1);
+    let mut chart = Chart::new("Normalised innovation squared", "time (s)", "NIS (dimensionless)")
+        .with(Series::new("NIS, both coordinates read", colors::ESTIMATE, Kind::Points(nis_pts, 2)))
         .with(Series::new(
-            "χ²(2) 97.5 % quantile",
+            &format!("χ²(2) 2.5 % and 97.5 % quantiles ({lo2:.3}, {hi2:.2})"),
             colors::BOUND,
-            Kind::Dashed(vec![(0.0, hi2), (t(steps - 1), hi2)]),
+            Kind::Dashed(vec![(0.0, hi2), (end, hi2)]),
         ))
-        .with(Series::new(
-            "mean of χ²(2)",
-            colors::TRUTH,
-            Kind::Dashed(vec![(0.0, 2.0), (t(steps - 1), 2.0)]),
-        ));
+        // the lower bound, unlabelled: the legend entry above names both
+        .with(Series::new("", colors::BOUND, Kind::Dashed(vec![(0.0, lo2), (end, lo2)])))
+        .with(Series::new("mean of χ²(2)", colors::TRUTH, Kind::Dashed(vec![(0.0, 2.0), (end, 2.0)])));
+    if !nis_pts_1.is_empty() {
+        chart = chart
+            .with(Series::new("NIS, x only (1-D)", colors::SMOOTHED, Kind::Points(nis_pts_1, 3)))
+            .with(Series::new(
+                &format!("χ²(1) 97.5 % quantile ({hi1:.2}), while only x is read"),
+                colors::SMOOTHED,
+                Kind::Dashed(vec![(first_1, hi1), (last_1, hi1)]),
+            ));
+    }
     let nis = ctx.chart(&chart, "p4q3_nis")?;
     // NEES over independent runs
     let runs = 50usize;

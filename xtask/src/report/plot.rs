@@ -41,13 +41,70 @@ pub(crate) struct Series {
     pub(crate) kind: Kind,
     /// Its colour.
     pub(crate) color: RGBColor,
+    /// Stroke width of lines, in pixels (default 2).
+    pub(crate) width: u32,
 }
 
 impl Series {
     /// A series.
     pub(crate) fn new(name: &str, color: RGBColor, kind: Kind) -> Self {
-        Self { name: name.to_string(), kind, color }
+        Self { name: name.to_string(), kind, color, width: 2 }
     }
+
+    /// The same series drawn with lines `width` pixels wide (a wide pale line under the
+    /// others keeps a reference, the truth, visible beneath them).
+    pub(crate) fn width(mut self, width: u32) -> Self {
+        self.width = width;
+        self
+    }
+
+    /// Every `(x, y)` the series draws, lines sampled along their segments.
+    fn points(&self) -> Vec<(f64, f64)> {
+        match &self.kind {
+            Kind::Points(p, _) => p.clone(),
+            Kind::Line(p) | Kind::Dashed(p) => {
+                let mut out = p.clone();
+                for w in p.windows(2) {
+                    let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+                    out.extend((1..16).map(|i| {
+                        let t = f64::from(i) / 16.0;
+                        (x0 + t * (x1 - x0), y0 + t * (y1 - y0))
+                    }));
+                }
+                out
+            }
+            Kind::Band(b) => b.iter().flat_map(|&(x, lo, hi)| [(x, lo), (x, hi)]).collect(),
+        }
+    }
+}
+
+/// The label of a tick at `v` on an axis spanning `span`: as many decimals as the tick
+/// spacing (about a tenth of the span) needs, never `-0`, and on an axis of whole numbers
+/// (`integer`) only the whole ticks, without decimals.
+fn tick_label(v: f64, span: f64, integer: bool) -> String {
+    if integer {
+        return if (v - v.round()).abs() < 1e-9 { format!("{}", v.round() as i64) } else { String::new() };
+    }
+    let step = span / 10.0;
+    let decimals = if step > 0.0 { (-step.log10().floor()).clamp(0.0, 6.0) as usize } else { 1 };
+    let s = format!("{v:.decimals$}");
+    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+        "0".into()
+    } else {
+        s.replace('-', "\u{2212}")
+    }
+}
+
+/// `true` if every value is a whole number and there are few enough of them for a tick each.
+fn whole(values: impl Iterator<Item = f64>) -> bool {
+    let mut any = false;
+    for v in values {
+        if (v - v.round()).abs() > 1e-9 {
+            return false;
+        }
+        any = true;
+    }
+    any
 }
 
 /// A 2-D chart.
@@ -127,6 +184,30 @@ impl Chart {
         (xr, yr)
     }
 
+    /// The corner of the plot area the legend covers least data in: the one whose box (a
+    /// third of the width, a quarter of the height per legend line, at most half) holds the
+    /// fewest drawn points.
+    fn legend_corner(&self, xr: (f64, f64), yr: (f64, f64), all: &[(f64, f64)]) -> SeriesLabelPosition {
+        let h = (0.07 * self.series.len() as f64 + 0.04).min(0.5);
+        let inside = |left: bool, top: bool| {
+            all.iter()
+                .filter(|&&(x, y)| {
+                    let (u, v) = ((x - xr.0) / (xr.1 - xr.0), (y - yr.0) / (yr.1 - yr.0));
+                    (if left { u <= 0.36 } else { u >= 0.64 }) && (if top { v >= 1.0 - h } else { v <= h })
+                })
+                .count()
+        };
+        [
+            (SeriesLabelPosition::UpperRight, inside(false, true)),
+            (SeriesLabelPosition::UpperLeft, inside(true, true)),
+            (SeriesLabelPosition::LowerRight, inside(false, false)),
+            (SeriesLabelPosition::LowerLeft, inside(true, false)),
+        ]
+        .into_iter()
+        .min_by_key(|&(_, n)| n)
+        .map_or(SeriesLabelPosition::UpperRight, |(p, _)| p)
+    }
+
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
     where
         DB::ErrorType: 'static,
@@ -134,6 +215,11 @@ impl Chart {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing {}: {e:?}", self.title);
         root.fill(&WHITE).map_err(err)?;
         let (xr, yr) = self.bounds();
+        let all: Vec<(f64, f64)> = self.series.iter().flat_map(Series::points).collect();
+        let (x_int, y_int) = (whole(all.iter().map(|p| p.0)), whole(all.iter().map(|p| p.1)));
+        let (x_span, y_span) = (xr.1 - xr.0, yr.1 - yr.0);
+        let x_fmt = move |v: &f64| tick_label(*v, x_span, x_int);
+        let y_fmt = move |v: &f64| tick_label(*v, y_span, y_int);
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, ("sans-serif", 22))
             .margin(12)
@@ -147,46 +233,64 @@ impl Chart {
             .y_desc(&self.y_label)
             .label_style(("sans-serif", 14))
             .axis_desc_style(("sans-serif", 16))
+            .x_label_formatter(&x_fmt)
+            .y_label_formatter(&y_fmt)
             .light_line_style(RGBColor(246, 246, 246))
             .draw()
             .map_err(err)?;
         for s in &self.series {
-            let color = s.color;
-            let legend_line =
-                move |(x, y): (i32, i32)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(3));
+            let (color, width) = (s.color, s.width);
+            let legend_line = move |(x, y): (i32, i32)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(width.max(3)))
+            };
             match &s.kind {
                 Kind::Line(p) => {
-                    chart
-                        .draw_series(LineSeries::new(p.iter().copied(), color.stroke_width(2)))
-                        .map_err(err)?
-                        .label(&s.name)
-                        .legend(legend_line);
+                    let anno = chart
+                        .draw_series(LineSeries::new(p.iter().copied(), color.stroke_width(width)))
+                        .map_err(err)?;
+                    if !s.name.is_empty() {
+                        anno.label(&s.name).legend(legend_line);
+                    }
                 }
                 Kind::Dashed(p) => {
-                    chart
-                        .draw_series(DashedLineSeries::new(p.iter().copied(), 6, 4, color.stroke_width(2)))
-                        .map_err(err)?
-                        .label(&s.name)
-                        .legend(legend_line);
+                    // the swatch dashed like the series: two dashes and a gap
+                    let legend_dashes = move |(x, y): (i32, i32)| {
+                        EmptyElement::at((x, y))
+                            + PathElement::new(vec![(0, 0), (7, 0)], color.stroke_width(width.max(3)))
+                            + PathElement::new(vec![(11, 0), (18, 0)], color.stroke_width(width.max(3)))
+                    };
+                    let anno = chart
+                        .draw_series(DashedLineSeries::new(
+                            p.iter().copied(),
+                            6,
+                            4,
+                            color.stroke_width(width),
+                        ))
+                        .map_err(err)?;
+                    if !s.name.is_empty() {
+                        anno.label(&s.name).legend(legend_dashes);
+                    }
                 }
                 Kind::Points(p, size) => {
                     let size = *size;
-                    chart
+                    let anno = chart
                         .draw_series(p.iter().map(|&q| Circle::new(q, size, color.filled())))
-                        .map_err(err)?
-                        .label(&s.name)
-                        .legend(move |(x, y)| Circle::new((x + 9, y), 4, color.filled()));
+                        .map_err(err)?;
+                    if !s.name.is_empty() {
+                        anno.label(&s.name).legend(move |(x, y)| Circle::new((x + 9, y), 4, color.filled()));
+                    }
                 }
                 Kind::Band(b) => {
                     let mut poly: Vec<(f64, f64)> = b.iter().map(|&(x, _, hi)| (x, hi)).collect();
                     poly.extend(b.iter().rev().map(|&(x, lo, _)| (x, lo)));
-                    chart
+                    let anno = chart
                         .draw_series(std::iter::once(Polygon::new(poly, color.mix(0.25).filled())))
-                        .map_err(err)?
-                        .label(&s.name)
-                        .legend(move |(x, y)| {
+                        .map_err(err)?;
+                    if !s.name.is_empty() {
+                        anno.label(&s.name).legend(move |(x, y)| {
                             Rectangle::new([(x, y - 5), (x + 18, y + 5)], color.mix(0.25).filled())
                         });
+                    }
                 }
             }
         }
@@ -195,7 +299,7 @@ impl Chart {
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", 14))
-            .position(SeriesLabelPosition::UpperRight)
+            .position(self.legend_corner(xr, yr, &all))
             .draw()
             .map_err(err)?;
         root.present().map_err(err)?;
