@@ -175,7 +175,8 @@ main{max-width:1100px;margin:2em auto;padding:0 1em}\
 h1{border-bottom:2px solid #444}h2{border-bottom:1px solid #aaa;margin-top:2em}\
 .math{overflow-x:auto;margin:1em 0;font-size:1.1em}\
 math{font-family:'STIX Math',math}\
-@media print{main{max-width:none;margin:0}.math{overflow:visible;font-size:.95em}h2{break-before:auto}figure,table,.math{break-inside:avoid}}\
+@media print{main{max-width:none;margin:0}.math{overflow:visible;font-size:.95em}figure,.math,tr{break-inside:avoid}}\
+@media (max-width:900px){.math{font-size:.85em}}\
 .figures{display:flex;flex-wrap:wrap;gap:1em}\
 figure{margin:0;flex:1 1 240px;max-width:100%}figure img{max-width:100%;border:1px solid #ccc}\
 figcaption{font-size:.9em;color:#444}\
@@ -222,6 +223,154 @@ fn bold(s: &str) -> String {
         .collect()
 }
 
+/// Applies a function to a value in a method chain.
+trait Pipe: Sized {
+    fn pipe<T>(self, f: impl FnOnce(Self) -> T) -> T {
+        f(self)
+    }
+}
+impl Pipe for String {}
+
+/// Browsers implement only `mathvariant="normal"` (MathML Core): the renderer's bold,
+/// double-struck and script letters (`\mathbf y`, `\mathbb E`, `\mathscr N`) would show as
+/// plain italics. They become the Unicode mathematical letters, which the math font has.
+fn styled_letters(m: String) -> String {
+    let mut out = String::with_capacity(m.len());
+    let mut rest = m.as_str();
+    while let Some(at) = rest.find("<mi mathvariant=\"") {
+        out.push_str(&rest[..at]);
+        let after = &rest[at + "<mi mathvariant=\"".len()..];
+        let (variant, tail) = after.split_once("\">").unwrap_or(("", after));
+        let (text, tail) = tail.split_once("</mi>").unwrap_or((tail, ""));
+        let mapped: Option<String> = text.chars().map(|c| styled(variant, c)).collect();
+        match mapped {
+            Some(letters) if variant != "normal" => {
+                let _ = write!(out, "<mi>{letters}</mi>");
+            }
+            _ => {
+                let _ = write!(out, "<mi mathvariant=\"{variant}\">{text}</mi>");
+            }
+        }
+        rest = tail;
+    }
+    out.push_str(rest);
+    out
+}
+
+/// `c` in the mathematical alphabet `variant`, if it has one there.
+fn styled(variant: &str, c: char) -> Option<char> {
+    let (upper, lower, holes): (u32, Option<u32>, &[(char, char)]) = match variant {
+        "bold" => (0x1D400, Some(0x1D41A), &[]),
+        "double-struck" => (
+            0x1D538,
+            Some(0x1D552),
+            &[('C', 'ℂ'), ('H', 'ℍ'), ('N', 'ℕ'), ('P', 'ℙ'), ('Q', 'ℚ'), ('R', 'ℝ'), ('Z', 'ℤ')],
+        ),
+        "script" => (
+            0x1D49C,
+            None,
+            &[('B', 'ℬ'), ('E', 'ℰ'), ('F', 'ℱ'), ('H', 'ℋ'), ('I', 'ℐ'), ('L', 'ℒ'), ('M', 'ℳ'), ('R', 'ℛ')],
+        ),
+        _ => return None,
+    };
+    if let Some(&(_, h)) = holes.iter().find(|(from, _)| *from == c) {
+        return Some(h);
+    }
+    match c {
+        'A'..='Z' => char::from_u32(upper + (c as u32 - 'A' as u32)),
+        'a'..='z' => lower.and_then(|l| char::from_u32(l + (c as u32 - 'a' as u32))),
+        _ => None,
+    }
+}
+
+/// Big operators whose limits the renderer places itself (`\sum_{i=1}^k`).
+const LIMIT_OPERATORS: [&str; 6] = ["sum", "prod", "int", "lim", "max", "min"];
+
+/// `base_{sub}^{sup}` with `base_{sub}` grouped, `{base_{sub}}^{sup}`: the renderer nests
+/// the superscript inside the subscript otherwise (`Σ_{yy^{-1}}`). (The report writes the
+/// subscript first; `^…_…` is left as it is.)
+fn group_sub_sup(tex: &str) -> String {
+    let c: Vec<char> = tex.chars().collect();
+    // the end (exclusive) of the script argument starting at i: a group, a command, or a character
+    let arg_end = |i: usize| -> usize {
+        match c.get(i) {
+            Some('{') => {
+                let mut depth = 0;
+                for (k, &ch) in c.iter().enumerate().skip(i) {
+                    depth += i32::from(ch == '{') - i32::from(ch == '}');
+                    if depth == 0 {
+                        return k + 1;
+                    }
+                }
+                c.len()
+            }
+            Some('\\') => i + 1 + c[i + 1..].iter().take_while(|ch| ch.is_ascii_alphabetic()).count().max(1),
+            Some(_) => i + 1,
+            None => i,
+        }
+    };
+    // the start of the base ending just before i
+    let base_start = |i: usize| -> Option<usize> {
+        let last = *c.get(i.checked_sub(1)?)?;
+        if last == '}' {
+            let mut depth = 0;
+            for k in (0..i).rev() {
+                depth += i32::from(c[k] == '}') - i32::from(c[k] == '{');
+                if depth == 0 {
+                    return Some(k);
+                }
+            }
+            None
+        } else if last.is_ascii_alphabetic() {
+            let letters = c[..i].iter().rev().take_while(|ch| ch.is_ascii_alphabetic()).count();
+            let start = i - letters;
+            if start > 0 && c[start - 1] == '\\' {
+                let name: String = c[start..i].iter().collect();
+                (!LIMIT_OPERATORS.contains(&name.as_str())).then_some(start - 1)
+            } else {
+                Some(i - 1)
+            }
+        } else if last.is_alphanumeric() {
+            Some(i - 1)
+        } else {
+            None
+        }
+    };
+    let mut wraps: Vec<(usize, usize)> = Vec::new();
+    let mut i = 0;
+    while i < c.len() {
+        if c[i] == '_' && (i == 0 || c[i - 1] != '\\') {
+            let sub_end = arg_end(i + 1);
+            if c.get(sub_end) == Some(&'^')
+                && let Some(start) = base_start(i)
+            {
+                wraps.push((start, sub_end));
+            }
+            i = sub_end.max(i + 1);
+            continue;
+        }
+        i += 1;
+    }
+    if wraps.is_empty() {
+        return tex.to_string();
+    }
+    let mut out = String::with_capacity(tex.len() + 2 * wraps.len());
+    let mut w = wraps.iter().peekable();
+    for (k, &ch) in c.iter().enumerate() {
+        if w.peek().is_some_and(|&&(s, _)| s == k) {
+            out.push('{');
+        }
+        out.push(ch);
+        if let Some(&&(_, e)) = w.peek()
+            && e == k + 1
+        {
+            out.push('}');
+            w.next();
+        }
+    }
+    out
+}
+
 /// Commands the MathML renderer does not know, and the ones it renders the same.
 const TEX_SYNONYMS: [(&str, &str); 4] =
     [("le", "leq"), ("ge", "geq"), ("dots", "ldots"), ("mathcal", "mathscr")];
@@ -252,7 +401,8 @@ fn normalise_tex(latex: &str) -> String {
 /// `<code class="tex-error">`, which [`super::verify`] refuses.
 fn mathml(latex: &str, block: bool) -> String {
     let style = if block { latex2mathml::DisplayStyle::Block } else { latex2mathml::DisplayStyle::Inline };
-    match latex2mathml::latex_to_mathml(&normalise_tex(latex), style) {
+    let tex = group_sub_sup(&normalise_tex(latex)).replace("''", "\u{2033}");
+    match latex2mathml::latex_to_mathml(&tex, style) {
         // the renderer writes the hyphen-minus it was given; a browser draws it as a
         // hyphen, so operators and negative numbers get the minus sign U+2212
         // and a bare bracket (not `\left`/`\right`, not a matrix's) keeps the size of its
@@ -269,7 +419,11 @@ fn mathml(latex: &str, block: bool) -> String {
             .replace(">(</mo><mo>\u{2212}</mo>", ">(</mo><mo form=\"prefix\">\u{2212}</mo>")
             .replace(">[</mo><mo>\u{2212}</mo>", ">[</mo><mo form=\"prefix\">\u{2212}</mo>")
             .replace("<mo>,</mo><mo>\u{2212}</mo>", "<mo>,</mo><mo form=\"prefix\">\u{2212}</mo>")
-            .replace("<mo>=</mo><mo>\u{2212}</mo>", "<mo>=</mo><mo form=\"prefix\">\u{2212}</mo>"),
+            .replace("<mo>=</mo><mo>\u{2212}</mo>", "<mo>=</mo><mo form=\"prefix\">\u{2212}</mo>")
+            // norm and absolute-value bars hug what they enclose
+            .replace("<mo>\u{2016}</mo>", "<mo lspace=\"0\" rspace=\"0\">\u{2016}</mo>")
+            .replace("<mo>|</mo>", "<mo lspace=\"0\" rspace=\"0\">|</mo>")
+            .pipe(styled_letters),
         _ => format!("<code class=\"tex-error\">{}</code>", escape(latex)),
     }
 }
@@ -286,6 +440,60 @@ pub(crate) fn minus_signs(s: &str) -> String {
         let digit = |k: usize| chars.get(k).is_some_and(char::is_ascii_digit);
         let number = digit(i + 1) || (chars.get(i + 1) == Some(&'.') && digit(i + 2));
         out.push(if c == '-' && starts_word && number { '\u{2212}' } else { c });
+    }
+    times_and_powers(&out)
+}
+
+/// Prose numbers typeset: `4.4e-16` as `4.4 × 10⁻¹⁶` and `3x3` as `3×3` (a digit, `x`,
+/// a digit, not inside a word), so that numbers do not break at a hyphen when printed.
+fn times_and_powers(s: &str) -> String {
+    const SUP: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+    let c: Vec<char> = s.chars().collect();
+    let mut out = String::with_capacity(s.len() + 8);
+    let mut i = 0;
+    while i < c.len() {
+        let prev_word = i > 0 && (c[i - 1].is_alphanumeric() || c[i - 1] == '_');
+        if c[i].is_ascii_digit() && !prev_word {
+            // a number: digits, optional fraction, then maybe an exponent or `x` and digits
+            let mut j = i;
+            while j < c.len()
+                && (c[j].is_ascii_digit() || (c[j] == '.' && c.get(j + 1).is_some_and(char::is_ascii_digit)))
+            {
+                j += 1;
+            }
+            let mantissa: String = c[i..j].iter().collect();
+            let sign = matches!(c.get(j + 1), Some('-' | '+'));
+            let digits_at = j + 1 + usize::from(sign);
+            let exp_len = c[digits_at.min(c.len())..].iter().take_while(|d| d.is_ascii_digit()).count();
+            let word_ends = |k: usize| c.get(k).is_none_or(|ch| !ch.is_alphanumeric() && *ch != '_');
+            if c.get(j) == Some(&'e') && exp_len > 0 && word_ends(digits_at + exp_len) {
+                out.push_str(&mantissa);
+                out.push_str(" × 10");
+                if c[j + 1] == '-' {
+                    out.push('⁻');
+                }
+                for d in &c[digits_at..digits_at + exp_len] {
+                    out.push(SUP[d.to_digit(10).unwrap_or(0) as usize]);
+                }
+                i = digits_at + exp_len;
+                continue;
+            }
+            if c.get(j) == Some(&'x') && c.get(j + 1).is_some_and(char::is_ascii_digit) {
+                let k = j + 1 + c[j + 1..].iter().take_while(|d| d.is_ascii_digit()).count();
+                if word_ends(k) {
+                    out.push_str(&mantissa);
+                    out.push('×');
+                    out.extend(&c[j + 1..k]);
+                    i = k;
+                    continue;
+                }
+            }
+            out.push_str(&mantissa);
+            i = j;
+            continue;
+        }
+        out.push(c[i]);
+        i += 1;
     }
     out
 }
@@ -317,12 +525,36 @@ mod tests {
     use super::*;
 
     #[test]
+    fn subscripts_then_superscripts_are_grouped() {
+        assert_eq!(group_sub_sup("\\Sigma_{yy}^{-1} + w_0^T + x_i"), "{\\Sigma_{yy}}^{-1} + {w_0}^T + x_i");
+        assert_eq!(group_sub_sup("\\sum_{i=1}^k y_i"), "\\sum_{i=1}^k y_i");
+        assert_eq!(group_sub_sup("{A}_1^2"), "{{A}_1}^2");
+        assert!(
+            !mathml("\\Sigma_{yy}^{-1}", false).contains("<msub><mi mathvariant=\"normal\">Σ</mi><msup>")
+        );
+    }
+
+    #[test]
+    fn styled_letters_are_unicode_letters() {
+        let m = mathml("\\mathbb{E}[\\mathbf y] \\in \\mathbb R, \\mathcal N", false);
+        for letter in ["𝔼", "𝐲", "ℝ", "𝒩"] {
+            assert!(m.contains(letter), "{letter} in {m}");
+        }
+        assert!(!m.contains("double-struck") && !m.contains("\"bold\""));
+    }
+
+    #[test]
     fn negative_numbers_get_minus_signs_and_hyphens_stay() {
         assert_eq!(
             minus_signs("-8 and (-0.5, -.25) = -3"),
             "\u{2212}8 and (\u{2212}0.5, \u{2212}.25) = \u{2212}3"
         );
         assert_eq!(minus_signs("x-axis, p1q2-2.png, 2-3, a - b, --5"), "x-axis, p1q2-2.png, 2-3, a - b, --5");
+        assert_eq!(
+            minus_signs("gap 4.4e-16, 1e9; a 3x3 or 256x256 image, p1q2x3, 0x1f"),
+            "gap 4.4 × 10⁻¹⁶, 1 × 10⁹; a 3×3 or 256×256 image, p1q2x3, 0x1f"
+        );
+        assert_eq!(minus_signs("v1e-3 and 2e-3a"), "v1e-3 and 2e-3a");
         assert_eq!(md_text("-1 `-1` $-1$ -1"), "\u{2212}1 `-1` $-1$ \u{2212}1");
         assert!(mathml("a - 1 = -2", false).contains("<mo>\u{2212}</mo>"));
         assert!(!mathml("a - 1 = -2", false).contains(">-<"));

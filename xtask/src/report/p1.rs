@@ -162,7 +162,7 @@ fn rms_diff(a: &[f64], b: &[f64]) -> f64 {
 fn q2(ctx: &mut Ctx, b: &mut Vec<Block>, photo: &Photo) -> Result<()> {
     b.push(heading(3, "Q2. Why the smoothing kernels sum to 1, and why the centre weighs most"));
     let (g, a) = (kernels::gaussian3(), kernels::average3());
-    b.push(math("F_{Gauss} = \\frac{1}{16} \\begin{bmatrix} 1 & 2 & 1 \\\\ 2 & 4 & 2 \\\\ 1 & 2 & 1 \\end{bmatrix}, \\qquad F_{Avg} = \\frac{1}{9} \\begin{bmatrix} 1 & 1 & 1 \\\\ 1 & 1 & 1 \\\\ 1 & 1 & 1 \\end{bmatrix}"));
+    b.push(math("F_{Gauss} = \\frac{1}{16} \\begin{bmatrix} 1 & 2 & 1 \\\\ 2 & 4 & 2 \\\\ 1 & 2 & 1 \\end{bmatrix}, \\qquad F_{Avg} = \\frac{1}{9} \\begin{bmatrix} 1 & 1 & 1 \\\\ 1 & 1 & 1 \\\\ 1 & 1 & 1 \\end{bmatrix} \\qquad (4)"));
     b.push(para(
         "**Sum 1.** A smoothing kernel computes a weighted average of a neighbourhood. If the weights sum to $s$, a \
          region of constant intensity $c$ comes out as $s\\,c$: with $s > 1$ the image is brightened (and can saturate), \
@@ -265,18 +265,22 @@ fn q2(ctx: &mut Ctx, b: &mut Vec<Block>, photo: &Photo) -> Result<()> {
         &format!("p1q2_smoothed_gaussian_sigma2_{s}.png"),
         "Noisy, Gaussian of σ = 2 (17 taps, separable, zero padding): stronger smoothing, more blur",
     ));
-    b.push(para("`p1q2_smoothed.png` holds the four panels above side by side, in that order. The dark frame of the zero-padded results is the padding at work: outside the image the sum sees zeros."));
+    b.push(para("`p1q2_smoothed.png` holds the first four panels above side by side, in that order. The zero padding darkens a frame of the smoothed images as wide as the kernel's reach (one pixel for the 3×3 kernels, eight for σ = 2), because outside the image the sum sees zeros; at this size only the σ = 2 frame is visible."));
     Ok(())
 }
 
 fn q3(ctx: &mut Ctx, b: &mut Vec<Block>, main: &Photo, second: &Photo) -> Result<()> {
     b.push(heading(3, "Q3. The gradient magnitude"));
-    b.push(math("G_h = \\begin{bmatrix} -1 & 0 & 1 \\\\ -2 & 0 & 2 \\\\ -1 & 0 & 1 \\end{bmatrix}, \\quad G_v = \\begin{bmatrix} -1 & -2 & -1 \\\\ 0 & 0 & 0 \\\\ 1 & 2 & 1 \\end{bmatrix}, \\quad \\|\\nabla I(x, y)\\| = \\sqrt{\\nabla_h(x, y)^2 + \\nabla_v(x, y)^2}"));
+    b.push(math("G_h = \\begin{bmatrix} -1 & 0 & 1 \\\\ -2 & 0 & 2 \\\\ -1 & 0 & 1 \\end{bmatrix}, \\quad G_v = \\begin{bmatrix} -1 & -2 & -1 \\\\ 0 & 0 & 0 \\\\ 1 & 2 & 1 \\end{bmatrix}, \\qquad (5), \\qquad \\|\\nabla I(x, y)\\| = \\sqrt{\\nabla_h(x, y)^2 + \\nabla_v(x, y)^2} \\qquad (6)"));
     b.push(para(
         "`vesta_features::gradient_magnitude` convolves with both kernels (true convolutions, equation 5) and takes \
          equation 6 in one fused pass. Each kernel is a central difference across the image smoothed by $[1, 2, 1]$ \
          along it, so on a ramp that rises by 1 per column the horizontal response is $-(1 + 2 + 1) \\cdot 2 = -8$ \
-         (negative: with the kernel flipped, $G_h * I$ measures $I(x, y - 1) - I(x, y + 1)$) and the magnitude 8.",
+         (negative: with the kernel flipped, $G_h * I$ measures $I(x, y - 1) - I(x, y + 1)$) and the magnitude 8. \
+         The photographs' gradient and corner figures read outside pixels by the `Reflect101` border (the image \
+         mirrored about its edge pixels) rather than the homework's zero padding: zero padding makes the frame itself \
+         a step from the image to black, the strongest edge and a row of false corners in the picture, and changes \
+         nothing one pixel or more inside it.",
     ));
     let ramp = Image::from_fn(16, 16, |_, y| y as f32);
     let gm = gradient_magnitude(&ramp, Border::Zero)?;

@@ -191,7 +191,7 @@ fn q3(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     b.push(para(format!(
         "Thirty points: 17 near the line $y = 0.6 x + 1.5$ (noise σ = 0.15 in $y$) and 13 outliers uniform in the box, \
          threshold $d = {d}$. How many iterations $K$ make at least {target} inliers likely? An iteration succeeds when \
-         the line through its two points has {target} inliers; each of the {pairs} pairs is drawn equally often, and \
+         the line through its two points has at least {target} inliers; each of the {pairs} pairs is drawn equally often, and \
          {good} of them succeed here (counted), so one iteration succeeds with probability $q = {good}/{pairs} = {q:.4}$ \
          and $K$ iterations with $1 - (1 - q)^K$. The smallest $K$ for which that reaches 0.99 is $K = {k_exact}$. The \
          textbook rule $K = \\lceil \\log(1 - 0.99) / \\log(1 - w^2) \\rceil$ with the inlier share $w = 17/30$ gives \
@@ -299,7 +299,7 @@ fn success_curve(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         (0..=250).map(|i| f64::from(i) / 10.0).map(|k| (k, 1.0 - (1.0 - w * w).powf(k))).collect();
     let chart =
         Chart::new("Probability that RANSAC finds the line, against K", "K (iterations)", "P(success)")
-            .with(Series::new("1 − (1 − w²)^K, w = 0.4", colors::BOUND, Kind::Line(formula)))
+            .with(Series::new("1 − (1 − w²)ᴷ, w = 0.4", colors::BOUND, Kind::Line(formula)))
             .with(Series::new(
                 &format!("measured over {trials} seeds"),
                 colors::ESTIMATE,
@@ -310,7 +310,10 @@ fn success_curve(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         "A sample of two points gives the right line when both are inliers, which happens with probability $w^2$; \
          after $K$ independent samples the chance that at least one was all inliers is $1 - (1 - w^2)^K$. Measured \
          here on {n} points with {:.0} % outliers ($w = {w}$, threshold 0.15, refit on), over {trials} seeds per $K$, \
-         counting a success when the fitted line is within 1° and 0.1 of the truth.",
+         counting a success when the fitted line is within 1° and 0.1 of the truth. The formula is an upper bound: \
+         it counts every all-inlier sample as a success, but two inliers close together define a line whose noise \
+         can tilt it past the tolerance, and a poor line's refit need not recover. The dots sit slightly below the \
+         curve for small $K$, as they should; the check below asks only that they never sit clearly above it.",
         100.0 * (1.0 - w)
     )));
     b.push(figure(&name, "Measured success rate (dots) against the formula (line)"));
@@ -322,10 +325,16 @@ fn success_curve(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     Ok(())
 }
 
-fn draw_line(img: &mut RgbImage, l: &Line2, color: Rgb<u8>) {
+/// Draws the whole line `l`, dashed (4 pixels on, 4 off) when `dashed`.
+fn draw_line(img: &mut RgbImage, l: &Line2, color: Rgb<u8>, dashed: bool) {
     let (wi, hi) = (img.width(), img.height());
     let (w, h) = (f64::from(wi), f64::from(hi));
+    let mut step = 0u32;
     let mut put = |x: f64, y: f64| {
+        step += 1;
+        if dashed && step % 8 >= 4 {
+            return;
+        }
         for (dx, dy) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)] {
             let (px, py) = ((x + dx).round(), (y + dy).round());
             if px >= 0.0 && py >= 0.0 && px < w && py < h {
@@ -360,38 +369,53 @@ fn edge_lines(ctx: &mut Ctx, b: &mut Vec<Block>, photo: &Photo) -> Result<()> {
         Vec::new()
     };
     let mut img = RgbImage::from_fn(photo.image.cols() as u32, photo.image.rows() as u32, |y, x| {
-        let v = (photo.image.get(x as usize, y as usize).unwrap_or(0.0).clamp(0.0, 1.0) * 200.0) as u8;
+        // the photograph darkened, so that the tinted inlier pixels stand out
+        let v = (photo.image.get(x as usize, y as usize).unwrap_or(0.0).clamp(0.0, 1.0) * 110.0) as u8;
         Rgb([v, v, v])
     });
     let palette = [
-        Rgb([255, 40, 40]),
-        Rgb([40, 200, 40]),
-        Rgb([60, 120, 255]),
-        Rgb([255, 200, 0]),
-        Rgb([255, 0, 255]),
-        Rgb([0, 220, 220]),
+        (Rgb([255, 40, 40]), "red"),
+        (Rgb([40, 200, 40]), "green"),
+        (Rgb([60, 120, 255]), "blue"),
+        (Rgb([255, 200, 0]), "yellow"),
+        (Rgb([255, 0, 255]), "magenta"),
+        (Rgb([0, 220, 220]), "cyan"),
     ];
     let mut rows = Vec::new();
     for (i, f) in fits.iter().enumerate() {
-        let c = palette[i % palette.len()];
-        let dim = Rgb([c.0[0] / 2 + 60, c.0[1] / 2 + 60, c.0[2] / 2 + 60]);
+        let (c, colour) = palette[i % palette.len()];
+        // the model as a dashed line in a dark shade of the colour, its inlier pixels (all
+        // within 1 px of it) over it in the full colour: where the support is shows
+        let shade = Rgb([c.0[0] / 2, c.0[1] / 2, c.0[2] / 2]);
+        draw_line(&mut img, &f.model, shade, true);
         for &j in &f.inliers {
-            img.put_pixel(edges[j].x as u32, edges[j].y as u32, dim);
+            img.put_pixel(edges[j].x as u32, edges[j].y as u32, c);
         }
-        draw_line(&mut img, &f.model, c);
-        let n = f.model.normal();
+        let (n, c0) = (f.model.normal(), f.model.offset());
+        let sign = |v: f64| if v < 0.0 { "−" } else { "+" };
+        // an earlier line nearly the same: within 2° and a few pixels at the image centre
+        let centre = DVec2::new(photo.image.cols() as f64 / 2.0, photo.image.rows() as f64 / 2.0);
+        let near = fits[..i].iter().enumerate().find_map(|(j, g)| {
+            let parallel = g.model.normal().dot(n).abs() > 2f64.to_radians().cos();
+            let gap = g.model.distance(f.model.project(centre));
+            (parallel && gap < 8.0).then(|| format!("parallel to line {}, {gap:.1} px away", j + 1))
+        });
         rows.push(vec![
-            format!("{}", i + 1),
-            format!("{:.3} x + {:.3} y + {:.1} = 0", n.x, n.y, f.model.offset()),
+            format!("{} ({colour})", i + 1),
+            format!("{:.3} x {} {:.3} y {} {:.1} = 0", n.x, sign(n.y), n.y.abs(), sign(c0), c0.abs()),
+            format!("{}", f.hypothesis_inliers.len()),
             format!("{}", f.inliers.len()),
+            near.unwrap_or_default(),
         ]);
     }
     let name = format!("p2q3_sequential_lines_{}.png", photo.stem);
     ctx.rgb(&img, &name)?;
     b.push(para(format!(
-        "The edge pixels of the {} (the 4 % with the largest gradient magnitude, border `Reflect101`, {} pixels) hold several straight \
+        "The edge pixels of the {} (those above the 96th percentile of the gradient magnitude, border `Reflect101`, \
+         at least 2 px from the frame: {} pixels) hold several straight \
          features. Sequential RANSAC fits a line (threshold 1 px, 3000 iterations, refit), removes its inliers, and \
-         repeats while a line has at least {min_inliers} inliers (at most six). Lines are in pixel coordinates \
+         repeats while a line has at least {min_inliers} inliers (a sixtieth of the edge pixels, and at least 30) and \
+         at most six times. Lines are in pixel coordinates \
          ($x$ = column, $y$ = row).",
         photo.name,
         edges.len()
@@ -403,10 +427,31 @@ fn edge_lines(ctx: &mut Ctx, b: &mut Vec<Block>, photo: &Photo) -> Result<()> {
         )));
         b.push(figure(&name, format!("The edge pixels of the {}; no straight feature found", photo.name)));
     } else {
-        b.push(Block::Table(vec!["line".into(), "normal form".into(), "inliers".into()], rows));
+        b.push(Block::Table(
+            vec![
+                "line (colour)".into(),
+                "normal form".into(),
+                "inliers of the hypothesis".into(),
+                "inliers after the refit".into(),
+                "note".into(),
+            ],
+            rows,
+        ));
+        b.push(para(
+            "Each round keeps the hypothesis with the most inliers among the pixels left, then refits it by total \
+             least squares. A hypothesis is the line through two sampled pixels, so its count depends on the draw: \
+             pairs of pixels close together on an edge give slightly tilted lines, and a later round can happen on a \
+             better-placed pair of another feature than an earlier round did on its own, so the counts need not fall \
+             from one round to the next. The refit can gain or lose pixels against its hypothesis. Edges in a gradient magnitude are a few pixels thick and thin objects have two sides, \
+             so one visible feature can give two parallel lines a few pixels apart: removing the pixels within 1 px \
+             of a line leaves the rest of a thick edge for a later round. The note column flags such pairs.",
+        ));
         b.push(figure(
             &name,
-            format!("The {} lines found, each with its inlier pixels in a lighter shade", fits.len()),
+            format!(
+                "The {} lines found, in the colours of the table: each line dashed in a dark shade across the image, its inlier pixels in the full colour, over the darkened photograph",
+                fits.len()
+            ),
         ));
     }
     ctx.check_on(

@@ -58,6 +58,7 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         }
     });
     let y = col![2.1, -1.0, 1.4, -2.5, 2.6, -1.7];
+    let readings = (0..3).map(|i| format!("({}, {})", y[2 * i], y[2 * i + 1])).collect::<Vec<_>>().join(", ");
     let post = JointGaussian::from_linear(&prior, h.as_ref(), r.as_ref())?.condition(y.as_ref())?;
     let mu = post.mean().to_owned();
     let tr = post.cov()[(0, 0)] + post.cov()[(1, 1)];
@@ -86,7 +87,7 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     b.push(para(format!(
         "Monte Carlo check. A 2-D car with prior $\\mathcal N((1, -2), [[9, 1.5], [1.5, 4]])$ measured three times \
          (noise variance 2 in each coordinate and covariance 0.5 between the two coordinates of a reading, a \
-         correlation of 0.25) has the conditional law \
+         correlation of 0.25), reading $y = {readings}$, has the conditional law \
          $\\mathcal N(\\mu, \\Sigma)$ with $\\mu = ({:.4}, {:.4})$ and $\\operatorname{{tr}} \\Sigma = {tr:.4}$ (vesta-estimate, \
          equation 16). From {n} draws of $X$ given $Y = y$, the left side of equation 13 (with one standard error) against \
          its right side:",
@@ -102,11 +103,14 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     // sample moments rather than 200,000 terms per grid point
     let xbar = Col::from_fn(2, |c| samples.iter().map(|x| x[c]).sum::<f64>() / n as f64);
     let m2 = samples.iter().map(|x| x.squared_norm_l2()).sum::<f64>() / n as f64;
+    // the grid is laid out from a round point near the samples' range, not from μ, so
+    // that where its minimum falls is a finding, not the construction
     let step = 0.05;
+    let (g0, g1) = (mu[0].round(), mu[1].round());
     let mut best = (f64::INFINITY, 0.0, 0.0);
-    for i in -40..=40 {
-        for j in -40..=40 {
-            let (z0, z1) = (mu[0] + f64::from(i) * step, mu[1] + f64::from(j) * step);
+    for i in -60..=60 {
+        for j in -60..=60 {
+            let (z0, z1) = (g0 + f64::from(i) * step, g1 + f64::from(j) * step);
             let m = m2 - 2.0 * (z0 * xbar[0] + z1 * xbar[1]) + z0 * z0 + z1 * z1;
             if m < best.0 {
                 best = (m, z0, z1);
@@ -115,16 +119,20 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     }
     let dist = ((best.1 - mu[0]).powi(2) + (best.2 - mu[1]).powi(2)).sqrt();
     b.push(para(format!(
-        "Scanning $z$ over a grid of step {step} around $\\mu$, the Monte Carlo error is smallest at $({:.3}, {:.3})$, \
-         {dist:.3} from $\\mu$, where it is {:.4}: the trace of the conditional covariance, {tr:.4}, as the completed \
+        "Scanning $z$ over a grid of step {step} centred on the round point $({g0}, {g1})$ ($\\pm 3$ in each coordinate), \
+         the Monte Carlo error is smallest at $({:.3}, {:.3})$, {dist:.3} from $\\mu$ (the nearest grid point to $\\mu$ \
+         is at most {:.3} away), where it is {:.4}: the trace of the conditional covariance, {tr:.4}, as the completed \
          square says.",
-        best.1, best.2, best.0
+        best.1,
+        best.2,
+        step * std::f64::consts::FRAC_1_SQRT_2,
+        best.0
     )));
     ctx.check(
         "P3 Q2: grid minimiser of the Monte Carlo error vs E[X|y] (distance)",
         dist,
         "≤ one grid step (0.05)",
-        dist <= step + 1e-12,
+        dist <= step,
     );
     ctx.at_most("P3 Q2: the minimum vs tr Cov[X|y] (relative)", (best.0 - tr).abs() / tr, 0.01);
     Ok(())
@@ -220,7 +228,7 @@ fn car(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
             colors::TRUTH,
             Kind::Dashed(vec![(1.0, truth[c]), (k as f64, truth[c])]),
         ))
-        .with(Series::new("E[X | y₁..y_k]", colors::ESTIMATE, Kind::Line(est)));
+        .with(Series::new("E[X | y₁, …, yₖ]", colors::ESTIMATE, Kind::Line(est)));
         let stem = if c == 0 { "p3q3_car_estimate".to_string() } else { "p3q3_car_estimate_y".to_string() };
         let name = ctx.chart(&chart, &stem)?;
         b.push(figure(

@@ -39,9 +39,10 @@ fn cv1(dt: f64, q: f64, r: f64) -> Result<LinearSystem> {
 fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     b.push(heading(3, "Q1. The predicted mean (equation 22)"));
     b.push(para(
-        "$X_1 = A X_0 + B u_0 + w_0$. The input is known, and $w_0$ is independent of $X_0$ and of the measurement \
-         noise $v_0$, hence of $y_0 = C X_0 + v_0$; so $\\mathbb{E}[w_0 \\mid y_0] = \\mathbb{E}[w_0] = 0$. By linearity \
-         of conditional expectation:",
+        "$X_1 = A X_0 + B u_0 + w_0$, with $u_0$ known. This step assumes what the filter's model assumes (the \
+         homework states the weaker uncorrelatedness only in Q2): the process noise $w_0$ is independent of $X_0$ and \
+         of the measurement noise $v_0$, hence of $y_0 = C X_0 + v_0$, so that learning $y_0$ says nothing about it: \
+         $\\mathbb{E}[w_0 \\mid y_0] = \\mathbb{E}[w_0] = 0$. By linearity of conditional expectation:",
     ));
     b.push(math("\\mu_{1|0} = \\mathbb{E}[X_1 \\mid y_0] = A\\,\\mathbb{E}[X_0 \\mid y_0] + B u_0 + \\mathbb{E}[w_0 \\mid y_0] = A \\mu_{0|0} + B u_0"));
     b.push(heading(3, "Q2. The predicted covariance (equation 25)"));
@@ -118,8 +119,10 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         ]);
     }
     b.push(para(format!(
-        "Monte Carlo check: a position/velocity system ($dt = 0.5$) updated with $y_0 = 0.8$, then $X_0$ drawn {n} \
-         times from $\\mathcal N(\\mu_{{0|0}}, \\Sigma_{{0|0}})$, pushed through $A X_0 + B u_0 + W_0$ with $u_0 = 0.3$:",
+        "Monte Carlo check: the position/velocity system $A = [[1, 0.5], [0, 1]]$, $B = [0.125; 0.5]$, $C = [1, 0]$, \
+         $\\Sigma_w = 0.6\\,[[dt^3/3, dt^2/2], [dt^2/2, dt]]$ with $dt = 0.5$, $\\Sigma_v = 0.4$, from the prior \
+         $\\mathcal N((0.5, 1), [[1, 0.2], [0.2, 0.5]])$, updated with $y_0 = 0.8$; then $X_0$ drawn {n} times from \
+         $\\mathcal N(\\mu_{{0|0}}, \\Sigma_{{0|0}})$ and pushed through $A X_0 + B u_0 + w_0$ with $u_0 = 0.3$:",
     )));
     b.push(Block::Table(
         vec!["".into(), "equations 22 and 25 (`predict`)".into(), "Monte Carlo".into()],
@@ -252,7 +255,7 @@ fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         }
     }
     let (lo2, hi2) = (chi_square_quantile(2, 0.025)?, chi_square_quantile(2, 0.975)?);
-    let hi1 = chi_square_quantile(1, 0.975)?;
+    let (lo1, hi1) = (chi_square_quantile(1, 0.025)?, chi_square_quantile(1, 0.975)?);
     let end = t(steps - 1);
     let mut chart = Chart::new("Normalised innovation squared", "time (s)", "NIS (dimensionless)")
         .with(Series::new("NIS, both coordinates read", colors::ESTIMATE, Kind::Points(nis_pts, 2)))
@@ -268,10 +271,11 @@ fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         chart = chart
             .with(Series::new("NIS, x only (1-D)", colors::SMOOTHED, Kind::Points(nis_pts_1, 3)))
             .with(Series::new(
-                &format!("χ²(1) 97.5 % quantile ({hi1:.2}), while only x is read"),
+                &format!("χ²(1) 2.5 % and 97.5 % quantiles ({lo1:.4}, {hi1:.2}), while only x is read"),
                 colors::SMOOTHED,
                 Kind::Dashed(vec![(first_1, hi1), (last_1, hi1)]),
-            ));
+            ))
+            .with(Series::new("", colors::SMOOTHED, Kind::Dashed(vec![(first_1, lo1), (last_1, lo1)])));
     }
     let nis = ctx.chart(&chart, "p4q3_nis")?;
     // NEES over independent runs
@@ -305,8 +309,8 @@ fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     let nees_png = ctx.chart(&chart, "p4q3_nees")?;
     b.push(para(format!(
         "A target moving in the plane with constant velocity between pushes: state $(p_x, p_y, v_x, v_y)$, $dt = {dt}$, \
-         a known acceleration input $u_k = 0.8\\,(\\cos 0.04k, \\sin 0.025k)$ through $B$, white acceleration noise \
-         ($q = {q}$), and the position measured with noise σ = {r}. Every 25th reading is missing (predict only), and \
+         a known acceleration input $u_k = 0.8\\,(\\cos(0.04 k), \\sin(0.025 k))$ through $B$, white acceleration noise \
+         of spectral density $q = {q}$ (so $\\Sigma_w = q\\,[[dt^3/3, dt^2/2], [dt^2/2, dt]]$ per axis), and the position measured with noise σ = {r}. Every 25th reading is missing (predict only), and \
          for 1 s only the $x$ coordinate is read (the update uses the rows of $C$ and the block of $\\Sigma_v$ that are \
          present). The filter starts from $\\mathcal N((0, 0, 1, 0), I)$, updates with $y_0$, then predicts and updates; \
          the Rauch–Tung–Striebel smoother then runs back over the result."
@@ -330,10 +334,9 @@ fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
             100.0 * inside2 as f64 / steps as f64
         ),
     ));
-    b.push(Block::Figures(vec![
-        (nis, format!("NIS per update: {:.0} % inside the two-sided 95 % χ² bounds of its dimension", 100.0 * nis_inside as f64 / nis_count as f64)),
-        (nees_png, format!("NEES averaged over {runs} runs: {nees_inside} of {steps} steps inside the 95 % bounds [{lo:.2}, {hi:.2}], mean {nees_mean:.3} (4 expected)")),
-    ]));
+    // one per row: side by side their legends would be too small to read
+    b.push(figure(&nis, format!("NIS per update: {:.0} % inside the two-sided 95 % χ² bounds of its dimension (2.5 % and 97.5 % quantiles; χ²(2) for both coordinates, χ²(1) while only x is read)", 100.0 * nis_inside as f64 / nis_count as f64)));
+    b.push(figure(&nees_png, format!("NEES averaged over {runs} runs: {nees_inside} of {steps} steps inside the 95 % bounds [{lo:.2}, {hi:.2}], mean {nees_mean:.3} (4 expected)")));
     b.push(para(format!(
         "The filter is consistent: its errors are as large as its covariance says (mean NEES {nees_mean:.3} against the \
          state dimension 4), and its innovations as large as their covariance says. The total log-likelihood of the \

@@ -73,7 +73,11 @@ impl Series {
                 }
                 out
             }
-            Kind::Band(b) => b.iter().flat_map(|&(x, lo, hi)| [(x, lo), (x, hi)]).collect(),
+            // the band's area, not only its edges: a legend must not cover it either
+            Kind::Band(b) => b
+                .iter()
+                .flat_map(|&(x, lo, hi)| (0..=8).map(move |i| (x, lo + (hi - lo) * f64::from(i) / 8.0)))
+                .collect(),
         }
     }
 }
