@@ -100,7 +100,8 @@ fn md_text(t: &str) -> String {
 }
 
 fn strip_math(s: &str) -> String {
-    s.replace('$', "")
+    // alternative text is plain: F_{Gauss} reads F_Gauss
+    s.replace('$', "").replace("_{", "_").replace(['{', '}'], "")
 }
 
 /// The HTML rendering: one self-contained page. `dir` is where the figures are (read
@@ -173,9 +174,9 @@ static MATH_FONT: &[u8] = include_bytes!("../../../assets/fonts/STIXMath-Regular
 const STYLE: &str = "body{font-family:system-ui,sans-serif;line-height:1.5;color:#222;background:#fff}\
 main{max-width:1100px;margin:2em auto;padding:0 1em}\
 h1{border-bottom:2px solid #444}h2{border-bottom:1px solid #aaa;margin-top:2em}\
-.math{overflow-x:auto;margin:1em 0;font-size:1.1em}\
+.math{overflow-x:auto;overflow-y:hidden;padding:.3em 0;margin:.7em 0;font-size:1.1em}\
 math{font-family:'STIX Math',math}\
-@media print{main{max-width:none;margin:0}.math{overflow:visible;font-size:.95em}figure,.math,tr{break-inside:avoid}}\
+@media print{main{max-width:none;margin:0}.math{overflow:visible;font-size:.95em}figure,.math,tr{break-inside:avoid}h2,h3{break-after:avoid}}\
 @media (max-width:900px){.math{font-size:.85em}}\
 .figures{display:flex;flex-wrap:wrap;gap:1em}\
 figure{margin:0;flex:1 1 240px;max-width:100%}figure img{max-width:100%;border:1px solid #ccc}\
@@ -252,6 +253,120 @@ fn styled_letters(m: String) -> String {
             }
         }
         rest = tail;
+    }
+    out.push_str(rest);
+    out
+}
+
+/// A thin space after the names of functions and operators (`tr`, `det`, `Cov`, `log`),
+/// which the renderer writes as plain identifiers: `tr M`, not `trM`.
+fn operator_names(m: String) -> String {
+    let mut out = m;
+    for name in ["tr", "det", "Cov", "log", "sin", "cos", "diag", "exp"] {
+        out = out.replace(
+            &format!("<mi>{name}</mi>"),
+            &format!("<mi>{name}</mi><mspace width=\"0.1667em\"></mspace>"),
+        );
+    }
+    out
+}
+
+/// The end (exclusive byte index) of the element starting at `start` (at its `<`).
+fn element_end(s: &str, start: usize) -> Option<usize> {
+    let mut depth = 0i32;
+    let mut i = start;
+    while let Some(rel) = s[i..].find('<') {
+        let at = i + rel;
+        let close = at + s[at..].find('>')?;
+        let tag = &s[at..=close];
+        if tag.starts_with("</") {
+            depth -= 1;
+        } else if !tag.ends_with("/>") {
+            depth += 1;
+        }
+        i = close + 1;
+        if depth == 0 {
+            return Some(i);
+        }
+    }
+    None
+}
+
+/// A superscript on a subscript, `<msup><msub>b s</msub> p</msup>` (what the renderer
+/// writes for [`group_sub_sup`]'s `{b_s}^p`, with or without an `<mrow>` around the
+/// `<msub>`), becomes `<msubsup>b s p</msubsup>`, so that the two scripts stack.
+fn stack_scripts(m: String) -> String {
+    let mut out = String::with_capacity(m.len());
+    let mut rest = m.as_str();
+    while let Some(at) = rest.find("<msup>") {
+        let parsed = (|| {
+            let first = at + "<msup>".len();
+            let (sub_at, wrapped) = if rest[first..].starts_with("<mrow><msub>") {
+                (first + "<mrow>".len(), true)
+            } else if rest[first..].starts_with("<msub>") {
+                (first, false)
+            } else {
+                return None;
+            };
+            let sub_end = element_end(rest, sub_at)?;
+            let base_end = element_end(rest, sub_at + "<msub>".len())?;
+            let after_first = if wrapped {
+                rest[sub_end..].starts_with("</mrow>").then_some(sub_end + "</mrow>".len())?
+            } else {
+                sub_end
+            };
+            let sup_end = element_end(rest, after_first)?;
+            rest[sup_end..].starts_with("</msup>").then(|| {
+                let base = &rest[sub_at + "<msub>".len()..base_end];
+                let sub = &rest[base_end..sub_end - "</msub>".len()];
+                let sup = &rest[after_first..sup_end];
+                (format!("<msubsup>{base}{sub}{sup}</msubsup>"), sup_end + "</msup>".len())
+            })
+        })();
+        match parsed {
+            Some((stacked, end)) => {
+                out.push_str(&rest[..at]);
+                out.push_str(&stacked);
+                rest = &rest[end..];
+            }
+            None => {
+                out.push_str(&rest[..at + "<msup>".len()]);
+                rest = &rest[at + "<msup>".len()..];
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+/// Style commands with their argument in braces, `{\mathbf{H}}`, so that a script after
+/// them (`\mathbf H^T`) attaches to the styled letter instead of swallowing the style.
+fn brace_styles(tex: &str) -> String {
+    let mut out = String::with_capacity(tex.len() + 8);
+    let mut rest = tex;
+    while let Some(at) = rest.find("\\math") {
+        let name_len =
+            rest[at + 1..].find(|c: char| !c.is_ascii_alphabetic()).map_or(rest.len() - at - 1, |n| n);
+        let name = &rest[at + 1..at + 1 + name_len];
+        let after = &rest[at + 1 + name_len..];
+        let trimmed = after.trim_start();
+        let arg_len = if trimmed.starts_with('{') {
+            trimmed.find('}').map(|e| e + 1)
+        } else {
+            trimmed.chars().next().filter(char::is_ascii_alphanumeric).map(char::len_utf8)
+        };
+        match (["mathbf", "mathbb", "mathscr", "mathcal", "mathrm"].contains(&name), arg_len) {
+            (true, Some(len)) => {
+                let arg = trimmed[..len].trim_start_matches('{').trim_end_matches('}');
+                out.push_str(&rest[..at]);
+                let _ = write!(out, "{{\\{name}{{{arg}}}}}");
+                rest = &trimmed[len..];
+            }
+            _ => {
+                out.push_str(&rest[..at + 1 + name_len]);
+                rest = after;
+            }
+        }
     }
     out.push_str(rest);
     out
@@ -401,7 +516,9 @@ fn normalise_tex(latex: &str) -> String {
 /// `<code class="tex-error">`, which [`super::verify`] refuses.
 fn mathml(latex: &str, block: bool) -> String {
     let style = if block { latex2mathml::DisplayStyle::Block } else { latex2mathml::DisplayStyle::Inline };
-    let tex = group_sub_sup(&normalise_tex(latex)).replace("''", "\u{2033}");
+    let tex = group_sub_sup(&brace_styles(&normalise_tex(latex)))
+        .replace("''", "\u{2033}")
+        .replace('\'', "\u{2032}");
     match latex2mathml::latex_to_mathml(&tex, style) {
         // the renderer writes the hyphen-minus it was given; a browser draws it as a
         // hyphen, so operators and negative numbers get the minus sign U+2212
@@ -422,8 +539,11 @@ fn mathml(latex: &str, block: bool) -> String {
             .replace("<mo>=</mo><mo>\u{2212}</mo>", "<mo>=</mo><mo form=\"prefix\">\u{2212}</mo>")
             // norm and absolute-value bars hug what they enclose
             .replace("<mo>\u{2016}</mo>", "<mo lspace=\"0\" rspace=\"0\">\u{2016}</mo>")
+            .replace("<mo>\u{2225}</mo>", "<mo lspace=\"0\" rspace=\"0\">\u{2016}</mo>")
             .replace("<mo>|</mo>", "<mo lspace=\"0\" rspace=\"0\">|</mo>")
-            .pipe(styled_letters),
+            .pipe(styled_letters)
+            .pipe(operator_names)
+            .pipe(stack_scripts),
         _ => format!("<code class=\"tex-error\">{}</code>", escape(latex)),
     }
 }
@@ -532,6 +652,15 @@ mod tests {
         assert!(
             !mathml("\\Sigma_{yy}^{-1}", false).contains("<msub><mi mathvariant=\"normal\">Σ</mi><msup>")
         );
+    }
+
+    #[test]
+    fn scripts_stack_styles_hold_and_operators_breathe() {
+        let m = mathml("\\Sigma_{yy}^{-1} \\mathbf H^T \\operatorname{tr} M", false);
+        assert!(m.contains("<msubsup><mi mathvariant=\"normal\">Σ</mi>"), "{m}");
+        assert!(m.contains("<msup><mrow><mi>𝐇</mi></mrow>") || m.contains("<msup><mi>𝐇</mi>"), "{m}");
+        assert!(m.contains("<mi>tr</mi><mspace"), "{m}");
+        assert_eq!(brace_styles("\\mathbf H^T + \\mathbb{E}[x]"), "{\\mathbf{H}}^T + {\\mathbb{E}}[x]");
     }
 
     #[test]

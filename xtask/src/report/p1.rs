@@ -271,7 +271,7 @@ fn q2(ctx: &mut Ctx, b: &mut Vec<Block>, photo: &Photo) -> Result<()> {
 
 fn q3(ctx: &mut Ctx, b: &mut Vec<Block>, main: &Photo, second: &Photo) -> Result<()> {
     b.push(heading(3, "Q3. The gradient magnitude"));
-    b.push(math("G_h = \\begin{bmatrix} -1 & 0 & 1 \\\\ -2 & 0 & 2 \\\\ -1 & 0 & 1 \\end{bmatrix}, \\quad G_v = \\begin{bmatrix} -1 & -2 & -1 \\\\ 0 & 0 & 0 \\\\ 1 & 2 & 1 \\end{bmatrix}, \\qquad (5), \\qquad \\|\\nabla I(x, y)\\| = \\sqrt{\\nabla_h(x, y)^2 + \\nabla_v(x, y)^2} \\qquad (6)"));
+    b.push(math("G_h = \\begin{bmatrix} -1 & 0 & 1 \\\\ -2 & 0 & 2 \\\\ -1 & 0 & 1 \\end{bmatrix}, \\quad G_v = \\begin{bmatrix} -1 & -2 & -1 \\\\ 0 & 0 & 0 \\\\ 1 & 2 & 1 \\end{bmatrix}, \\qquad (5) \\qquad \\|\\nabla I(x, y)\\| = \\sqrt{\\nabla_h(x, y)^2 + \\nabla_v(x, y)^2} \\qquad (6)"));
     b.push(para(
         "`vesta_features::gradient_magnitude` convolves with both kernels (true convolutions, equation 5) and takes \
          equation 6 in one fused pass. Each kernel is a central difference across the image smoothed by $[1, 2, 1]$ \
@@ -390,8 +390,12 @@ fn q4(ctx: &mut Ctx, b: &mut Vec<Block>, main: &Photo, second: &Photo) -> Result
         b.push(figure(
             &name,
             format!(
-                "The {} strongest Harris corners of the {} (red rings; border `Reflect101`, the image mirrored about its edge pixels)",
-                corners.len(),
+                "{} Harris corners of the {} (red rings; border `Reflect101`, the image mirrored about its edge pixels)",
+                if corners.len() < 150 {
+                    format!("All {} the", corners.len())
+                } else {
+                    format!("The {} strongest", corners.len())
+                },
                 photo.name
             ),
         ));

@@ -183,8 +183,9 @@ fn q3(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
             continue;
         }
         let m = rate(k)?;
-        let se = (m * (1.0 - m) / seeds as f64).sqrt().max(1.0 / seeds as f64);
-        rows.push(vec![format!("{k}"), format!("{:.4}", p_of(k)), format!("{m:.4} ± {se:.4}")]);
+        let se = (m * (1.0 - m) / seeds as f64).sqrt();
+        let shown = if m == 1.0 { format!("1 (all {seeds} runs)") } else { format!("{m:.4} ± {se:.4}") };
+        rows.push(vec![format!("{k}"), format!("{:.4}", p_of(k)), shown]);
     }
     let measured = rate(k_exact)?;
     let se = (0.99 * 0.01 / seeds as f64).sqrt();
@@ -312,13 +313,13 @@ fn success_curve(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
          here on {n} points with {:.0} % outliers ($w = {w}$, threshold 0.15, refit on), over {trials} seeds per $K$, \
          counting a success when the fitted line is within 1° and 0.1 of the truth. The formula is an upper bound: \
          it counts every all-inlier sample as a success, but two inliers close together define a line whose noise \
-         can tilt it past the tolerance, and a poor line's refit need not recover. The dots sit slightly below the \
-         curve for small $K$, as they should; the check below asks only that they never sit clearly above it.",
+         can tilt it past the tolerance, and a poor line's refit need not recover. The dots sit at or slightly below \
+         the curve at every $K$, as they should; the check below asks only that they never sit clearly above it.",
         100.0 * (1.0 - w)
     )));
     b.push(figure(&name, "Measured success rate (dots) against the formula (line)"));
     ctx.at_most(
-        "P2 Q3: measured success rate vs 1 − (1 − w²)^K (worst excess over 4 standard errors, K = 1..25)",
+        "P2 Q3: measured success rate vs 1 − (1 − w²)ᴷ (worst excess over 4 standard errors, K = 1..25)",
         worst_gap,
         0.05,
     );

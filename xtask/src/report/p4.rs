@@ -106,7 +106,7 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         rows.push(vec![
             format!("$\\mu_{{1|0}}[{i}]$"),
             format!("{:.5}", kf.mean()[i]),
-            format!("{:.5}", mean[i]),
+            format!("{:.5} ± {se:.5}", mean[i]),
         ]);
     }
     for (i, j) in [(0, 0), (0, 1), (1, 1)] {
@@ -115,7 +115,7 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         rows.push(vec![
             format!("$\\Sigma_{{1|0}}[{i},{j}]$"),
             format!("{:.5}", p[(i, j)]),
-            format!("{:.5}", cov[(i, j)]),
+            format!("{:.5} ± {se:.5}", cov[(i, j)]),
         ]);
     }
     b.push(para(format!(
@@ -125,7 +125,11 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
          $\\mathcal N(\\mu_{{0|0}}, \\Sigma_{{0|0}})$ and pushed through $A X_0 + B u_0 + w_0$ with $u_0 = 0.3$:",
     )));
     b.push(Block::Table(
-        vec!["".into(), "equations 22 and 25 (`predict`)".into(), "Monte Carlo".into()],
+        vec![
+            "".into(),
+            "equations 22 and 25 (`predict`)".into(),
+            "Monte Carlo (± one standard error)".into(),
+        ],
         rows,
     ));
     ctx.at_most("P4 Q1/Q2: equations 22 and 25 by Monte Carlo (worst gap in standard errors)", worst, 5.0);
@@ -271,11 +275,10 @@ fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         chart = chart
             .with(Series::new("NIS, x only (1-D)", colors::SMOOTHED, Kind::Points(nis_pts_1, 3)))
             .with(Series::new(
-                &format!("χ²(1) 2.5 % and 97.5 % quantiles ({lo1:.4}, {hi1:.2}), while only x is read"),
+                &format!("χ²(1) 97.5 % quantile ({hi1:.2}) while only x is read; its 2.5 % quantile, {lo1:.4}, is on the axis"),
                 colors::SMOOTHED,
                 Kind::Dashed(vec![(first_1, hi1), (last_1, hi1)]),
-            ))
-            .with(Series::new("", colors::SMOOTHED, Kind::Dashed(vec![(first_1, lo1), (last_1, lo1)])));
+            ));
     }
     let nis = ctx.chart(&chart, "p4q3_nis")?;
     // NEES over independent runs

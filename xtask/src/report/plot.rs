@@ -92,8 +92,9 @@ fn tick_label(v: f64, span: f64, integer: bool) -> String {
     let step = span / 10.0;
     let decimals = if step > 0.0 { (-step.log10().floor()).clamp(0.0, 6.0) as usize } else { 1 };
     let s = format!("{v:.decimals$}");
+    // zero as the other ticks are written, never as -0
     if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
-        "0".into()
+        format!("{:.decimals$}", 0.0)
     } else {
         s.replace('-', "\u{2212}")
     }
