@@ -34,6 +34,16 @@ fn features(c: &mut Criterion) {
             b.iter(|| gradient_magnitude_into(black_box(&img), Border::Zero, &mut out).expect("valid"));
         });
         g.finish();
+        // the same on rayon's threads (bitwise identical, tests/par.rs)
+        let mut g = c.benchmark_group("sobel_magnitude_zeropad_2threads");
+        g.throughput(px.clone());
+        g.bench_function(BenchmarkId::from_parameter(label), |b| {
+            b.iter(|| {
+                vesta_features::par::gradient_magnitude_into(black_box(&img), Border::Zero, &mut out)
+                    .expect("valid")
+            });
+        });
+        g.finish();
         for (name, params) in [("harris_box3_zeropad", box3), ("harris_gauss1_zeropad", gauss1)] {
             let mut g = c.benchmark_group(name);
             g.throughput(px.clone());

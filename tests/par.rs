@@ -1,6 +1,6 @@
-//! The threaded filters (`vesta_conv::par`, feature `rayon`) give the same bits as the
-//! single-threaded ones, for every border and both kernel kinds, on images tall enough to
-//! be split into several bands.
+//! The threaded filters (`vesta_conv::par` and `vesta_features::par`, feature `rayon`)
+//! give the same bits as the single-threaded ones, for every border and both kernel kinds
+//! and for the gradients, on images tall enough to be split into several bands.
 
 use proptest::prelude::*;
 use vesta_conv::{Border, Image, Kernel, SeparableKernel, convolve, correlate, kernels, par};
@@ -40,5 +40,22 @@ proptest! {
         prop_assert_eq!(par::convolve(&img, &s, border).unwrap(), convolve(&img, &s, border).unwrap());
         let g = kernels::gaussian(1.0 + m as f64).unwrap();
         prop_assert_eq!(par::convolve(&img, &g, border).unwrap(), convolve(&img, &g, border).unwrap());
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// The threaded gradients (`vesta_features::par`) give the single-threaded bits.
+    #[test]
+    fn threaded_gradients_change_no_bit(img in image(), b in 0usize..6) {
+        use vesta_features::{gradient_magnitude, gradient_orientation, gradients, par as fpar};
+        let border = BORDERS[b];
+        prop_assert_eq!(fpar::gradients(&img, border).unwrap(), gradients(&img, border).unwrap());
+        prop_assert_eq!(fpar::gradient_magnitude(&img, border).unwrap(), gradient_magnitude(&img, border).unwrap());
+        prop_assert_eq!(fpar::gradient_orientation(&img, border).unwrap(), gradient_orientation(&img, border).unwrap());
+        let mut out = Image::zeros(img.rows(), img.cols());
+        fpar::gradient_magnitude_into(&img, border, &mut out).unwrap();
+        prop_assert_eq!(out, gradient_magnitude(&img, border).unwrap());
     }
 }

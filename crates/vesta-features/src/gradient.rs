@@ -113,6 +113,29 @@ vesta_linalg::simd_fn! {
     }
 }
 
+/// The fused pass over the output rows `first..first + out0.len() / cols` (a band),
+/// written to `out0` (and `out1` for [`Output::Both`]) from their first element. Each
+/// row is computed from the three input rows around it alone, so bands computed apart
+/// give the bits of one pass over the whole image.
+fn fused_band(
+    image: ImageView<'_>,
+    border: Border,
+    output: Output,
+    first: usize,
+    out0: &mut [f32],
+    out1: &mut [f32],
+) -> Result<()> {
+    let cols = image.cols();
+    let mut window = BorderedRows::new(image, border, 1, 3)?;
+    for k in 0..out0.len() / cols.max(1) {
+        let w = window.window((first + k) as isize - 1);
+        let r = k * cols..(k + 1) * cols;
+        let o1 = if output == Output::Both { &mut out1[r.clone()] } else { &mut out1[..0] };
+        sobel_row(w.row(0), w.row(1), w.row(2), output, &mut out0[r], o1);
+    }
+    Ok(())
+}
+
 fn fused(
     image: ImageView<'_>,
     border: Border,
@@ -120,15 +143,92 @@ fn fused(
     out0: &mut [f32],
     out1: &mut [f32],
 ) -> Result<()> {
+    fused_band(image, border, output, 0, out0, out1)
+}
+
+/// [`fused`] over bands of rows on rayon's threads: the same bits.
+#[cfg(feature = "rayon")]
+fn fused_par(
+    image: ImageView<'_>,
+    border: Border,
+    output: Output,
+    out0: &mut [f32],
+    out1: &mut [f32],
+) -> Result<()> {
+    use rayon::prelude::*;
     let (rows, cols) = (image.rows(), image.cols());
-    let mut window = BorderedRows::new(image, border, 1, 3)?;
-    for x in 0..rows {
-        let w = window.window(x as isize - 1);
-        let r = x * cols..(x + 1) * cols;
-        let o1 = if output == Output::Both { &mut out1[r.clone()] } else { &mut out1[..0] };
-        sobel_row(w.row(0), w.row(1), w.row(2), output, &mut out0[r], o1);
+    // validate once, on this thread, so that a band cannot fail alone
+    BorderedRows::new(image, border, 1, 3)?;
+    let band = rows.div_ceil(4 * rayon::current_num_threads().max(1)).max(16) * cols.max(1);
+    if output == Output::Both {
+        out0.par_chunks_mut(band)
+            .zip(out1.par_chunks_mut(band))
+            .enumerate()
+            .try_for_each(|(b, (o0, o1))| fused_band(image, border, output, b * band / cols, o0, o1))
+    } else {
+        out0.par_chunks_mut(band)
+            .enumerate()
+            .try_for_each(|(b, o0)| fused_band(image, border, output, b * band / cols, o0, &mut []))
     }
-    Ok(())
+}
+
+/// The gradient functions on all of rayon's threads (feature `rayon`): the image's rows
+/// split into bands, each band run by the single-threaded code, so the results are
+/// **bitwise identical** to [`crate::gradients`], [`crate::gradient_magnitude`] and
+/// [`crate::gradient_orientation`] whatever the number of threads.
+#[cfg(feature = "rayon")]
+pub mod par {
+    use super::{Gradients, Output, fused_par};
+    use crate::Result;
+    use vesta_conv::{Border, Image, ImageView, ImageViewMut};
+
+    /// [`crate::gradients`] on rayon's threads; bitwise identical results.
+    ///
+    /// # Errors
+    /// As [`crate::gradients`].
+    pub fn gradients<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Gradients> {
+        let image = image.into();
+        let mut h = Image::zeros(image.rows(), image.cols());
+        let mut v = Image::zeros(image.rows(), image.cols());
+        fused_par(image, border, Output::Both, h.data_mut(), v.data_mut())?;
+        Ok(Gradients { h, v })
+    }
+
+    /// [`crate::gradient_magnitude`] on rayon's threads; bitwise identical results.
+    ///
+    /// # Errors
+    /// As [`crate::gradients`].
+    pub fn gradient_magnitude<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Image> {
+        let image = image.into();
+        let mut out = Image::zeros(image.rows(), image.cols());
+        fused_par(image, border, Output::Magnitude, out.data_mut(), &mut [])?;
+        Ok(out)
+    }
+
+    /// [`crate::gradient_magnitude_into`] on rayon's threads; bitwise identical results.
+    ///
+    /// # Errors
+    /// As [`crate::gradient_magnitude_into`].
+    pub fn gradient_magnitude_into<'a, 'b>(
+        image: impl Into<ImageView<'a>>,
+        border: Border,
+        out: impl Into<ImageViewMut<'b>>,
+    ) -> Result<()> {
+        let (image, mut out) = (image.into(), out.into());
+        out.check_shape(image.rows(), image.cols())?;
+        fused_par(image, border, Output::Magnitude, out.data_mut(), &mut [])
+    }
+
+    /// [`crate::gradient_orientation`] on rayon's threads; bitwise identical results.
+    ///
+    /// # Errors
+    /// As [`crate::gradients`].
+    pub fn gradient_orientation<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Image> {
+        let image = image.into();
+        let mut out = Image::zeros(image.rows(), image.cols());
+        fused_par(image, border, Output::Orientation, out.data_mut(), &mut [])?;
+        Ok(out)
+    }
 }
 
 /// Both Sobel gradients `∇h = G_h * I` and `∇v = G_v * I` (equation 5), true

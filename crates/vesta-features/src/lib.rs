@@ -10,6 +10,8 @@
 //!   (non-maximum suppression, quality level, minimum distance, maximum count) with
 //!   sub-pixel refinement ([`refine_corners`]).
 //! - [`edge_points`] and [`Corner::to_point`]: image results as points for `vesta-ransac`.
+//! - `par` (feature `rayon`): the gradients on all of rayon's threads, bit for bit the
+//!   single-threaded results.
 //!
 //! # Why the smoothing kernels sum to 1 (the homework's Problem 1, Q2)
 //! Smoothing should remove noise, not change brightness. A kernel that sums to `s` maps
@@ -46,6 +48,8 @@
 mod corners;
 mod error;
 mod gradient;
+#[cfg(feature = "rayon")]
+pub use gradient::par;
 mod harris;
 mod points;
 mod smooth;
