@@ -52,6 +52,14 @@ fn features(c: &mut Criterion) {
             });
             g.finish();
         }
+        let mut g = c.benchmark_group("harris_box3_zeropad_2threads");
+        g.throughput(px.clone());
+        g.bench_function(BenchmarkId::from_parameter(label), |b| {
+            b.iter(|| {
+                vesta_features::par::harris_response(black_box(&img), &box3, Border::Zero).expect("valid")
+            });
+        });
+        g.finish();
         // the full detection: Harris (Gaussian σ = 1 window, as skimage) + selection with
         // a minimum distance of 5 px and a 1 % quality level (as corner_peaks(md5, tr.01))
         let mut g = c.benchmark_group("corners_harris_gauss1");
@@ -66,6 +74,20 @@ fn features(c: &mut Criterion) {
                     ..CornerParams::default()
                 };
                 detect_corners(black_box(&img), &params, Border::Zero).expect("valid")
+            });
+        });
+        g.finish();
+        let mut g = c.benchmark_group("corners_harris_gauss1_2threads");
+        g.throughput(px.clone());
+        g.sample_size(15);
+        g.bench_function(BenchmarkId::from_parameter(label), |b| {
+            b.iter(|| {
+                let params = CornerParams {
+                    harris: gauss1,
+                    refinement: Refinement::Parabola,
+                    ..CornerParams::default()
+                };
+                vesta_features::par::detect_corners(black_box(&img), &params, Border::Zero).expect("valid")
             });
         });
         g.finish();

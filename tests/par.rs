@@ -59,3 +59,22 @@ proptest! {
         prop_assert_eq!(out, gradient_magnitude(&img, border).unwrap());
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// The threaded Harris and Shi–Tomasi responses and corner detection
+    /// (`vesta_features::par`) give the single-threaded bits, for box and Gaussian windows.
+    #[test]
+    fn threaded_corners_change_no_bit(img in image(), b in 0usize..6, w in 0usize..3) {
+        use vesta_features::{CornerParams, HarrisParams, Window, detect_corners, harris_response, par as fpar, shi_tomasi_response};
+        let border = BORDERS[b];
+        let window = [Window::Box { side: 3 }, Window::Gaussian { sigma: 1.0 }, Window::Box { side: 7 }][w];
+        let params = HarrisParams::default().with_window(window);
+        prop_assert_eq!(fpar::harris_response(&img, &params, border).unwrap(), harris_response(&img, &params, border).unwrap());
+        prop_assert_eq!(fpar::shi_tomasi_response(&img, window, border).unwrap(), shi_tomasi_response(&img, window, border).unwrap());
+        let cp = CornerParams { harris: params, ..CornerParams::default() };
+        let (a, s) = (fpar::detect_corners(&img, &cp, border), detect_corners(&img, &cp, border));
+        prop_assert_eq!(format!("{a:?}"), format!("{s:?}"));
+    }
+}

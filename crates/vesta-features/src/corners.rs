@@ -463,7 +463,18 @@ pub fn detect_corners<'a>(
     params: &CornerParams,
     border: Border,
 ) -> Result<Vec<Corner>> {
-    let image = image.into();
+    detect(image.into(), params, border, |i, p, b| harris_response(i, p, b), |i, b| gradients(i, b))
+}
+
+/// Harris response (by `harris`), selection and refinement (on gradients by `grad`): the
+/// one sequence of [`detect_corners`] and its threaded twin.
+fn detect(
+    image: ImageView<'_>,
+    params: &CornerParams,
+    border: Border,
+    harris: impl FnOnce(ImageView<'_>, &HarrisParams, Border) -> Result<vesta_conv::Image>,
+    grad: impl FnOnce(ImageView<'_>, Border) -> Result<crate::Gradients>,
+) -> Result<Vec<Corner>> {
     // the parts of CornerParams::validate, the window's taps kept for the margin
     let taps = params.harris.validate()?;
     params.selection.validate()?;
@@ -471,14 +482,42 @@ pub fn detect_corners<'a>(
     if image.is_empty() {
         return Ok(Vec::new());
     }
-    let response = harris_response(image, &params.harris, border)?;
+    let response = harris(image, &params.harris, border)?;
     let support = 1 + taps.len() / 2;
     let margin = params.selection.margin.unwrap_or(support);
     let integer: Vec<Corner> = peaks(response.view(), &params.selection, margin)?
         .into_iter()
         .map(|(v, x, y)| Corner { row: x as f32, col: y as f32, response: v })
         .collect();
-    refine_corners(image, response.view(), &integer, params.refinement, border)
+    refine_with(image, response.view(), &integer, params.refinement, border, grad)
+}
+
+/// [`detect_corners`] on all of rayon's threads (feature `rayon`): the Harris response and
+/// the gradients of the refinement by bands of rows, selection and refinement as before;
+/// bitwise identical results.
+#[cfg(feature = "rayon")]
+pub(crate) mod par {
+    use super::{Corner, CornerParams, detect};
+    use crate::Result;
+    use vesta_conv::{Border, ImageView};
+
+    /// [`crate::detect_corners`] on rayon's threads; bitwise identical results.
+    ///
+    /// # Errors
+    /// As [`crate::detect_corners`].
+    pub fn detect_corners<'a>(
+        image: impl Into<ImageView<'a>>,
+        params: &CornerParams,
+        border: Border,
+    ) -> Result<Vec<Corner>> {
+        detect(
+            image.into(),
+            params,
+            border,
+            |i, p, b| crate::harris::par::harris_response(i, p, b),
+            |i, b| crate::gradient::par::gradients(i, b),
+        )
+    }
 }
 
 /// Refines corners to sub-pixel positions. [`Refinement::Parabola`] and
@@ -512,7 +551,18 @@ pub fn refine_corners<'a>(
     refinement: Refinement,
     border: Border,
 ) -> Result<Vec<Corner>> {
-    let image = image.into();
+    refine_with(image.into(), response, corners, refinement, border, |i, b| gradients(i, b))
+}
+
+/// [`refine_corners`] with the image's gradients computed by `grad`.
+fn refine_with(
+    image: ImageView<'_>,
+    response: ImageView<'_>,
+    corners: &[Corner],
+    refinement: Refinement,
+    border: Border,
+    grad: impl FnOnce(ImageView<'_>, Border) -> Result<crate::Gradients>,
+) -> Result<Vec<Corner>> {
     check_refinement(refinement)?;
     if (response.rows(), response.cols()) != (image.rows(), image.cols()) {
         return Err(FeaturesError::ShapeMismatch {
@@ -554,7 +604,7 @@ pub fn refine_corners<'a>(
         Refinement::Quadratic => return Ok(on_response(true)),
         Refinement::Gradient { radius } => radius,
     };
-    let g = gradients(image, border)?;
+    let g = grad(image, border)?;
     let rad = radius as isize;
     let inv2s2 = 2.0 / (radius as f64 * radius as f64); // 1 / (2σ²) with σ = radius / 2
     Ok(corners

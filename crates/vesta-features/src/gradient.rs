@@ -172,12 +172,9 @@ fn fused_par(
     }
 }
 
-/// The gradient functions on all of rayon's threads (feature `rayon`): the image's rows
-/// split into bands, each band run by the single-threaded code, so the results are
-/// **bitwise identical** to [`crate::gradients`], [`crate::gradient_magnitude`] and
-/// [`crate::gradient_orientation`] whatever the number of threads.
+/// The gradient functions on rayon's threads (re-exported in [`crate::par`]).
 #[cfg(feature = "rayon")]
-pub mod par {
+pub(crate) mod par {
     use super::{Gradients, Output, fused_par};
     use crate::Result;
     use vesta_conv::{Border, Image, ImageView, ImageViewMut};

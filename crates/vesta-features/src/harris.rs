@@ -216,17 +216,21 @@ vesta_linalg::simd_fn! {
     }
 }
 
-/// Streams the structure tensor of `image` row by row, finishes each row with `finish`
-/// into a row buffer, and hands it to `emit(row, bc)` (`bc` holds `B` and `C` side by
-/// side for [`Finish::Tensor`], and is empty otherwise).
+/// Streams the structure tensor of `image` over the output rows `band` in order,
+/// finishes each row with `finish` into a row buffer, and hands it to `emit(row, bc)`
+/// (`bc` holds `B` and `C` side by side for [`Finish::Tensor`], and is empty otherwise).
+/// Each output row is computed from the product rows of its window alone, and each
+/// product row from the three input rows around it, so bands streamed apart (on threads)
+/// give the bits of one pass.
 fn tensor_rows(
     image: ImageView<'_>,
     taps: &[f32],
     border: Border,
     finish: Finish,
+    band: std::ops::Range<usize>,
     mut emit: impl FnMut(&[f32], &[f32]),
 ) -> Result<()> {
-    let (rows, cols) = (image.rows(), image.cols());
+    let cols = image.cols();
     let r = taps.len() / 2;
     // input rows extended by r + 1 columns: Sobel needs one, the window r more
     let mut input = BorderedRows::new(image, border, r + 1, 3)?;
@@ -242,7 +246,7 @@ fn tensor_rows(
     let mut ring = RowRing::new(taps.len(), width)?;
     let mut out = vec![0.0f32; cols];
     let mut bc = vec![0.0f32; if finish == Finish::Tensor { 2 * cols } else { 0 }];
-    for x in 0..rows {
+    for x in band {
         let window = ring.advance(x as isize - r as isize, |p, slot| {
             let w = input.window(p - 1);
             sobel_products_row(w.row(0), w.row(1), w.row(2), &mut prod);
@@ -272,7 +276,7 @@ pub fn structure_tensor<'a>(
     let (rows, cols) = (image.rows(), image.cols());
     let (mut a, mut b, mut c) =
         (Vec::with_capacity(rows * cols), Vec::with_capacity(rows * cols), Vec::with_capacity(rows * cols));
-    tensor_rows(image, &taps, border, Finish::Tensor, |ra, bc| {
+    tensor_rows(image, &taps, border, Finish::Tensor, 0..rows, |ra, bc| {
         a.extend_from_slice(ra);
         b.extend_from_slice(&bc[..cols]);
         c.extend_from_slice(&bc[cols..]);
@@ -286,8 +290,67 @@ pub fn structure_tensor<'a>(
 fn response(image: ImageView<'_>, taps: &[f32], border: Border, finish: Finish) -> Result<Image> {
     let (rows, cols) = (image.rows(), image.cols());
     let mut out = Vec::with_capacity(rows * cols);
-    tensor_rows(image, taps, border, finish, |r, _| out.extend_from_slice(r))?;
+    tensor_rows(image, taps, border, finish, 0..rows, |r, _| out.extend_from_slice(r))?;
     Ok(Image::new(rows, cols, out).expect("rows · cols values by construction"))
+}
+
+/// [`response`] over bands of rows on rayon's threads: the same bits, each band written
+/// into its rows of the output.
+#[cfg(feature = "rayon")]
+fn response_par(image: ImageView<'_>, taps: &[f32], border: Border, finish: Finish) -> Result<Image> {
+    use rayon::prelude::*;
+    let (rows, cols) = (image.rows(), image.cols());
+    if image.is_empty() {
+        // the single-threaded path reports it
+        return response(image, taps, border, finish);
+    }
+    // a band's ring re-computes the window's reach of product rows above it: bands of at
+    // least 8 windows keep that below an eighth
+    let band = rows.div_ceil(4 * rayon::current_num_threads().max(1)).max(8 * taps.len()).max(16);
+    let mut out = Image::zeros(rows, cols);
+    out.data_mut().par_chunks_mut(band * cols).enumerate().try_for_each(|(b, chunk)| {
+        let range = b * band..b * band + chunk.len() / cols;
+        let mut at = 0;
+        tensor_rows(image, taps, border, finish, range, |r, _| {
+            chunk[at..at + cols].copy_from_slice(r);
+            at += cols;
+        })
+    })?;
+    Ok(out)
+}
+
+/// Harris and Shi–Tomasi responses on rayon's threads (re-exported in [`crate::par`]).
+#[cfg(feature = "rayon")]
+pub(crate) mod par {
+    use super::{Finish, HarrisParams, Window, response_par};
+    use crate::Result;
+    use vesta_conv::{Border, Image, ImageView};
+
+    /// [`crate::harris_response`] on rayon's threads; bitwise identical results.
+    ///
+    /// # Errors
+    /// As [`crate::harris_response`].
+    pub fn harris_response<'a>(
+        image: impl Into<ImageView<'a>>,
+        params: &HarrisParams,
+        border: Border,
+    ) -> Result<Image> {
+        let taps = params.validate()?;
+        response_par(image.into(), &taps, border, Finish::Harris(params.k as f32))
+    }
+
+    /// [`crate::shi_tomasi_response`] on rayon's threads; bitwise identical results.
+    ///
+    /// # Errors
+    /// As [`crate::shi_tomasi_response`].
+    pub fn shi_tomasi_response<'a>(
+        image: impl Into<ImageView<'a>>,
+        window: Window,
+        border: Border,
+    ) -> Result<Image> {
+        let taps = window.taps()?;
+        response_par(image.into(), &taps, border, Finish::ShiTomasi)
+    }
 }
 
 /// The Harris response `R = det M − k (tr M)²` at every pixel, in one fused pass.

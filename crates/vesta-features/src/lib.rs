@@ -10,8 +10,8 @@
 //!   (non-maximum suppression, quality level, minimum distance, maximum count) with
 //!   sub-pixel refinement ([`refine_corners`]).
 //! - [`edge_points`] and [`Corner::to_point`]: image results as points for `vesta-ransac`.
-//! - `par` (feature `rayon`): the gradients on all of rayon's threads, bit for bit the
-//!   single-threaded results.
+//! - `par` (feature `rayon`): gradients, responses and corner detection on all of
+//!   rayon's threads, bit for bit the single-threaded results.
 //!
 //! # Why the smoothing kernels sum to 1 (the homework's Problem 1, Q2)
 //! Smoothing should remove noise, not change brightness. A kernel that sums to `s` maps
@@ -48,8 +48,19 @@
 mod corners;
 mod error;
 mod gradient;
+/// Gradients, Harris and Shi–Tomasi responses and corner detection on all of rayon's
+/// threads (feature `rayon`). The image's rows are split into bands and each band runs
+/// the single-threaded code (each output row depends only on input rows around it), so
+/// the results are **bitwise identical** to the functions of the crate root, whatever the
+/// number of threads; `tests/par.rs` checks it on random images under every border.
 #[cfg(feature = "rayon")]
-pub use gradient::par;
+pub mod par {
+    pub use crate::corners::par::detect_corners;
+    pub use crate::gradient::par::{
+        gradient_magnitude, gradient_magnitude_into, gradient_orientation, gradients,
+    };
+    pub use crate::harris::par::{harris_response, shi_tomasi_response};
+}
 mod harris;
 mod points;
 mod smooth;
