@@ -40,7 +40,7 @@ fn features(c: &mut Criterion) {
         g.bench_function(BenchmarkId::from_parameter(label), |b| {
             b.iter(|| {
                 vesta_features::par::gradient_magnitude_into(black_box(&img), Border::Zero, &mut out)
-                    .expect("valid")
+                    .expect("valid");
             });
         });
         g.finish();
