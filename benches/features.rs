@@ -8,8 +8,8 @@ use std::hint::black_box;
 use vesta_benches::{SIZES, camera, resize_bilinear};
 use vesta_conv::{Border, Image};
 use vesta_features::{
-    CornerParams, HarrisParams, Refinement, Smoothing, Window, detect_corners, gradient_magnitude_into,
-    harris_response, smooth_into,
+    CornerParams, HarrisParams, Refinement, Smoothing, Window, detect_corners, gradient_magnitude,
+    gradient_magnitude_into, harris_response, smooth_into,
 };
 
 fn features(c: &mut Criterion) {
@@ -32,6 +32,13 @@ fn features(c: &mut Criterion) {
         g.throughput(px.clone());
         g.bench_function(BenchmarkId::from_parameter(label), |b| {
             b.iter(|| gradient_magnitude_into(black_box(&img), Border::Zero, &mut out).expect("valid"));
+        });
+        g.finish();
+        // the allocating call beside its _into twin (each pixel written once, no zero-fill)
+        let mut g = c.benchmark_group("sobel_magnitude_zeropad_alloc");
+        g.throughput(px.clone());
+        g.bench_function(BenchmarkId::from_parameter(label), |b| {
+            b.iter(|| gradient_magnitude(black_box(&img), Border::Zero).expect("valid"));
         });
         g.finish();
         // the same on rayon's threads (bitwise identical, tests/par.rs)

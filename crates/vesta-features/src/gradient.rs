@@ -146,6 +146,26 @@ fn fused(
     fused_band(image, border, output, 0, out0, out1)
 }
 
+/// [`fused`] into new images, each output pixel written once: rows are computed into a
+/// row buffer (in L1) and appended, so the outputs are never zero-filled first. (The
+/// second image is empty unless `output` is [`Output::Both`].)
+fn fused_alloc(image: ImageView<'_>, border: Border, output: Output) -> Result<(Image, Image)> {
+    let (rows, cols) = (image.rows(), image.cols());
+    let mut window = BorderedRows::new(image, border, 1, 3)?;
+    let both = output == Output::Both;
+    let (mut o0, mut o1) =
+        (Vec::with_capacity(rows * cols), Vec::with_capacity(if both { rows * cols } else { 0 }));
+    let (mut r0, mut r1) = (vec![0.0f32; cols], vec![0.0f32; if both { cols } else { 0 }]);
+    for x in 0..rows {
+        let w = window.window(x as isize - 1);
+        sobel_row(w.row(0), w.row(1), w.row(2), output, &mut r0, &mut r1);
+        o0.extend_from_slice(&r0);
+        o1.extend_from_slice(&r1);
+    }
+    let img = |d: Vec<f32>, r| Image::new(r, cols, d).expect("rows · cols values by construction");
+    Ok((img(o0, rows), img(o1, if both { rows } else { 0 })))
+}
+
 /// [`fused`] over bands of rows on rayon's threads: the same bits.
 #[cfg(feature = "rayon")]
 fn fused_par(
@@ -246,10 +266,7 @@ pub(crate) mod par {
 /// # Errors
 /// Empty image or non-finite border constant ([`crate::FeaturesError::Conv`]).
 pub fn gradients<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Gradients> {
-    let image = image.into();
-    let mut h = Image::zeros(image.rows(), image.cols());
-    let mut v = Image::zeros(image.rows(), image.cols());
-    fused(image, border, Output::Both, h.data_mut(), v.data_mut())?;
+    let (h, v) = fused_alloc(image.into(), border, Output::Both)?;
     Ok(Gradients { h, v })
 }
 
@@ -262,10 +279,7 @@ pub fn gradients<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<
 /// # Errors
 /// As [`gradients`].
 pub fn gradient_magnitude<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Image> {
-    let image = image.into();
-    let mut out = Image::zeros(image.rows(), image.cols());
-    fused(image, border, Output::Magnitude, out.data_mut(), &mut [])?;
-    Ok(out)
+    Ok(fused_alloc(image.into(), border, Output::Magnitude)?.0)
 }
 
 /// [`gradient_magnitude`] into a caller's buffer of the input's shape.
@@ -289,10 +303,7 @@ pub fn gradient_magnitude_into<'a, 'b>(
 /// # Errors
 /// As [`gradients`].
 pub fn gradient_orientation<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Image> {
-    let image = image.into();
-    let mut out = Image::zeros(image.rows(), image.cols());
-    fused(image, border, Output::Orientation, out.data_mut(), &mut [])?;
-    Ok(out)
+    Ok(fused_alloc(image.into(), border, Output::Orientation)?.0)
 }
 
 vesta_linalg::simd_fn! {
