@@ -31,13 +31,81 @@ pub enum Taps<'k> {
     Separable { c: Cow<'k, [f32]>, r: Cow<'k, [f32]> },
 }
 
-/// Runs the engine on output rows `rows`, writing the band `out`.
+/// Where the engine writes a band's output rows.
+pub(crate) trait RowSink {
+    /// Hands `fill` the pixels `strip` of the band's row `k` to write, and keeps them.
+    fn write(&mut self, k: usize, strip: Range<usize>, fill: impl FnOnce(&mut [f32]));
+    /// `true` if the engine must hand over whole rows (one strip per row, in order);
+    /// `false` lets it use its own L1-sized column strips.
+    fn whole_rows(&self) -> bool {
+        false
+    }
+}
+
+/// A band held in a slice of `cols`-pixel rows (the `_into` calls, and each thread's band).
+pub(crate) struct SliceRows<'o> {
+    pub(crate) out: &'o mut [f32],
+    pub(crate) cols: usize,
+}
+
+impl RowSink for SliceRows<'_> {
+    #[inline]
+    fn write(&mut self, k: usize, strip: Range<usize>, fill: impl FnOnce(&mut [f32])) {
+        let o = k * self.cols;
+        fill(&mut self.out[o + strip.start..o + strip.end]);
+    }
+}
+
+/// Whole rows appended in order to a vector (the allocating calls): each row is written
+/// into an L1 row buffer and appended, so every output pixel is written once and the
+/// output is never zero-filled first. Asks the engine for one strip per row, so that the
+/// rows arrive whole and in order.
+pub(crate) struct AppendRows {
+    pub(crate) out: Vec<f32>,
+    row: Vec<f32>,
+}
+
+impl AppendRows {
+    /// Room for `rows` rows of `cols` pixels (the caller has checked the size).
+    pub(crate) fn new(rows: usize, cols: usize) -> Self {
+        Self { out: Vec::with_capacity(rows * cols), row: vec![0.0; cols] }
+    }
+}
+
+impl RowSink for AppendRows {
+    #[inline]
+    fn write(&mut self, _k: usize, strip: Range<usize>, fill: impl FnOnce(&mut [f32])) {
+        debug_assert_eq!(strip, 0..self.row.len(), "whole rows, in order");
+        fill(&mut self.row);
+        self.out.extend_from_slice(&self.row);
+    }
+
+    fn whole_rows(&self) -> bool {
+        true
+    }
+}
+
+/// Whether a band of `cols`-pixel rows can be streamed as whole rows for `taps`: the ring
+/// of whole rows must stay small enough (1 MiB, within L2) that the wider strips do not
+/// cost more than the zero-fill they save.
+pub(crate) fn whole_rows_fit(taps: &Taps<'_>, cols: usize) -> bool {
+    let (kh, kw) = match taps {
+        Taps::Full { kh, kw, .. } => (*kh, *kw),
+        Taps::Separable { c, r } => (c.len() + 1, r.len()),
+    };
+    kh.checked_mul(cols.saturating_add(kw)).is_some_and(|v| v <= WHOLE_ROW_RING_VALUES)
+}
+
+/// The largest ring of whole rows [`AppendRows`] is used with, in `f32` values (1 MiB).
+const WHOLE_ROW_RING_VALUES: usize = 1 << 18;
+
+/// Runs the engine on output rows `rows`, writing the band into `out`.
 pub(crate) fn run_band(
     image: ImageView<'_>,
     taps: &Taps<'_>,
     border: Border,
     rows: Range<usize>,
-    out: &mut [f32],
+    out: &mut impl RowSink,
 ) {
     match taps {
         Taps::Full { w, kh, kw } => correlate_band(image, w, *kh, *kw, border, rows, out),
@@ -60,7 +128,7 @@ pub(crate) fn run_bands(image: ImageView<'_>, taps: &Taps<'_>, border: Border, k
     use rayon::prelude::*;
     out.par_chunks_mut(band * cols).enumerate().for_each(|(b, chunk)| {
         let start = b * band;
-        run_band(image, taps, border, start..start + chunk.len() / cols, chunk);
+        run_band(image, taps, border, start..start + chunk.len() / cols, &mut SliceRows { out: chunk, cols });
     });
 }
 
@@ -78,9 +146,9 @@ const RING_BYTES: usize = 32 * 1024;
 
 /// Column strips `[y0, y1)` covering `0..cols`, each at most as wide as the ring budget
 /// allows for `ring_rows` rows of `strip + extra` floats (but at least `4·LANES`).
-fn strips(cols: usize, ring_rows: usize, extra: usize) -> impl Iterator<Item = Range<usize>> {
+fn strips(cols: usize, ring_rows: usize, extra: usize, whole: bool) -> impl Iterator<Item = Range<usize>> {
     let fit = (RING_BYTES / 4 / ring_rows).saturating_sub(extra) / LANES * LANES;
-    let width = fit.max(4 * LANES);
+    let width = if whole { cols.max(1) } else { fit.max(4 * LANES) };
     (0..cols.div_ceil(width)).map(move |s| s * width..((s + 1) * width).min(cols))
 }
 
@@ -94,19 +162,18 @@ pub(crate) fn correlate_band(
     kw: usize,
     border: Border,
     rows: Range<usize>,
-    out: &mut [f32],
+    out: &mut impl RowSink,
 ) {
     let cols = src.cols();
     let rx = (kw / 2) as isize;
-    for strip in strips(cols, kh, kw - 1) {
+    for strip in strips(cols, kh, kw - 1, out.whole_rows()) {
         let width = strip.len() + kw - 1;
         let mut ring = RowRing::new(kh, width).expect("the kernel fits the image: the ring is bounded");
         let seg_start = strip.start as isize - rx;
         for (k, x) in rows.clone().enumerate() {
             let rows = ring
                 .advance(x as isize - (kh / 2) as isize, |v, buf| extend_row(src, border, v, seg_start, buf));
-            let o = k * cols;
-            correlate_row(rows, w, kh, kw, &mut out[o + strip.start..o + strip.end]);
+            out.write(k, strip.clone(), |o| correlate_row(rows, w, kh, kw, o));
         }
     }
 }
@@ -120,13 +187,13 @@ pub(crate) fn separable_band(
     r: &[f32],
     border: Border,
     rows: Range<usize>,
-    out: &mut [f32],
+    out: &mut impl RowSink,
 ) {
     let cols = src.cols();
     let (kh, kw) = (c.len(), r.len());
     let (c_sym, r_sym) = (symmetric(c), symmetric(r));
     let rx = (kw / 2) as isize;
-    for strip in strips(cols, kh + 1, kw - 1) {
+    for strip in strips(cols, kh + 1, kw - 1, out.whole_rows()) {
         let mut ring = RowRing::new(kh, strip.len()).expect("the kernel fits the image: the ring is bounded");
         let mut extended = vec![0.0; strip.len() + kw - 1];
         let seg_start = strip.start as isize - rx;
@@ -136,8 +203,7 @@ pub(crate) fn separable_band(
                 extend_row(src, border, v, seg_start, &mut extended);
                 horizontal_1d(&extended, r, r_sym, buf);
             });
-            let o = k * cols;
-            vertical_1d(rows, c, c_sym, &mut out[o + strip.start..o + strip.end]);
+            out.write(k, strip.clone(), |o| vertical_1d(rows, c, c_sym, o));
         }
     }
 }

@@ -1,6 +1,6 @@
 //! Convolution and correlation of an image with a [`Kernel`] or a [`SeparableKernel`].
 
-use crate::engine::{Mode, Taps, run_band};
+use crate::engine::{AppendRows, Mode, SliceRows, Taps, run_band, whole_rows_fit};
 use crate::images::validate;
 use crate::{Border, Image, ImageView, ImageViewMut, Kernel, Result, SeparableKernel};
 use std::borrow::Cow;
@@ -80,7 +80,13 @@ pub(crate) fn filter_into<F: Filter + ?Sized>(
     out.check_shape(image.rows(), image.cols())?;
     let taps = kernel.taps(mode);
     match exec {
-        Exec::Seq => run_band(image, &taps, border, 0..rows, out.data_mut()),
+        Exec::Seq => run_band(
+            image,
+            &taps,
+            border,
+            0..rows,
+            &mut SliceRows { out: out.data_mut(), cols: image.cols() },
+        ),
         #[cfg(feature = "rayon")]
         Exec::Par => crate::engine::run_bands(image, &taps, border, kernel.shape().0, out.data_mut()),
     }
@@ -95,7 +101,19 @@ pub(crate) fn filter_alloc<F: Filter + ?Sized>(
     mode: Mode,
     exec: Exec,
 ) -> Result<Image> {
-    let mut out = Image::zeros(image.rows(), image.cols());
+    let (rows, cols) = (image.rows(), image.cols());
+    let taps = kernel.taps(mode);
+    if exec == Exec::Seq && whole_rows_fit(&taps, cols) {
+        // one pass writing each pixel once, the same bits as filter_into (the strips only
+        // change which pixels are computed together, never a pixel's sum)
+        validate(image, border)?;
+        let (kh, kw) = kernel.shape();
+        crate::check_kernel_fits(image, kh, kw)?;
+        let mut sink = AppendRows::new(rows, cols);
+        run_band(image, &taps, border, 0..rows, &mut sink);
+        return Ok(Image::new(rows, cols, sink.out).expect("rows · cols values by construction"));
+    }
+    let mut out = Image::zeros(rows, cols);
     filter_into(image, kernel, border, out.view_mut(), mode, exec)?;
     Ok(out)
 }

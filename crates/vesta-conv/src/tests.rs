@@ -186,6 +186,46 @@ fn wide_images_match_naive_on_every_border() {
     }
 }
 
+/// The allocating calls stream whole rows (each pixel written once); the `_into` calls
+/// stream column strips sized for L1. A strip only decides which pixels are computed
+/// together, so the bits must agree, on images narrower and wider than a strip (3,000
+/// columns: two or more strips for every kernel here), for every kernel path and border.
+#[test]
+fn allocating_and_into_calls_give_the_same_bits() {
+    let kernels_2d: Vec<Kernel> = [(3, 3), (5, 5), (7, 7), (1, 9), (3, 5)]
+        .into_iter()
+        .map(|(r, c)| {
+            Kernel::new(r, c, (0..r * c).map(|v| ((v * 37 % 11) as f32 - 5.0) / 9.0).collect()).unwrap()
+        })
+        .collect();
+    let separable = [
+        kernels::gaussian(1.0).unwrap(),
+        kernels::gaussian(2.0).unwrap(),
+        kernels::gaussian(4.0).unwrap(),
+        SeparableKernel::new(vec![0.2, 0.5, 0.3], (0..9).map(|v| v as f32 - 3.5).collect()).unwrap(),
+    ];
+    for (rows, cols) in [(7, 3000), (30, 700), (3, 5)] {
+        let img = Image::from_fn(rows, cols, |x, y| (((x * 7919 + y * 104729) % 1000) as f32 / 1000.0) - 0.3);
+        for b in BORDERS {
+            let mut into = Image::zeros(rows, cols);
+            for k in &kernels_2d {
+                convolve_into(&img, k, b, &mut into).unwrap();
+                assert_eq!(
+                    convolve(&img, k, b).unwrap(),
+                    into,
+                    "{}x{} on {rows}x{cols}, {b:?}",
+                    k.rows(),
+                    k.cols()
+                );
+            }
+            for (i, k) in separable.iter().enumerate() {
+                convolve_into(&img, k, b, &mut into).unwrap();
+                assert_eq!(convolve(&img, k, b).unwrap(), into, "separable #{i} on {rows}x{cols}, {b:?}");
+            }
+        }
+    }
+}
+
 #[test]
 fn kernels_larger_than_the_image() {
     let img = Image::from_fn(2, 3, |x, y| (x * 3 + y) as f32 + 1.0);
