@@ -15,6 +15,9 @@ fn asym3() -> Kernel {
 /// A named operation writing its result into a preallocated output.
 type Case = (&'static str, Box<dyn Fn(&Image, &mut Image)>);
 
+/// An allocating call under test.
+type AllocCase = Box<dyn Fn(&Image) -> Image>;
+
 fn conv(c: &mut Criterion) {
     let cam = camera();
     let cases: Vec<Case> = vec![
@@ -70,14 +73,29 @@ fn conv(c: &mut Criterion) {
             });
             g.finish();
         }
-        // the allocating call, for the cost of a fresh output
-        let k = asym3();
-        let mut g = c.benchmark_group("conv3x3_zeropad_asym_alloc");
-        g.throughput(Throughput::Elements((rows * cols) as u64));
-        g.bench_function(BenchmarkId::from_parameter(label), |b| {
-            b.iter(|| convolve(black_box(&img), &k, Border::Zero).expect("valid"));
-        });
-        g.finish();
+        // the allocating calls beside their _into twins above (each pixel written once)
+        let alloc: [(&str, AllocCase); 3] = [
+            ("conv3x3_zeropad_asym_alloc", {
+                let k = asym3();
+                Box::new(move |i| convolve(i, &k, Border::Zero).expect("valid"))
+            }),
+            ("gauss3x3_zeropad_alloc", {
+                let k = kernels::gaussian3();
+                Box::new(move |i| convolve(i, &k, Border::Zero).expect("valid"))
+            }),
+            ("gauss_sigma2_zeropad_alloc", {
+                let k = kernels::gaussian(2.0).expect("valid sigma");
+                Box::new(move |i| convolve(i, &k, Border::Zero).expect("valid"))
+            }),
+        ];
+        for (name, run) in &alloc {
+            let mut g = c.benchmark_group(*name);
+            g.throughput(Throughput::Elements((rows * cols) as u64));
+            g.bench_function(BenchmarkId::from_parameter(label), |b| {
+                b.iter(|| run(black_box(&img)));
+            });
+            g.finish();
+        }
     }
 }
 
