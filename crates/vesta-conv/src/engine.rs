@@ -1,6 +1,6 @@
 //! The filtering engine: correlation of one band of output rows, streaming the input
-//! through a ring of border-extended rows, in column strips sized so that the ring stays
-//! in the L1 cache, with SIMD row kernels chosen at run time.
+//! through a ring of border-extended rows (whole rows while the ring fits in L2, else
+//! column strips sized so that it stays in L1), with SIMD row kernels chosen at run time.
 //!
 //! Every output pixel is a sum accumulated from `0.0` in one fixed order whatever the
 //! path: the vector lanes, the scalar tail, every SIMD level the CPU offers, every
@@ -35,8 +35,8 @@ pub enum Taps<'k> {
 pub(crate) trait RowSink {
     /// Hands `fill` the pixels `strip` of the band's row `k` to write, and keeps them.
     fn write(&mut self, k: usize, strip: Range<usize>, fill: impl FnOnce(&mut [f32]));
-    /// `true` if the engine must hand over whole rows (one strip per row, in order);
-    /// `false` lets it use its own L1-sized column strips.
+    /// `true` if the sink needs whole rows, in order (the caller has checked with
+    /// [`whole_rows_fit`] that the engine streams them).
     fn whole_rows(&self) -> bool {
         false
     }
@@ -58,8 +58,8 @@ impl RowSink for SliceRows<'_> {
 
 /// Whole rows appended in order to a vector (the allocating calls): each row is written
 /// into an L1 row buffer and appended, so every output pixel is written once and the
-/// output is never zero-filled first. Asks the engine for one strip per row, so that the
-/// rows arrive whole and in order.
+/// output is never zero-filled first. Only for taps and widths the engine streams as
+/// whole rows ([`whole_rows_fit`]).
 pub(crate) struct AppendRows {
     pub(crate) out: Vec<f32>,
     row: Vec<f32>,
@@ -85,19 +85,34 @@ impl RowSink for AppendRows {
     }
 }
 
-/// Whether a band of `cols`-pixel rows can be streamed as whole rows for `taps`: the ring
-/// of whole rows must stay small enough (1 MiB, within L2) that the wider strips do not
-/// cost more than the zero-fill they save.
-pub(crate) fn whole_rows_fit(taps: &Taps<'_>, cols: usize) -> bool {
-    let (kh, kw) = match taps {
-        Taps::Full { kh, kw, .. } => (*kh, *kw),
-        Taps::Separable { c, r } => (c.len() + 1, r.len()),
-    };
-    kh.checked_mul(cols.saturating_add(kw)).is_some_and(|v| v <= WHOLE_ROW_RING_VALUES)
+/// Whether a ring of `ring_rows` whole rows of `cols + extra` values stays within
+/// [`WHOLE_ROW_RING_VALUES`]: then the engine streams whole rows (one strip per row).
+fn whole_rows_fit_ring(cols: usize, ring_rows: usize, extra: usize) -> bool {
+    ring_rows.checked_mul(cols.saturating_add(extra)).is_some_and(|v| v <= WHOLE_ROW_RING_VALUES)
 }
 
-/// The largest ring of whole rows [`AppendRows`] is used with, in `f32` values (1 MiB).
-const WHOLE_ROW_RING_VALUES: usize = 1 << 18;
+/// The ring's rows and extra columns per row for `taps` (what [`correlate_band`] and
+/// [`separable_band`] ask [`strips`] for).
+fn ring_shape(taps: &Taps<'_>) -> (usize, usize) {
+    match taps {
+        Taps::Full { kh, kw, .. } => (*kh, *kw - 1),
+        Taps::Separable { c, r } => (c.len() + 1, r.len() - 1),
+    }
+}
+
+/// Whether the engine streams whole rows of a `cols`-pixel image for `taps` (so that
+/// [`AppendRows`] can take them).
+pub(crate) fn whole_rows_fit(taps: &Taps<'_>, cols: usize) -> bool {
+    let (ring_rows, extra) = ring_shape(taps);
+    whole_rows_fit_ring(cols, ring_rows, extra)
+}
+
+/// The largest ring of whole rows, in `f32` values (384 KiB): within a 512 KiB L2 with
+/// room for the rows streaming in and out. Measured on this project's machines, rows
+/// streamed whole through L2 beat L1-sized column strips (which re-read their overlap and
+/// break the hardware prefetcher's streams): σ = 2 at 4K in 23 ms against 37 to 43 ms.
+/// Rings beyond it fall back to strips.
+const WHOLE_ROW_RING_VALUES: usize = 96 * 1024;
 
 /// Runs the engine on output rows `rows`, writing the band into `out`.
 pub(crate) fn run_band(
@@ -141,13 +156,27 @@ const LANES: usize = 64;
 /// tap row (up to 5 rows × 2 AVX-512 registers) and add the rows at the end.
 const LANES_2D: usize = crate::ring::ROW_CHUNK;
 
+#[cfg(test)]
+thread_local! {
+    /// Tests set it to stream L1 strips where whole rows would fit, so that the two
+    /// layouts can be compared bit for bit.
+    pub(crate) static FORCE_STRIPS: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 /// Budget for the ring of rows in flight, in bytes: most of a 32–48 KiB L1 data cache.
 const RING_BYTES: usize = 32 * 1024;
 
-/// Column strips `[y0, y1)` covering `0..cols`, each at most as wide as the ring budget
-/// allows for `ring_rows` rows of `strip + extra` floats (but at least `4·LANES`).
-fn strips(cols: usize, ring_rows: usize, extra: usize, whole: bool) -> impl Iterator<Item = Range<usize>> {
+/// Column strips `[y0, y1)` covering `0..cols`: one strip of whole rows when a ring of
+/// `ring_rows` whole rows fits [`WHOLE_ROW_RING_VALUES`], else strips each at most as wide
+/// as [`RING_BYTES`] allows for `ring_rows` rows of `strip + extra` floats (but at least
+/// `4·LANES`).
+fn strips(cols: usize, ring_rows: usize, extra: usize) -> impl Iterator<Item = Range<usize>> {
     let fit = (RING_BYTES / 4 / ring_rows).saturating_sub(extra) / LANES * LANES;
+    #[cfg(test)]
+    let forced = FORCE_STRIPS.with(std::cell::Cell::get);
+    #[cfg(not(test))]
+    let forced = false;
+    let whole = whole_rows_fit_ring(cols, ring_rows, extra) && !forced;
     let width = if whole { cols.max(1) } else { fit.max(4 * LANES) };
     (0..cols.div_ceil(width)).map(move |s| s * width..((s + 1) * width).min(cols))
 }
@@ -166,7 +195,11 @@ pub(crate) fn correlate_band(
 ) {
     let cols = src.cols();
     let rx = (kw / 2) as isize;
-    for strip in strips(cols, kh, kw - 1, out.whole_rows()) {
+    debug_assert!(
+        !out.whole_rows() || whole_rows_fit_ring(cols, kh, kw - 1),
+        "whole rows asked for, strips given"
+    );
+    for strip in strips(cols, kh, kw - 1) {
         let width = strip.len() + kw - 1;
         let mut ring = RowRing::new(kh, width).expect("the kernel fits the image: the ring is bounded");
         let seg_start = strip.start as isize - rx;
@@ -193,7 +226,11 @@ pub(crate) fn separable_band(
     let (kh, kw) = (c.len(), r.len());
     let (c_sym, r_sym) = (symmetric(c), symmetric(r));
     let rx = (kw / 2) as isize;
-    for strip in strips(cols, kh + 1, kw - 1, out.whole_rows()) {
+    debug_assert!(
+        !out.whole_rows() || whole_rows_fit_ring(cols, kh + 1, kw - 1),
+        "whole rows asked for, strips given"
+    );
+    for strip in strips(cols, kh + 1, kw - 1) {
         let mut ring = RowRing::new(kh, strip.len()).expect("the kernel fits the image: the ring is bounded");
         let mut extended = vec![0.0; strip.len() + kw - 1];
         let seg_start = strip.start as isize - rx;

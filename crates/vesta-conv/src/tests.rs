@@ -186,10 +186,11 @@ fn wide_images_match_naive_on_every_border() {
     }
 }
 
-/// The allocating calls stream whole rows (each pixel written once); the `_into` calls
-/// stream column strips sized for L1. A strip only decides which pixels are computed
-/// together, so the bits must agree, on images narrower and wider than a strip (3,000
-/// columns: two or more strips for every kernel here), for every kernel path and border.
+/// Whole rows through an L2-sized ring (the default where it fits, and what the
+/// allocating calls append) and L1-sized column strips (forced here with
+/// `FORCE_STRIPS`, as for wider images) only decide which pixels are computed together,
+/// so the bits must agree: on images narrower and wider than a strip (3,000 columns: two
+/// or more strips for every kernel here), for every kernel path and border.
 #[test]
 fn allocating_and_into_calls_give_the_same_bits() {
     let kernels_2d: Vec<Kernel> = [(3, 3), (5, 5), (7, 7), (1, 9), (3, 5)]
@@ -208,8 +209,13 @@ fn allocating_and_into_calls_give_the_same_bits() {
         let img = Image::from_fn(rows, cols, |x, y| (((x * 7919 + y * 104729) % 1000) as f32 / 1000.0) - 0.3);
         for b in BORDERS {
             let mut into = Image::zeros(rows, cols);
+            let strips = |f: &mut dyn FnMut()| {
+                crate::engine::FORCE_STRIPS.with(|s| s.set(true));
+                f();
+                crate::engine::FORCE_STRIPS.with(|s| s.set(false));
+            };
             for k in &kernels_2d {
-                convolve_into(&img, k, b, &mut into).unwrap();
+                strips(&mut || convolve_into(&img, k, b, &mut into).unwrap());
                 assert_eq!(
                     convolve(&img, k, b).unwrap(),
                     into,
@@ -219,7 +225,7 @@ fn allocating_and_into_calls_give_the_same_bits() {
                 );
             }
             for (i, k) in separable.iter().enumerate() {
-                convolve_into(&img, k, b, &mut into).unwrap();
+                strips(&mut || convolve_into(&img, k, b, &mut into).unwrap());
                 assert_eq!(convolve(&img, k, b).unwrap(), into, "separable #{i} on {rows}x{cols}, {b:?}");
             }
         }
