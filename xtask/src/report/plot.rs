@@ -192,8 +192,13 @@ impl Chart {
     /// The corner of the plot area the legend covers least data in: the one whose box (a
     /// third of the width, a quarter of the height per legend line, at most half) holds the
     /// fewest drawn points.
-    fn legend_corner(&self, xr: (f64, f64), yr: (f64, f64), all: &[(f64, f64)]) -> SeriesLabelPosition {
-        let h = (0.07 * self.series.len() as f64 + 0.04).min(0.5);
+    fn legend_corner(
+        &self,
+        xr: (f64, f64),
+        yr: (f64, f64),
+        all: &[(f64, f64)],
+    ) -> (SeriesLabelPosition, usize) {
+        let h = self.legend_height();
         let inside = |left: bool, top: bool| {
             all.iter()
                 .filter(|&&(x, y)| {
@@ -210,7 +215,13 @@ impl Chart {
         ]
         .into_iter()
         .min_by_key(|&(_, n)| n)
-        .map_or(SeriesLabelPosition::UpperRight, |(p, _)| p)
+        .unwrap_or((SeriesLabelPosition::UpperRight, 0))
+    }
+
+    /// The legend box's height as a share of the plot's, about.
+    fn legend_height(&self) -> f64 {
+        let labelled = self.series.iter().filter(|s| !s.name.is_empty()).count();
+        (0.07 * labelled as f64 + 0.04).min(0.5)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
@@ -219,8 +230,16 @@ impl Chart {
     {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing {}: {e:?}", self.title);
         root.fill(&WHITE).map_err(err)?;
-        let (xr, yr) = self.bounds();
+        let (xr, mut yr) = self.bounds();
         let all: Vec<(f64, f64)> = self.series.iter().flat_map(Series::points).collect();
+        // no corner free of data: raise the top of the plot by the legend's height, so
+        // that the legend sits above the data instead of on it
+        let (mut corner, covered) = self.legend_corner(xr, yr, &all);
+        if covered > 0 && !self.equal_aspect {
+            let h = self.legend_height();
+            yr.1 += (yr.1 - yr.0) * h / (1.0 - h);
+            corner = self.legend_corner(xr, yr, &all).0;
+        }
         let (x_int, y_int) = (whole(all.iter().map(|p| p.0)), whole(all.iter().map(|p| p.1)));
         let (x_span, y_span) = (xr.1 - xr.0, yr.1 - yr.0);
         let x_fmt = move |v: &f64| tick_label(*v, x_span, x_int);
@@ -304,7 +323,7 @@ impl Chart {
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", 14))
-            .position(self.legend_corner(xr, yr, &all))
+            .position(corner)
             .draw()
             .map_err(err)?;
         root.present().map_err(err)?;
