@@ -1,4 +1,5 @@
-//! vesta-features at 1080p and 4K, single-threaded, against what `../shared/peers/bench.sh`
+//! vesta-features at 1080p and 4K, single-threaded (the `_2threads` groups on rayon's
+//! threads), against what `../shared/peers/bench.sh`
 //! times: `cv2.GaussianBlur(3x3)`, `cv2.Sobel` x2 + `cv2.magnitude`,
 //! `cv2.cornerHarris(blockSize=3, ksize=3, k=0.04, BORDER_CONSTANT)`, and
 //! scikit-image's `corner_harris(sigma=1)` + `corner_peaks`.
@@ -6,9 +7,9 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use std::hint::black_box;
 use vesta_benches::{SIZES, camera, resize_bilinear};
-use vesta_conv::{Border, Image};
+use vesta_conv::{Border, Image, ImageView};
 use vesta_features::{
-    CornerParams, HarrisParams, Refinement, Smoothing, Window, detect_corners, gradient_magnitude,
+    Corner, CornerParams, HarrisParams, Refinement, Smoothing, Window, detect_corners, gradient_magnitude,
     gradient_magnitude_into, harris_response, smooth_into,
 };
 
@@ -69,35 +70,23 @@ fn features(c: &mut Criterion) {
         g.finish();
         // the full detection: Harris (Gaussian σ = 1 window, as skimage) + selection with
         // a minimum distance of 5 px and a 1 % quality level (as corner_peaks(md5, tr.01))
-        let mut g = c.benchmark_group("corners_harris_gauss1");
-        g.throughput(px.clone());
-        g.sample_size(15);
-        g.bench_function(BenchmarkId::from_parameter(label), |b| {
-            b.iter(|| {
-                // the parabola refinement, the cheap one, as corner_peaks has none
-                let params = CornerParams {
-                    harris: gauss1,
-                    refinement: Refinement::Parabola,
-                    ..CornerParams::default()
-                };
-                detect_corners(black_box(&img), &params, Border::Zero).expect("valid")
+        // the parabola refinement, the cheap one, as corner_peaks has none
+        let params =
+            CornerParams { harris: gauss1, refinement: Refinement::Parabola, ..CornerParams::default() };
+        type Detect = fn(ImageView<'_>, &CornerParams, Border) -> vesta_features::Result<Vec<Corner>>;
+        let detects: [(&str, Detect); 2] = [
+            ("corners_harris_gauss1", |i, p, b| detect_corners(i, p, b)),
+            ("corners_harris_gauss1_2threads", |i, p, b| vesta_features::par::detect_corners(i, p, b)),
+        ];
+        for (name, detect) in detects {
+            let mut g = c.benchmark_group(name);
+            g.throughput(px.clone());
+            g.sample_size(15);
+            g.bench_function(BenchmarkId::from_parameter(label), |b| {
+                b.iter(|| detect(black_box(img.view()), &params, Border::Zero).expect("valid"));
             });
-        });
-        g.finish();
-        let mut g = c.benchmark_group("corners_harris_gauss1_2threads");
-        g.throughput(px.clone());
-        g.sample_size(15);
-        g.bench_function(BenchmarkId::from_parameter(label), |b| {
-            b.iter(|| {
-                let params = CornerParams {
-                    harris: gauss1,
-                    refinement: Refinement::Parabola,
-                    ..CornerParams::default()
-                };
-                vesta_features::par::detect_corners(black_box(&img), &params, Border::Zero).expect("valid")
-            });
-        });
-        g.finish();
+            g.finish();
+        }
     }
 }
 

@@ -1,6 +1,16 @@
 //! Shared fixtures for the integration tests.
 
-use vesta_conv::Image;
+use vesta_conv::{Border, Image};
+
+/// Every border rule, with a constant that is neither 0 nor an image value.
+pub const BORDERS: [Border; 6] = [
+    Border::Zero,
+    Border::Constant(-0.5),
+    Border::Replicate,
+    Border::Reflect,
+    Border::Reflect101,
+    Border::Wrap,
+];
 
 /// `assets/<name>` decoded to 8-bit grey.
 pub fn load_gray(name: &str) -> image::GrayImage {

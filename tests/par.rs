@@ -3,16 +3,8 @@
 //! and for the gradients, on images tall enough to be split into several bands.
 
 use proptest::prelude::*;
-use vesta_conv::{Border, Image, Kernel, SeparableKernel, convolve, correlate, kernels, par};
-
-const BORDERS: [Border; 6] = [
-    Border::Zero,
-    Border::Constant(-0.5),
-    Border::Replicate,
-    Border::Reflect,
-    Border::Reflect101,
-    Border::Wrap,
-];
+use vesta_conv::{Image, Kernel, SeparableKernel, convolve, correlate, kernels, par};
+use vesta_tests::BORDERS;
 
 fn image() -> impl Strategy<Value = Image> {
     (1usize..300, 1usize..160, any::<u64>()).prop_map(|(r, c, seed)| {

@@ -12,21 +12,13 @@ use glam::{DVec2, DVec3};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use vesta_conv::simd::{self, SimdLevel};
-use vesta_conv::{Border, Image, Kernel, SeparableKernel, convolve, correlate, filter_row, kernels};
+use vesta_conv::{Image, Kernel, SeparableKernel, convolve, correlate, filter_row, kernels};
 use vesta_features::{
     CornerParams, HarrisParams, Window, detect_corners, gradient_magnitude, gradient_orientation,
 };
 use vesta_features::{Smoothing, gradients, harris_response, shi_tomasi_response, smooth};
 use vesta_ransac::{LineEstimator, PlaneEstimator, RansacParams, ransac};
-
-const BORDERS: [Border; 6] = [
-    Border::Zero,
-    Border::Constant(-0.5),
-    Border::Replicate,
-    Border::Reflect,
-    Border::Reflect101,
-    Border::Wrap,
-];
+use vesta_tests::BORDERS;
 
 /// Shapes around the vector widths (4, 8, 16 lanes) and the column strips.
 const SHAPES: [(usize, usize); 7] = [(1, 1), (2, 3), (5, 7), (9, 16), (17, 33), (40, 71), (33, 300)];

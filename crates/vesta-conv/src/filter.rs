@@ -74,11 +74,9 @@ pub(crate) fn filter_into<F: Filter + ?Sized>(
     mode: Mode,
     exec: Exec,
 ) -> Result<()> {
-    let (rows, _) = validate(image, border)?;
-    let (kh, kw) = kernel.shape();
-    crate::check_kernel_fits(image, kh, kw)?;
+    let taps = checked_taps(image, kernel, border, mode)?;
     out.check_shape(image.rows(), image.cols())?;
-    let taps = kernel.taps(mode);
+    let rows = image.rows();
     match exec {
         Exec::Seq => run_band(
             image,
@@ -93,6 +91,20 @@ pub(crate) fn filter_into<F: Filter + ?Sized>(
     Ok(())
 }
 
+/// The taps of `kernel` for `mode`, once the image, the border and the kernel's size have
+/// been checked (what both [`filter_into`] and [`filter_alloc`] need first).
+fn checked_taps<'k, F: Filter + ?Sized>(
+    image: ImageView<'_>,
+    kernel: &'k F,
+    border: Border,
+    mode: Mode,
+) -> Result<Taps<'k>> {
+    validate(image, border)?;
+    let (kh, kw) = kernel.shape();
+    crate::check_kernel_fits(image, kh, kw)?;
+    Ok(kernel.taps(mode))
+}
+
 /// [`filter_into`] into a new image of the input's shape.
 pub(crate) fn filter_alloc<F: Filter + ?Sized>(
     image: ImageView<'_>,
@@ -102,13 +114,10 @@ pub(crate) fn filter_alloc<F: Filter + ?Sized>(
     exec: Exec,
 ) -> Result<Image> {
     let (rows, cols) = (image.rows(), image.cols());
-    let taps = kernel.taps(mode);
+    let taps = checked_taps(image, kernel, border, mode)?;
     if exec == Exec::Seq && whole_rows_fit(&taps, cols) {
-        // one pass writing each pixel once, the same bits as filter_into (the strips only
-        // change which pixels are computed together, never a pixel's sum)
-        validate(image, border)?;
-        let (kh, kw) = kernel.shape();
-        crate::check_kernel_fits(image, kh, kw)?;
+        // the engine streams whole rows for these taps: append them, each pixel written
+        // once (filter_into streams the same rows into its slice)
         let mut sink = AppendRows::new(rows, cols);
         run_band(image, &taps, border, 0..rows, &mut sink);
         return Ok(Image::new(rows, cols, sink.out).expect("rows · cols values by construction"));

@@ -136,17 +136,7 @@ fn fused_band(
     Ok(())
 }
 
-fn fused(
-    image: ImageView<'_>,
-    border: Border,
-    output: Output,
-    out0: &mut [f32],
-    out1: &mut [f32],
-) -> Result<()> {
-    fused_band(image, border, output, 0, out0, out1)
-}
-
-/// [`fused`] into new images, each output pixel written once: rows are computed into a
+/// The fused pass into new images, each output pixel written once: rows are computed into a
 /// row buffer (in L1) and appended, so the outputs are never zero-filled first. (The
 /// second image is empty unless `output` is [`Output::Both`].)
 fn fused_alloc(image: ImageView<'_>, border: Border, output: Output) -> Result<(Image, Image)> {
@@ -166,7 +156,7 @@ fn fused_alloc(image: ImageView<'_>, border: Border, output: Output) -> Result<(
     Ok((img(o0, rows), img(o1, if both { rows } else { 0 })))
 }
 
-/// [`fused`] over bands of rows on rayon's threads: the same bits.
+/// [`fused_band`] over bands of rows on rayon's threads: the same bits.
 #[cfg(feature = "rayon")]
 fn fused_par(
     image: ImageView<'_>,
@@ -293,7 +283,7 @@ pub fn gradient_magnitude_into<'a, 'b>(
 ) -> Result<()> {
     let (image, mut out) = (image.into(), out.into());
     out.check_shape(image.rows(), image.cols())?;
-    fused(image, border, Output::Magnitude, out.data_mut(), &mut [])
+    fused_band(image, border, Output::Magnitude, 0, out.data_mut(), &mut [])
 }
 
 /// The gradient orientation `atan2(∇v, ∇h)` in radians, in `(−π, π]`, in one fused pass.

@@ -25,17 +25,17 @@ pub fn dot(u: &[f64], v: &[f64]) -> crate::Result<f64> {
     finite_or_blame(dot_kernel(u, v), "dot product", &[("u", u), ("v", v)])
 }
 
-/// `value` if it is finite, else the reason it is not (a non-finite input, or overflow).
+/// `value` if it is finite, else the reason it is not, by [`crate::check::blame`] on the
+/// inputs as columns.
 fn finite_or_blame(value: f64, what: &'static str, inputs: &[(&'static str, &[f64])]) -> crate::Result<f64> {
     if value.is_finite() {
         return Ok(value);
     }
-    Err(inputs
+    let cols: Vec<_> = inputs
         .iter()
-        .find_map(|&(name, x)| {
-            first_non_finite(x).map(|row| crate::LinalgError::NonFinite { what: name, row, col: 0 })
-        })
-        .unwrap_or(crate::LinalgError::Overflow { what }))
+        .map(|&(name, x)| (name, faer::MatRef::from_column_major_slice(x, x.len(), 1)))
+        .collect();
+    Err(crate::check::blame(what, &cols))
 }
 
 crate::simd_fn! {

@@ -224,14 +224,6 @@ fn bold(s: &str) -> String {
         .collect()
 }
 
-/// Applies a function to a value in a method chain.
-trait Pipe: Sized {
-    fn pipe<T>(self, f: impl FnOnce(Self) -> T) -> T {
-        f(self)
-    }
-}
-impl Pipe for String {}
-
 /// Browsers implement only `mathvariant="normal"` (MathML Core): the renderer's bold,
 /// double-struck and script letters (`\mathbf y`, `\mathbb E`, `\mathscr N`) would show as
 /// plain italics. They become the Unicode mathematical letters, which the math font has.
@@ -524,28 +516,32 @@ fn mathml(latex: &str, block: bool) -> String {
         // hyphen, so operators and negative numbers get the minus sign U+2212
         // and a bare bracket (not `\left`/`\right`, not a matrix's) keeps the size of its
         // text instead of stretching to the height of the whole row, with a fence's spacing
-        Ok(m) if !m.contains("PARSE ERROR") => m
-            .replace("<mo>-</mo>", "<mo>\u{2212}</mo>")
-            .replace("<mn>-", "<mn>\u{2212}")
-            .replace("<mo>(</mo>", "<mo stretchy=\"false\" form=\"prefix\">(</mo>")
-            .replace("<mo>)</mo>", "<mo stretchy=\"false\" form=\"postfix\">)</mo>")
-            .replace("<mo>[</mo>", "<mo stretchy=\"false\" form=\"prefix\">[</mo>")
-            .replace("<mo>]</mo>", "<mo stretchy=\"false\" form=\"postfix\">]</mo>")
-            // a minus after an opening bracket, a comma or a relation is a sign, not a
-            // subtraction: no space on its sides
-            .replace(">(</mo><mo>\u{2212}</mo>", ">(</mo><mo form=\"prefix\">\u{2212}</mo>")
-            .replace(">[</mo><mo>\u{2212}</mo>", ">[</mo><mo form=\"prefix\">\u{2212}</mo>")
-            .replace("<mo>,</mo><mo>\u{2212}</mo>", "<mo>,</mo><mo form=\"prefix\">\u{2212}</mo>")
-            .replace("<mo>=</mo><mo>\u{2212}</mo>", "<mo>=</mo><mo form=\"prefix\">\u{2212}</mo>")
-            // norm and absolute-value bars hug what they enclose
-            .replace("<mo>\u{2016}</mo>", "<mo lspace=\"0\" rspace=\"0\">\u{2016}</mo>")
-            .replace("<mo>\u{2225}</mo>", "<mo lspace=\"0\" rspace=\"0\">\u{2016}</mo>")
-            .replace("<mo>|</mo>", "<mo lspace=\"0\" rspace=\"0\">|</mo>")
-            .pipe(styled_letters)
-            .pipe(operator_names)
-            .pipe(stack_scripts),
+        Ok(m) if !m.contains("PARSE ERROR") => {
+            stack_scripts(operator_names(styled_letters(tidy_operators(&m))))
+        }
         _ => format!("<code class=\"tex-error\">{}</code>", escape(latex)),
     }
+}
+
+/// The renderer's operators as a reader expects them: minus signs, fences that keep
+/// their size, signs without spaces, bars that hug.
+fn tidy_operators(m: &str) -> String {
+    m.replace("<mo>-</mo>", "<mo>\u{2212}</mo>")
+        .replace("<mn>-", "<mn>\u{2212}")
+        .replace("<mo>(</mo>", "<mo stretchy=\"false\" form=\"prefix\">(</mo>")
+        .replace("<mo>)</mo>", "<mo stretchy=\"false\" form=\"postfix\">)</mo>")
+        .replace("<mo>[</mo>", "<mo stretchy=\"false\" form=\"prefix\">[</mo>")
+        .replace("<mo>]</mo>", "<mo stretchy=\"false\" form=\"postfix\">]</mo>")
+        // a minus after an opening bracket, a comma or a relation is a sign, not a
+        // subtraction: no space on its sides
+        .replace(">(</mo><mo>\u{2212}</mo>", ">(</mo><mo form=\"prefix\">\u{2212}</mo>")
+        .replace(">[</mo><mo>\u{2212}</mo>", ">[</mo><mo form=\"prefix\">\u{2212}</mo>")
+        .replace("<mo>,</mo><mo>\u{2212}</mo>", "<mo>,</mo><mo form=\"prefix\">\u{2212}</mo>")
+        .replace("<mo>=</mo><mo>\u{2212}</mo>", "<mo>=</mo><mo form=\"prefix\">\u{2212}</mo>")
+        // norm and absolute-value bars hug what they enclose
+        .replace("<mo>\u{2016}</mo>", "<mo lspace=\"0\" rspace=\"0\">\u{2016}</mo>")
+        .replace("<mo>\u{2225}</mo>", "<mo lspace=\"0\" rspace=\"0\">\u{2016}</mo>")
+        .replace("<mo>|</mo>", "<mo lspace=\"0\" rspace=\"0\">|</mo>")
 }
 
 /// Prose with the minus sign U+2212 for the hyphen-minus of a negative number: a `-`
