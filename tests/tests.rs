@@ -9,6 +9,7 @@
 //! - `simd_levels`: every SIMD level gives the baseline's bits.
 mod assets;
 mod bad_input;
+mod bank;
 mod corners;
 mod kalman_kit;
 mod par;

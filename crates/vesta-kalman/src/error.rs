@@ -37,6 +37,65 @@ pub enum KalmanError {
         /// What disagreed.
         what: &'static str,
     },
+    /// One filter of a [`KalmanBank`](crate::KalmanBank) was given bad input (a NaN
+    /// measurement or input); the call changed nothing.
+    #[error("filter {filter} at step {step}: {source}")]
+    InFilter {
+        /// The filter's index in the bank.
+        filter: usize,
+        /// The step of the call (0 for a single step).
+        step: usize,
+        /// What was wrong, as [`FixedKalman`](crate::FixedKalman) reports it.
+        source: Box<KalmanError>,
+    },
+    /// Some filters of a [`KalmanBank`](crate::KalmanBank) failed numerically (an
+    /// innovation covariance that is not positive definite, an overflow). Each kept the
+    /// estimate it had before the failing step; **every other filter took its steps**.
+    #[error("{}", failures_message(.failures))]
+    FiltersFailed {
+        /// Every failure, in the order of steps and then filters.
+        failures: Vec<FilterFailure>,
+    },
+    /// A [`KalmanBank`](crate::KalmanBank) was used against the way it was set up (a
+    /// per-filter system given to a bank that shares one, a filter of another covariance
+    /// form).
+    #[error("filter bank: {what}")]
+    Bank {
+        /// What was asked.
+        what: &'static str,
+    },
+    /// An index past the last filter of a [`KalmanBank`](crate::KalmanBank).
+    #[error("no filter {index} in a bank of {len}")]
+    NoSuchFilter {
+        /// The index asked for.
+        index: usize,
+        /// The number of filters.
+        len: usize,
+    },
+}
+
+/// One filter's failure in a step of a [`KalmanBank`](crate::KalmanBank).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FilterFailure {
+    /// The filter's index in the bank.
+    pub filter: usize,
+    /// The step at which it failed (0 for a single step).
+    pub step: usize,
+    /// What [`FixedKalman`](crate::FixedKalman) reports for the same step.
+    pub error: KalmanError,
+}
+
+fn failures_message(failures: &[FilterFailure]) -> String {
+    match failures.first() {
+        None => "no filter failed".to_string(),
+        Some(f) => format!(
+            "{} filter step(s) failed and kept their estimate, the others stepped; the first: filter {} at step {}: {}",
+            failures.len(),
+            f.filter,
+            f.step,
+            f.error
+        ),
+    }
 }
 
 impl From<LinalgError> for KalmanError {

@@ -54,6 +54,18 @@ impl<const N: usize, const M: usize, const P: usize> FixedSystem<N, M, P> {
         Self::try_from(&sys)
     }
 
+    /// A system from parts already validated (the lanes of a bank, filled from systems
+    /// that were).
+    pub(crate) fn from_parts(
+        a: SMat<N, N>,
+        b: SMat<N, P>,
+        c: SMat<M, N>,
+        sw: SMat<N, N>,
+        sv: SMat<M, M>,
+    ) -> Self {
+        Self { a, b, c, sw, sv }
+    }
+
     /// `A`.
     pub fn a(&self) -> &SMat<N, N> {
         &self.a
@@ -109,7 +121,7 @@ pub struct FixedInnovation<const M: usize> {
     pub nis: f64,
     /// The pivots `l_aa` of `S = L Lᵀ` (the present components first); the logarithms
     /// are taken only when asked for, as they are the most expensive operation of a step.
-    pivots: SVec<M>,
+    pub(crate) pivots: SVec<M>,
 }
 
 impl<const M: usize> FixedInnovation<M> {
@@ -183,6 +195,11 @@ impl<const N: usize, const M: usize, const P: usize> FixedKalman<N, M, P> {
         check_len("dimension of the prior", N, prior.dim())?;
         let mean: SVec<N> = std::array::from_fn(|i| prior.mean()[i]);
         Ok(Self { mean, cov: from_faer(prior.cov())?, form: CovarianceForm::default() })
+    }
+
+    /// A filter from parts already validated (by [`FixedKalman::new`] or a step of one).
+    pub(crate) fn from_parts(mean: SVec<N>, cov: SMat<N, N>, form: CovarianceForm) -> Self {
+        Self { mean, cov, form }
     }
 
     /// The same filter with another covariance form.

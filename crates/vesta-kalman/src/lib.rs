@@ -59,6 +59,7 @@
 //! assert!(smoothed[10].cov[(0, 0)] <= run.filtered[10].cov[(0, 0)]);
 //! ```
 
+mod bank;
 mod error;
 mod filter;
 mod fixed;
@@ -66,7 +67,8 @@ mod run;
 mod stats;
 mod system;
 
-pub use error::{KalmanError, Result};
+pub use bank::{BANK_LANES, KalmanBank};
+pub use error::{FilterFailure, KalmanError, Result};
 pub use filter::{Innovation, KalmanFilter, StateEstimate};
 pub use fixed::{FixedInnovation, FixedKalman, FixedSystem};
 pub use run::{FilterRun, Observation, filter, rts_smooth};

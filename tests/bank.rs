@@ -1,0 +1,375 @@
+//! The filter bank (`vesta_kalman::KalmanBank`) against `FixedKalman` run on each filter
+//! alone: the same bits for means, covariances and innovations, with shared and
+//! per-filter systems, random masks, both covariance forms, tracks born and dying mid-run,
+//! any number of threads; and its failures, each filter's own.
+
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use vesta_kalman::small::{self, SMat, SVec};
+use vesta_kalman::{
+    BANK_LANES, CovarianceForm, FixedInnovation, FixedKalman, FixedSystem, KalmanBank, KalmanError,
+    LinalgError,
+};
+
+const N: usize = 4;
+const M: usize = 2;
+const P: usize = 1;
+type Sys = FixedSystem<N, M, P>;
+type Kf = FixedKalman<N, M, P>;
+type Bank = KalmanBank<N, M, P>;
+
+fn spd<const K: usize>(rng: &mut StdRng, floor: f64) -> SMat<K, K> {
+    let g: SMat<K, K> = std::array::from_fn(|_| std::array::from_fn(|_| rng.random_range(-1.0..1.0)));
+    let mut s = small::mul_t(&g, &g);
+    for (i, row) in s.iter_mut().enumerate() {
+        row[i] += floor;
+    }
+    s
+}
+
+/// A random stable system: `A` near `0.95 I`, random `B`, `C`, SPD covariances.
+fn random_system(rng: &mut StdRng) -> Sys {
+    let a: SMat<N, N> = std::array::from_fn(|i| {
+        std::array::from_fn(|j| if i == j { 0.95 } else { 0.0 } + rng.random_range(-0.08..0.08))
+    });
+    let b: SMat<N, P> = std::array::from_fn(|_| [rng.random_range(-1.0..1.0)]);
+    let c: SMat<M, N> = std::array::from_fn(|_| std::array::from_fn(|_| rng.random_range(-1.0..1.0)));
+    Sys::new(a, b, c, spd(rng, 0.01), spd(rng, 0.05)).unwrap()
+}
+
+fn random_filter(rng: &mut StdRng, form: CovarianceForm) -> Kf {
+    let mean: SVec<N> = std::array::from_fn(|_| rng.random_range(-5.0..5.0));
+    Kf::new(mean, spd(rng, 0.1)).unwrap().with_form(form)
+}
+
+/// A mask with every pattern: all present most of the time, sometimes one or none.
+fn random_mask(rng: &mut StdRng) -> [bool; M] {
+    match rng.random_range(0..10) {
+        0 => [false, true],
+        1 => [true, false],
+        2 => [false, false],
+        _ => [true, true],
+    }
+}
+
+fn assert_same_filter(bank: &Bank, i: usize, kf: &Kf, what: &str) {
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&bank.mean(i).unwrap()), bits(kf.mean()), "{what}: mean of filter {i}");
+    let cov = bank.cov(i).unwrap();
+    assert_eq!(bits(cov.as_flattened()), bits(kf.cov().as_flattened()), "{what}: covariance of filter {i}");
+}
+
+fn assert_same_innovation(got: Option<FixedInnovation<M>>, want: Option<FixedInnovation<M>>, what: &str) {
+    match (got, want) {
+        (None, None) => {}
+        (Some(g), Some(w)) => {
+            assert_eq!(g.present, w.present, "{what}");
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&g.residual), bits(&w.residual), "{what}: residual");
+            assert_eq!(g.nis.to_bits(), w.nis.to_bits(), "{what}: NIS");
+            assert_eq!(g.log_likelihood().to_bits(), w.log_likelihood().to_bits(), "{what}: log-likelihood");
+        }
+        (g, w) => panic!("{what}: bank {g:?}, alone {w:?}"),
+    }
+}
+
+/// One step of a lone filter as the bank defines it: update with the present components,
+/// then predict.
+fn fixed_step(
+    kf: &mut Kf,
+    sys: &Sys,
+    y: &SVec<M>,
+    mask: &[bool; M],
+    u: &SVec<P>,
+) -> Option<FixedInnovation<M>> {
+    let yo: [Option<f64>; M] = std::array::from_fn(|a| mask[a].then_some(y[a]));
+    let inn = if mask.iter().all(|&p| p) {
+        Some(kf.update(sys, y).unwrap())
+    } else {
+        kf.update_partial(sys, &yo).unwrap()
+    };
+    kf.predict(sys, u).unwrap();
+    inn
+}
+
+#[test]
+fn every_filter_gets_fixed_kalmans_bits() {
+    for form in [CovarianceForm::Joseph, CovarianceForm::Conditioning] {
+        for shared in [true, false] {
+            let mut rng = StdRng::seed_from_u64(20261218 + u64::from(shared));
+            let count = 3 * BANK_LANES + 5; // a partial last block
+            let systems: Vec<Sys> = if shared {
+                vec![random_system(&mut rng)]
+            } else {
+                (0..count).map(|_| random_system(&mut rng)).collect()
+            };
+            let sys_of = |i: usize| &systems[if shared { 0 } else { i }];
+            let mut bank =
+                if shared { Bank::shared(&systems[0]) } else { Bank::per_filter() }.with_form(form).unwrap();
+            let mut alone: Vec<Kf> = (0..count).map(|_| random_filter(&mut rng, form)).collect();
+            for (i, kf) in alone.iter().enumerate() {
+                let at = if shared { bank.push(kf) } else { bank.push_with_system(kf, sys_of(i)) };
+                assert_eq!(at.unwrap(), i);
+            }
+            let what = format!("{form:?}, shared {shared}");
+            for step in 0..60 {
+                let ys: Vec<SVec<M>> =
+                    (0..count).map(|_| [rng.random_range(-9.0..9.0), rng.random_range(-9.0..9.0)]).collect();
+                // whole steps (the unmasked kernel) and masked ones alternate
+                let masks: Option<Vec<[bool; M]>> =
+                    (step % 3 != 0).then(|| (0..count).map(|_| random_mask(&mut rng)).collect());
+                let us: Vec<SVec<P>> = (0..count).map(|_| [rng.random_range(-1.0..1.0)]).collect();
+                bank.step(&ys, masks.as_deref(), Some(&us)).unwrap();
+                for i in 0..count {
+                    let mask = masks.as_ref().map_or([true; M], |m| m[i]);
+                    let inn = fixed_step(&mut alone[i], sys_of(i), &ys[i], &mask, &us[i]);
+                    let tag = format!("{what}, step {step}, filter {i}");
+                    assert_same_filter(&bank, i, &alone[i], &tag);
+                    assert_same_innovation(bank.innovation(i).unwrap(), inn, &tag);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn predict_update_step_and_run_agree() {
+    let mut rng = StdRng::seed_from_u64(7);
+    let sys = random_system(&mut rng);
+    let count = 2 * BANK_LANES + 3;
+    let filters: Vec<Kf> = (0..count).map(|_| random_filter(&mut rng, CovarianceForm::Joseph)).collect();
+    let steps = 25;
+    let ys: Vec<SVec<M>> =
+        (0..steps * count).map(|_| [rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0)]).collect();
+    let masks: Vec<[bool; M]> = (0..steps * count).map(|_| random_mask(&mut rng)).collect();
+    let us: Vec<SVec<P>> = (0..steps * count).map(|_| [rng.random_range(-1.0..1.0)]).collect();
+    let fresh = || {
+        let mut b = Bank::shared(&sys);
+        for f in &filters {
+            b.push(f).unwrap();
+        }
+        b
+    };
+    let (mut by_run, mut by_step, mut by_halves) = (fresh(), fresh(), fresh());
+    by_run.run(&ys, Some(&masks), Some(&us)).unwrap();
+    for t in 0..steps {
+        let r = t * count..(t + 1) * count;
+        by_step.step(&ys[r.clone()], Some(&masks[r.clone()]), Some(&us[r.clone()])).unwrap();
+        by_halves.update(&ys[r.clone()], Some(&masks[r.clone()])).unwrap();
+        by_halves.predict(Some(&us[r])).unwrap();
+    }
+    for i in 0..count {
+        let want = by_run.filter(i).unwrap();
+        assert_same_filter(&by_step, i, &want, "step");
+        assert_same_filter(&by_halves, i, &want, "update then predict");
+        assert_same_innovation(by_step.innovation(i).unwrap(), by_run.innovation(i).unwrap(), "innovation");
+    }
+    // no input is the same as zeros
+    let (mut none, mut zeros) = (fresh(), fresh());
+    none.predict(None).unwrap();
+    zeros.predict(Some(&vec![[0.0]; count])).unwrap();
+    for i in 0..count {
+        assert_same_filter(&none, i, &zeros.filter(i).unwrap(), "no input");
+    }
+}
+
+#[test]
+fn tracks_are_born_and_die_mid_run() {
+    let mut rng = StdRng::seed_from_u64(99);
+    let mut bank = Bank::per_filter();
+    // the bank's index i holds the track alone[i], as swap_remove moves them
+    let mut alone: Vec<(Kf, Sys)> = Vec::new();
+    for step in 0..120 {
+        // births
+        for _ in 0..rng.random_range(0..4) {
+            let (kf, sys) = (random_filter(&mut rng, CovarianceForm::Joseph), random_system(&mut rng));
+            assert_eq!(bank.push_with_system(&kf, &sys).unwrap(), alone.len());
+            alone.push((kf, sys));
+        }
+        // deaths, anywhere, the last too
+        for _ in 0..rng.random_range(0..3) {
+            if alone.is_empty() {
+                break;
+            }
+            let i = rng.random_range(0..alone.len());
+            let gone = bank.swap_remove(i).unwrap();
+            let (want, _) = alone.swap_remove(i);
+            assert_eq!(gone.mean(), want.mean());
+            assert_eq!(gone.cov(), want.cov());
+        }
+        assert_eq!(bank.len(), alone.len());
+        let ys: Vec<SVec<M>> =
+            (0..alone.len()).map(|_| [rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0)]).collect();
+        let masks: Vec<[bool; M]> = (0..alone.len()).map(|_| random_mask(&mut rng)).collect();
+        bank.step(&ys, Some(&masks), None).unwrap();
+        for (i, (kf, sys)) in alone.iter_mut().enumerate() {
+            fixed_step(kf, sys, &ys[i], &masks[i], &[0.0]);
+            assert_same_filter(&bank, i, kf, &format!("step {step}"));
+            assert_eq!(bank.system(i).unwrap(), *sys);
+        }
+    }
+    assert!(bank.len() > 20, "the run ends with a crowd: {}", bank.len());
+    bank.clear();
+    assert!(bank.is_empty() && bank.step(&[], None, None).is_ok());
+}
+
+#[test]
+fn threads_change_no_bit() {
+    let mut rng = StdRng::seed_from_u64(5);
+    let sys = random_system(&mut rng);
+    let count = 61 * BANK_LANES + 3;
+    let filters: Vec<Kf> = (0..count).map(|_| random_filter(&mut rng, CovarianceForm::Joseph)).collect();
+    let steps = 8;
+    let ys: Vec<SVec<M>> =
+        (0..steps * count).map(|_| [rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0)]).collect();
+    let masks: Vec<[bool; M]> = (0..steps * count).map(|_| random_mask(&mut rng)).collect();
+    let mut one = Bank::shared(&sys);
+    for f in &filters {
+        one.push(f).unwrap();
+    }
+    let (mut many_run, mut many_step) = (one.clone(), one.clone());
+    one.run(&ys, Some(&masks), None).unwrap();
+    for threads in [2, 3] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut r = many_run.clone();
+            r.par_run(&ys, Some(&masks), None).unwrap();
+            let mut s = many_step.clone();
+            for t in 0..steps {
+                let rg = t * count..(t + 1) * count;
+                s.par_step(&ys[rg.clone()], Some(&masks[rg]), None).unwrap();
+            }
+            for i in 0..count {
+                let want = one.filter(i).unwrap();
+                assert_same_filter(&r, i, &want, &format!("par_run, {threads} threads"));
+                assert_same_filter(&s, i, &want, &format!("par_step, {threads} threads"));
+            }
+        });
+    }
+    many_run.par_update(&ys[..count], Some(&masks[..count])).unwrap();
+    many_run.par_predict(None).unwrap();
+    many_step.step(&ys[..count], Some(&masks[..count]), None).unwrap();
+    for i in 0..count {
+        assert_same_filter(&many_run, i, &many_step.filter(i).unwrap(), "par_update, par_predict");
+    }
+}
+
+#[test]
+fn bad_input_names_the_filter_and_changes_nothing() {
+    let mut rng = StdRng::seed_from_u64(11);
+    let sys = random_system(&mut rng);
+    let mut bank = Bank::shared(&sys);
+    for _ in 0..20 {
+        bank.push(&random_filter(&mut rng, CovarianceForm::Joseph)).unwrap();
+    }
+    let before = bank.clone();
+    let unchanged = |bank: &Bank| {
+        for i in 0..20 {
+            assert_same_filter(bank, i, &before.filter(i).unwrap(), "after a refused call");
+        }
+    };
+    let mut ys = vec![[1.0, 2.0]; 20];
+    ys[13][1] = f64::NAN;
+    let e = bank.step(&ys, None, None).unwrap_err();
+    assert_eq!(
+        e,
+        KalmanError::InFilter {
+            filter: 13,
+            step: 0,
+            source: Box::new(LinalgError::NonFinite { what: "measurement y", row: 1, col: 0 }.into())
+        }
+    );
+    assert_eq!(e.to_string(), "filter 13 at step 0: measurement y entry (1, 0) is not finite");
+    unchanged(&bank);
+    // a NaN in an absent component is no measurement at all
+    let mut masks = vec![[true; M]; 20];
+    masks[13] = [true, false];
+    bank.clone().update(&ys, Some(&masks)).unwrap();
+    // inputs: the step is named in a run
+    let mut us = vec![[0.5]; 40];
+    us[27] = [f64::INFINITY];
+    let e = bank.run(&[[1.0, 1.0]; 40], None, Some(&us)).unwrap_err();
+    assert!(matches!(e, KalmanError::InFilter { filter: 7, step: 1, .. }), "{e}");
+    unchanged(&bank);
+    // lengths
+    let short = bank.update(&ys[..19], None).unwrap_err();
+    assert!(
+        matches!(short, KalmanError::Linalg(LinalgError::DimensionMismatch { expected: 20, got: 19, .. })),
+        "{short}"
+    );
+    assert!(bank.update(&ys, Some(&masks[..3])).is_err());
+    assert!(bank.predict(Some(&[[0.0]; 21])).is_err());
+    assert!(matches!(bank.run(&[[0.0; 2]; 30], None, None), Err(KalmanError::Sequence { .. })));
+    assert!(matches!(bank.run(&[], None, None), Err(KalmanError::Sequence { .. })));
+    unchanged(&bank);
+    // misuse
+    assert!(matches!(bank.push_with_system(&before.filter(0).unwrap(), &sys), Err(KalmanError::Bank { .. })));
+    assert!(matches!(bank.set_system(0, &sys), Err(KalmanError::Bank { .. })));
+    assert!(matches!(Bank::per_filter().push(&before.filter(0).unwrap()), Err(KalmanError::Bank { .. })));
+    let other = before.filter(0).unwrap().with_form(CovarianceForm::Conditioning);
+    assert!(matches!(bank.push(&other), Err(KalmanError::Bank { .. })));
+    assert!(matches!(bank.clone().with_form(CovarianceForm::Conditioning), Err(KalmanError::Bank { .. })));
+    assert_eq!(bank.mean(20), Err(KalmanError::NoSuchFilter { index: 20, len: 20 }));
+    assert!(
+        bank.swap_remove(20).is_err() && bank.innovation(99).is_err() && bank.set_filter(20, &other).is_err()
+    );
+    unchanged(&bank);
+}
+
+#[test]
+fn a_failing_filter_keeps_its_estimate_and_the_others_step() {
+    let mut rng = StdRng::seed_from_u64(3);
+    let good = random_system(&mut rng);
+    // C = 0 and Σv = 0: S = 0 is not positive definite
+    let singular = Sys::new(*good.a(), *good.b(), [[0.0; N]; M], *good.process_cov(), [[0.0; M]; M]).unwrap();
+    // A = 1e200 I: the prediction overflows
+    let huge = Sys::new(
+        std::array::from_fn(|i| std::array::from_fn(|j| if i == j { 1e200 } else { 0.0 })),
+        *good.b(),
+        *good.c(),
+        *good.process_cov(),
+        *good.measurement_cov(),
+    )
+    .unwrap();
+    let count = 19;
+    let mut bank = Bank::per_filter();
+    let mut alone = Vec::new();
+    for i in 0..count {
+        let sys = match i {
+            4 => singular,
+            9 | 17 => huge,
+            _ => good,
+        };
+        let kf = random_filter(&mut rng, CovarianceForm::Joseph);
+        bank.push_with_system(&kf, &sys).unwrap();
+        alone.push((kf, sys));
+    }
+    let ys = vec![[0.5, -0.5]; count];
+    let e = bank.step(&ys, None, None).unwrap_err();
+    let KalmanError::FiltersFailed { failures } = &e else { panic!("{e}") };
+    assert_eq!(failures.iter().map(|f| f.filter).collect::<Vec<_>>(), [4, 9, 17]);
+    for (i, (kf, sys)) in alone.iter_mut().enumerate() {
+        // what FixedKalman says for the same step, and where it leaves the filter
+        let mut lone = *kf;
+        let got = lone.update(sys, &ys[i]).and_then(|_| lone.predict(sys, &[0.0]));
+        match failures.iter().find(|f| f.filter == i) {
+            Some(f) => {
+                assert_eq!(Err(f.error.clone()), got, "filter {i}");
+                assert_same_filter(&bank, i, kf, "a failed filter keeps its estimate");
+                assert_eq!(bank.innovation(i).unwrap(), None);
+            }
+            None => {
+                got.unwrap();
+                assert_same_filter(&bank, i, &lone, "the others step");
+            }
+        }
+    }
+    assert!(
+        e.to_string().starts_with("3 filter step(s) failed and kept their estimate, the others stepped; the first: filter 4 at step 0: innovation covariance S is not positive definite"),
+        "{e}"
+    );
+    assert!(matches!(
+        failures[1].error,
+        KalmanError::Linalg(LinalgError::Overflow { what: "predicted covariance" })
+    ));
+}
