@@ -7,6 +7,9 @@
 //!   3-D points.
 //! - `kalman`: the kit's 100,000-step constant-velocity run (throughput in steps), and a
 //!   64-state system on the general path.
+//! - `bank`: the filter bank on many constant-velocity targets (throughput in
+//!   filter-steps), against `FixedKalman` looped over them.
+mod bank;
 mod conv;
 mod estimate;
 mod features;
@@ -18,5 +21,6 @@ criterion::criterion_main!(
     features::benches,
     estimate::benches,
     kalman::benches,
+    bank::benches,
     ransac::benches
 );

@@ -1,7 +1,9 @@
 //! The filter bank (`vesta_kalman::KalmanBank`) against `FixedKalman` run on each filter
-//! alone: the same bits for means, covariances and innovations, with shared and
-//! per-filter systems, random masks, both covariance forms, tracks born and dying mid-run,
-//! any number of threads; and its failures, each filter's own.
+//! alone: the same means, covariances and innovations to rounding (the bank fuses its
+//! multiply-adds, `FixedKalman` does not), with shared and per-filter systems, random
+//! masks, both covariance forms, tracks born and dying mid-run; the same bits whatever
+//! the number of threads and however the steps are split into calls; and its failures,
+//! each filter's own.
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -59,18 +61,53 @@ fn assert_same_filter(bank: &Bank, i: usize, kf: &Kf, what: &str) {
     assert_eq!(bits(cov.as_flattened()), bits(kf.cov().as_flattened()), "{what}: covariance of filter {i}");
 }
 
-fn assert_same_innovation(got: Option<FixedInnovation<M>>, want: Option<FixedInnovation<M>>, what: &str) {
+/// The largest difference seen between the bank and `FixedKalman`, in units of the
+/// quantity's scale (for a covariance entry `sqrt(Σii Σjj)`, for a mean entry the
+/// standard deviation): rounding only, so of the order of 1e-15.
+const ROUNDING: f64 = 1e-12;
+
+fn assert_close_filter(bank: &Bank, i: usize, kf: &Kf, what: &str) -> f64 {
+    let (mean, cov) = (bank.mean(i).unwrap(), bank.cov(i).unwrap());
+    let mut worst: f64 = 0.0;
+    for a in 0..N {
+        let sa = kf.cov()[a][a].sqrt();
+        worst = worst.max((mean[a] - kf.mean()[a]).abs() / sa.max(1e-300));
+        for b in 0..N {
+            let scale = (kf.cov()[a][a] * kf.cov()[b][b]).sqrt();
+            worst = worst.max((cov[a][b] - kf.cov()[a][b]).abs() / scale);
+        }
+    }
+    assert!(worst <= ROUNDING, "{what}: filter {i} differs from FixedKalman by {worst:e} of its scale");
+    worst
+}
+
+fn assert_close_innovation(got: Option<FixedInnovation<M>>, want: Option<FixedInnovation<M>>, what: &str) {
     match (got, want) {
         (None, None) => {}
         (Some(g), Some(w)) => {
             assert_eq!(g.present, w.present, "{what}");
-            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&g.residual), bits(&w.residual), "{what}: residual");
-            assert_eq!(g.nis.to_bits(), w.nis.to_bits(), "{what}: NIS");
-            assert_eq!(g.log_likelihood().to_bits(), w.log_likelihood().to_bits(), "{what}: log-likelihood");
+            let near = |a: f64, b: f64| (a - b).abs() <= ROUNDING * (1.0 + b.abs());
+            for a in 0..M {
+                assert!(
+                    near(g.residual[a], w.residual[a]),
+                    "{what}: residual {:?} {:?}",
+                    g.residual,
+                    w.residual
+                );
+                assert_eq!(g.residual[a] == 0.0, w.residual[a] == 0.0, "{what}: absent components are 0");
+            }
+            assert!(near(g.nis, w.nis), "{what}: NIS {} {}", g.nis, w.nis);
+            assert!(near(g.log_likelihood(), w.log_likelihood()), "{what}: log-likelihood");
         }
         (g, w) => panic!("{what}: bank {g:?}, alone {w:?}"),
     }
+}
+
+fn assert_same_innovation(got: Option<FixedInnovation<M>>, want: Option<FixedInnovation<M>>, what: &str) {
+    let bits = |i: Option<FixedInnovation<M>>| {
+        i.map(|i| (i.present, i.residual.map(f64::to_bits), i.nis.to_bits(), i.log_likelihood().to_bits()))
+    };
+    assert_eq!(bits(got), bits(want), "{what}");
 }
 
 /// One step of a lone filter as the bank defines it: update with the present components,
@@ -93,7 +130,8 @@ fn fixed_step(
 }
 
 #[test]
-fn every_filter_gets_fixed_kalmans_bits() {
+fn every_filter_is_what_fixed_kalman_gives_alone() {
+    let mut worst: f64 = 0.0;
     for form in [CovarianceForm::Joseph, CovarianceForm::Conditioning] {
         for shared in [true, false] {
             let mut rng = StdRng::seed_from_u64(20261218 + u64::from(shared));
@@ -124,12 +162,15 @@ fn every_filter_gets_fixed_kalmans_bits() {
                     let mask = masks.as_ref().map_or([true; M], |m| m[i]);
                     let inn = fixed_step(&mut alone[i], sys_of(i), &ys[i], &mask, &us[i]);
                     let tag = format!("{what}, step {step}, filter {i}");
-                    assert_same_filter(&bank, i, &alone[i], &tag);
-                    assert_same_innovation(bank.innovation(i).unwrap(), inn, &tag);
+                    worst = worst.max(assert_close_filter(&bank, i, &alone[i], &tag));
+                    assert_close_innovation(bank.innovation(i).unwrap(), inn, &tag);
                 }
             }
         }
     }
+    println!("bank vs FixedKalman: largest difference {worst:.2e} of the scale");
+    // fused and unfused rounding differ: were they equal, this test would compare nothing
+    assert!(worst > 0.0);
 }
 
 #[test]
@@ -179,6 +220,7 @@ fn tracks_are_born_and_die_mid_run() {
     let mut bank = Bank::per_filter();
     // the bank's index i holds the track alone[i], as swap_remove moves them
     let mut alone: Vec<(Kf, Sys)> = Vec::new();
+    let mut worst: f64 = 0.0;
     for step in 0..120 {
         // births
         for _ in 0..rng.random_range(0..4) {
@@ -204,10 +246,15 @@ fn tracks_are_born_and_die_mid_run() {
         bank.step(&ys, Some(&masks), None).unwrap();
         for (i, (kf, sys)) in alone.iter_mut().enumerate() {
             fixed_step(kf, sys, &ys[i], &masks[i], &[0.0]);
-            assert_same_filter(&bank, i, kf, &format!("step {step}"));
+            worst = worst.max(assert_close_filter(&bank, i, kf, &format!("step {step}")));
+            // the lone filter follows the bank, so that rounding does not drift apart
+            *kf = bank.filter(i).unwrap();
             assert_eq!(bank.system(i).unwrap(), *sys);
         }
     }
+    println!(
+        "bank vs FixedKalman, one step from the same estimate: largest difference {worst:.2e} of the scale"
+    );
     assert!(bank.len() > 20, "the run ends with a crowd: {}", bank.len());
     bank.clear();
     assert!(bank.is_empty() && bank.step(&[], None, None).is_ok());
@@ -360,7 +407,7 @@ fn a_failing_filter_keeps_its_estimate_and_the_others_step() {
             }
             None => {
                 got.unwrap();
-                assert_same_filter(&bank, i, &lone, "the others step");
+                assert_close_filter(&bank, i, &lone, "the others step");
             }
         }
     }

@@ -1,8 +1,8 @@
 //! Every vectorised kernel gives the same bits on every SIMD level this machine supports
 //! and on the baseline (`vesta_linalg::simd`): filters and their 1-D passes for every
 //! border and every kernel path (3x3 and 5x5 unrolled, any size, symmetric and not,
-//! separable), gradients, Harris and Shi–Tomasi responses, detected corners, RANSAC fits
-//! and the slice kernels of `vesta-linalg`, on seeded random inputs whose widths fall on
+//! separable), gradients, Harris and Shi–Tomasi responses, detected corners, RANSAC fits,
+//! the slice kernels of `vesta-linalg` and the Kalman filter bank, on seeded random inputs whose widths fall on
 //! and off the vector width.
 //!
 //! This is the only test that moves the process-wide level; the others run on whatever
@@ -132,7 +132,42 @@ fn outputs() -> Outputs {
         let nf = vesta_linalg::first_non_finite(&bad).map_or(u64::MAX, |i| i as u64);
         out.push((format!("dot products {n}"), vec![d, wd, nf]));
     }
+    // the filter bank: a partial last block, masked and whole steps, both forms
+    for form in [vesta_kalman::CovarianceForm::Joseph, vesta_kalman::CovarianceForm::Conditioning] {
+        out.push((format!("filter bank {form:?}"), bank_bits(&mut rng, form)));
+    }
     out
+}
+
+/// Means and covariances of a bank of 21 filters after 30 steps.
+fn bank_bits(rng: &mut StdRng, form: vesta_kalman::CovarianceForm) -> Vec<u64> {
+    use vesta_kalman::{FixedKalman, FixedSystem, KalmanBank, small};
+    let dt = 0.1;
+    let sys = FixedSystem::<4, 2, 1>::new(
+        [[1.0, 0.0, dt, 0.0], [0.0, 1.0, 0.0, dt], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]],
+        [[0.0], [0.0], [dt], [0.5 * dt]],
+        [[1.0, 0.0, 0.0, 0.0], [0.3, 1.0, 0.0, 0.0]],
+        [[1e-3, 0.0, 2e-4, 0.0], [0.0, 1e-3, 0.0, 2e-4], [2e-4, 0.0, 1e-2, 0.0], [0.0, 2e-4, 0.0, 1e-2]],
+        [[0.25, 0.05], [0.05, 0.3]],
+    )
+    .unwrap();
+    let mut bank = KalmanBank::shared(&sys).with_form(form).unwrap();
+    for i in 0..21 {
+        let prior = FixedKalman::new([i as f64, -1.0, 0.5, 0.0], small::identity()).unwrap().with_form(form);
+        bank.push(&prior).unwrap();
+    }
+    for t in 0..30 {
+        let ys: Vec<[f64; 2]> = (0..21).map(|_| [rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0)]).collect();
+        let masks: Vec<[bool; 2]> = (0..21).map(|i| [(i + t) % 5 != 0, (i * t) % 7 != 3]).collect();
+        let us: Vec<[f64; 1]> = (0..21).map(|_| [rng.random_range(-1.0..1.0)]).collect();
+        bank.step(&ys, (t % 2 == 1).then_some(&masks[..]), Some(&us)).unwrap();
+    }
+    (0..21)
+        .flat_map(|i| {
+            let (m, c) = (bank.mean(i).unwrap(), bank.cov(i).unwrap());
+            m.into_iter().chain(c.into_iter().flatten()).map(f64::to_bits).collect::<Vec<_>>()
+        })
+        .collect()
 }
 
 #[test]

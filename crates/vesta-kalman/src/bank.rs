@@ -11,17 +11,26 @@
 //! [`SimdLevel`](vesta_linalg::simd::SimdLevel) and chosen at run time, as in
 //! `vesta-conv`.
 //!
-//! # The same bits as `FixedKalman`
-//! Each lane runs the operations of [`FixedKalman`](crate::FixedKalman), in the same
-//! order, on the same values: the same products and sums (no fused multiply-adds, as
-//! there are none in `FixedKalman`), the same Cholesky factor of `S`, the same solves,
-//! the Joseph form by default. IEEE arithmetic rounds each lane of a vector operation as
-//! it rounds the scalar one, so **every filter of a bank gives exactly the bits that
-//! `FixedKalman` gives for it alone** (means, covariances, residuals, NIS, pivots), on
-//! every SIMD level and any number of threads; the tests compare the bits. A partial
-//! measurement follows [`FixedKalman::update_partial`](crate::FixedKalman::update_partial)
-//! lane by lane: the present components gathered to the front, the factorisation and the
-//! solves stopped at their count, which differs between lanes.
+//! # What each lane computes
+//! Each lane runs the equations of [`FixedKalman`](crate::FixedKalman) for its filter:
+//! the same Cholesky factor of `S`, the same solves, the Joseph form by default, a
+//! partial measurement as [`FixedKalman::update_partial`](crate::FixedKalman::update_partial)
+//! takes it (the present components gathered to the front, the factorisation and the
+//! solves stopped at their count, which differs between lanes). Two things differ, both
+//! in rounding only:
+//! - products are summed with fused multiply-adds (one rounding per term instead of two),
+//!   which `FixedKalman` does not use;
+//! - the Joseph form is computed as
+//!   $$ \Sigma^+ = L\Sigma + (K \Sigma_v - L\Sigma\,C^\top) K^\top, \qquad L\Sigma = \Sigma - K (\Sigma C^\top)^\top, $$
+//!   which is `(I − KC) Σ (I − KC)ᵀ + K Σv Kᵀ` regrouped (one product fewer), its upper
+//!   triangle mirrored so that it is exactly symmetric.
+//!
+//! So a filter of the bank agrees with `FixedKalman` to rounding (one step from the
+//! same estimate, within about 1e-14 of each quantity's scale; `tests/bank.rs` measures
+//! it), not to the bit. **The bits do not depend on the SIMD level, the number of threads
+//! or how the steps are split into calls**: the fused multiply-add is correctly rounded on
+//! every level (an FMA instruction, or the correctly rounded `fma` on the baseline), and
+//! the order of every sum is fixed. The tests compare those bits.
 //!
 //! # Failures
 //! Bad input (a NaN measurement or input, slices of the wrong length) is found before
@@ -34,8 +43,10 @@
 use crate::error::{FilterFailure, check_len};
 use crate::fixed::{FixedInnovation, FixedKalman, FixedSystem};
 use crate::{KalmanError, Result};
+use pulp::{Simd, WithSimd};
 use vesta_estimate::CovarianceForm;
 use vesta_linalg::LinalgError;
+use vesta_linalg::simd::SimdLevel;
 use vesta_linalg::small::{SMat, SVec};
 
 /// Filters per block: the lanes a step works on at once (two AVX2 registers of `f64`, one
@@ -125,8 +136,9 @@ impl<const N: usize, const M: usize, const P: usize> SysLanes<N, M, P> {
 }
 
 /// A bank of `len` independent Kalman filters with `N` states, `M` measurement components
-/// and `P` inputs, stepped together across SIMD lanes (see the [module docs](self) for the
-/// layout and why each filter gets exactly [`FixedKalman`]'s bits).
+/// and `P` inputs, stepped together across SIMD lanes: each filter is what [`FixedKalman`]
+/// gives for it alone, to rounding (see the [module docs](self) for the layout and what
+/// differs).
 ///
 /// The filters share one [`FixedSystem`] ([`KalmanBank::shared`]) or each has its own
 /// ([`KalmanBank::per_filter`]). Filters are added with [`push`](KalmanBank::push) (or
@@ -148,11 +160,12 @@ impl<const N: usize, const M: usize, const P: usize> SysLanes<N, M, P> {
 /// let ys: Vec<[f64; 1]> = (0..20).map(|i| [i as f64 + 2.0]).collect();
 /// let present: Vec<[bool; 1]> = (0..20).map(|i| [i != 3]).collect();
 /// bank.update(&ys, Some(&present)).unwrap();
-/// // each filter is what FixedKalman gives for it alone
+/// // each filter is what FixedKalman gives for it alone: μ = 0 + ½ (2 − 0), NIS = 2² / 2
 /// let mut one = FixedKalman::new([0.0], [[1.0]]).unwrap();
 /// let inn = one.update(&sys, &[2.0]).unwrap();
 /// assert_eq!(bank.mean(0).unwrap(), *one.mean());
-/// assert_eq!(bank.innovation(0).unwrap(), Some(inn));
+/// assert_eq!(bank.mean(0).unwrap(), [1.0]);
+/// assert_eq!(bank.innovation(0).unwrap().unwrap().nis, inn.nis);
 /// assert_eq!(bank.innovation(3).unwrap(), None);
 /// assert_eq!(bank.mean(3).unwrap(), [3.0]);
 /// ```
@@ -769,527 +782,659 @@ fn benign_state<const N: usize>() -> impl Iterator<Item = V> {
     })
 }
 
-/// Why a lane failed, to be turned into the error `FixedKalman` gives.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Fail {
-    None,
-    /// The innovation covariance's pivot `j` is not positive.
-    Pivot(usize),
-    /// The posterior or the innovation statistics overflowed.
-    Posterior,
-    PredictedCov,
-    PredictedMean,
-}
-
-impl Fail {
-    fn error(self) -> KalmanError {
-        match self {
-            Fail::None => unreachable!("only failures are reported"),
-            Fail::Pivot(j) => LinalgError::NotPositiveDefinite { what: "matrix", index: j }
-                .named("innovation covariance S")
-                .into(),
-            Fail::Posterior => LinalgError::Overflow { what: "posterior or innovation statistics" }.into(),
-            Fail::PredictedCov => LinalgError::Overflow { what: "predicted covariance" }.into(),
-            Fail::PredictedMean => LinalgError::Overflow { what: "predicted mean" }.into(),
-        }
-    }
-}
-
-vesta_linalg::simd_fn! {
-    /// Runs a job's steps on a chunk of blocks, each block all steps in turn (one step
-    /// per call but for [`KalmanBank::run`]).
-    fn run_blocks<const N: usize, const M: usize, const P: usize>(
-        job: &Job<'_, M, P>,
-        chunk: &mut Chunk<'_, M>,
-        systems: &[SysLanes<N, M, P>],
-        failures: &mut Vec<FilterFailure>,
-    ) {
-        let blocks = chunk.present.len() / L;
-        let mut mine = Vec::new();
-        for bi in 0..blocks {
-            let b = chunk.first_block + bi;
-            let sys = &systems[if job.shared { 0 } else { b }];
-            let state = &mut chunk.state[bi * state_rows(N)..(bi + 1) * state_rows(N)];
-            let innov = &mut chunk.innov[bi * innov_rows(M)..(bi + 1) * innov_rows(M)];
-            let present = &mut chunk.present[bi * L..(bi + 1) * L];
-            for t in 0..job.steps {
-                block_step::<N, M, P>(job, t, b, sys, state, innov, present, &mut mine);
-            }
-        }
-        // blocks run all their steps in turn: order the failures by step, then filter
-        mine.sort_by_key(|f: &FilterFailure| (f.step, f.filter));
-        failures.append(&mut mine);
-    }
-}
-
-/// One step of one block.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn block_step<const N: usize, const M: usize, const P: usize>(
+/// Runs a job's steps on a chunk of blocks, each block all steps in turn (one step per
+/// call but for [`KalmanBank::run`]), on explicit vectors of the active SIMD level:
+/// `pulp`'s AVX2 vectors of four `f64` from [`SimdLevel::X86V3`] up (the level `vesta`
+/// detects and caps, through `pulp`'s own check of the CPU), one `f64` at a time below.
+fn run_blocks<const N: usize, const M: usize, const P: usize>(
     job: &Job<'_, M, P>,
-    t: usize,
-    b: usize,
-    sys: &SysLanes<N, M, P>,
-    state: &mut [V],
-    innov: &mut [V],
-    present: &mut [[bool; M]],
+    chunk: &mut Chunk<'_, M>,
+    systems: &[SysLanes<N, M, P>],
     failures: &mut Vec<FilterFailure>,
 ) {
-    let f0 = b * L;
-    let active = L.min(job.len - f0);
-    let base = t * job.len + f0;
-    let old_mean: [V; N] = std::array::from_fn(|i| state[i]);
-    let old_cov: [[V; N]; N] =
-        std::array::from_fn(|i| std::array::from_fn(|j| state[cov_row(N, i.min(j), i.max(j))]));
-    let (mut mean, mut cov) = (old_mean, old_cov);
-    let mut fail = [Fail::None; L];
-    // lanes whose update ran (some component present)
-    let mut updated = [false; L];
-    let mut out = None;
-    let mut masks = [[true; M]; L];
-    if job.op.updates() {
-        let y: [V; M] = std::array::from_fn(|a| {
-            std::array::from_fn(|l| if l < active { job.ys[base + l][a] } else { 0.0 })
-        });
-        if let Some(p) = job.present {
-            for (l, m) in masks.iter_mut().enumerate().take(active) {
-                *m = p[base + l];
+    let kernel = Kernel { job, chunk, systems, failures };
+    #[cfg(target_arch = "x86_64")]
+    if vesta_linalg::simd::simd_level() >= SimdLevel::X86V3
+        && let Some(v3) = pulp::x86::V3::try_new()
+    {
+        return Simd::vectorize(v3, kernel);
+    }
+    Simd::vectorize(pulp::Scalar::new(), kernel);
+}
+
+/// The vector type of a SIMD level, and its masks.
+type F<S> = <S as Simd>::f64s;
+type Mask<S> = <S as Simd>::m64s;
+
+struct Kernel<'a, 'j, 'c, const N: usize, const M: usize, const P: usize> {
+    job: &'a Job<'j, M, P>,
+    chunk: &'a mut Chunk<'c, M>,
+    systems: &'a [SysLanes<N, M, P>],
+    failures: &'a mut Vec<FilterFailure>,
+}
+
+impl<const N: usize, const M: usize, const P: usize> WithSimd for Kernel<'_, '_, '_, N, M, P> {
+    type Output = ();
+
+    #[inline(always)]
+    #[allow(clippy::semicolon_if_nothing_returned)] // rustfmt's blocks around the arms
+    fn with_simd<S: Simd>(self, simd: S) {
+        let Kernel { job, chunk, systems, failures } = self;
+        let joseph = job.form == CovarianceForm::Joseph;
+        // called, not taken as function pointers: each is inlined here, where the level's
+        // features are enabled
+        match (job.op, joseph) {
+            (Op::Predict, _) => {
+                run_with::<S, N, M, P, false, true, true>(simd, job, chunk, systems, failures)
             }
-        }
-        let whole = masks.iter().all(|m| m.iter().all(|&v| v));
-        let o = if whole {
-            updated = [true; L];
-            update_lanes::<N, M, false>(
-                &mut mean,
-                &mut cov,
-                job.form,
-                &sys.c,
-                &sys.sv,
-                &y,
-                &[M; L],
-                &[[0; M]; L],
-            )
-        } else {
-            // per lane, the present components gathered to the front (`FixedKalman::update_partial`)
-            let mut idx = [[0usize; M]; L];
-            let mut k = [0usize; L];
-            for l in 0..L {
-                for a in 0..M {
-                    if masks[l][a] {
-                        idx[l][k[l]] = a;
-                        k[l] += 1;
-                    }
-                }
-                updated[l] = k[l] > 0;
+            (Op::Update, true) => {
+                run_with::<S, N, M, P, true, false, true>(simd, job, chunk, systems, failures)
             }
-            // row `a` of lane `l` is component idx[min(a, k − 1)]: rows past k repeat the last
-            let at = |l: usize, a: usize| if k[l] == 0 { a } else { idx[l][a.min(k[l] - 1)] };
-            let c: [[V; N]; M] = std::array::from_fn(|a| {
-                std::array::from_fn(|j| std::array::from_fn(|l| sys.c[at(l, a)][j][l]))
-            });
-            let r: [[V; M]; M] = std::array::from_fn(|a| {
-                std::array::from_fn(|bb| std::array::from_fn(|l| sys.sv[at(l, a)][at(l, bb)][l]))
-            });
-            let yk: [V; M] = std::array::from_fn(|a| std::array::from_fn(|l| y[at(l, a)][l]));
-            let mut o = update_lanes::<N, M, true>(&mut mean, &mut cov, job.form, &c, &r, &yk, &k, &idx);
-            // lanes with nothing present are left as they were
-            for l in 0..L {
-                if !updated[l] {
-                    for i in 0..N {
-                        mean[i][l] = old_mean[i][l];
-                        for j in 0..N {
-                            cov[i][j][l] = old_cov[i][j][l];
-                        }
-                    }
-                    o.fail[l] = Fail::None;
-                }
+            (Op::Update, false) => {
+                run_with::<S, N, M, P, true, false, false>(simd, job, chunk, systems, failures)
             }
-            o
+            (Op::Step, true) => run_with::<S, N, M, P, true, true, true>(simd, job, chunk, systems, failures),
+            (Op::Step, false) => {
+                run_with::<S, N, M, P, true, true, false>(simd, job, chunk, systems, failures)
+            }
         };
-        fail = o.fail;
-        out = Some(o);
-    }
-    if job.op.predicts() {
-        let u: [V; P] = std::array::from_fn(|a| {
-            std::array::from_fn(|l| match job.u {
-                Some(u) if l < active => u[base + l][a],
-                _ => 0.0,
-            })
-        });
-        let pf = predict_lanes::<N, M, P>(sys, &mut mean, &mut cov, &u);
-        for l in 0..L {
-            if fail[l] == Fail::None {
-                fail[l] = pf[l];
-            }
-        }
-    }
-    // commit the lanes that stepped; the others (and the empty lanes) keep their values
-    let keep: [bool; L] = std::array::from_fn(|l| l >= active || fail[l] != Fail::None);
-    for i in 0..N {
-        for l in 0..L {
-            state[i][l] = if keep[l] { old_mean[i][l] } else { mean[i][l] };
-        }
-        for j in i..N {
-            let row = &mut state[cov_row(N, i, j)];
-            for l in 0..L {
-                row[l] = if keep[l] { old_cov[i][j][l] } else { cov[i][j][l] };
-            }
-        }
-    }
-    if let Some(o) = out {
-        for a in 0..M {
-            innov[a] = o.residual[a];
-            innov[M + 1 + a] = o.pivots[a];
-        }
-        innov[M] = o.nis;
-        for l in 0..active {
-            present[l] = if keep[l] || !updated[l] { [false; M] } else { masks[l] };
-        }
-    }
-    for (l, f) in fail.iter().enumerate().take(active) {
-        if *f != Fail::None {
-            failures.push(FilterFailure { filter: f0 + l, step: t, error: f.error() });
-        }
     }
 }
 
-/// What an update gives per lane.
-struct UpdateOut<const M: usize> {
-    residual: [V; M],
-    nis: V,
-    pivots: [V; M],
-    fail: [Fail; L],
+/// A lane's outcome as a small code: 0 stepped, then the failures.
+const OK: u8 = 0;
+const POSTERIOR: u8 = 1;
+const PREDICTED_COV: u8 = 2;
+const PREDICTED_MEAN: u8 = 3;
+/// `PIVOT + j`: pivot `j` of `S` is not positive.
+const PIVOT: u8 = 4;
+
+/// The error `FixedKalman` gives for a lane's failure code.
+fn fail_error(code: u8) -> KalmanError {
+    match code {
+        POSTERIOR => LinalgError::Overflow { what: "posterior or innovation statistics" }.into(),
+        PREDICTED_COV => LinalgError::Overflow { what: "predicted covariance" }.into(),
+        PREDICTED_MEAN => LinalgError::Overflow { what: "predicted mean" }.into(),
+        j => LinalgError::NotPositiveDefinite { what: "matrix", index: usize::from(j - PIVOT) }
+            .named("innovation covariance S")
+            .into(),
+    }
 }
 
-/// `true` when component `a` takes part in lane `l` (always, unmasked).
-#[inline(always)]
-fn on<const MASKED: bool>(k: &[usize; L], a: usize, l: usize) -> bool {
-    !MASKED || a < k[l]
+/// The rows a step reads for its measurement: `C`, `Σv` and `y` by lanes, gathered per
+/// lane for a masked block.
+struct Gathered<const N: usize, const M: usize> {
+    y: [V; M],
+    c: [[V; N]; M],
+    r: [[V; M]; M],
+    yk: [V; M],
 }
 
-/// `FixedKalman`'s `update_in_place` on every lane: the leading `k[l]` rows of `c`, block of
-/// `r` and entries of `y` in lane `l` (all `M` unmasked), and `idx[l]` the components they
-/// are, for the residual.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn update_lanes<const N: usize, const M: usize, const MASKED: bool>(
-    mean: &mut [V; N],
-    cov: &mut [[V; N]; N],
-    form: CovarianceForm,
-    c: &[[V; N]; M],
-    r: &[[V; M]; M],
-    y: &[V; M],
-    k: &[usize; L],
-    idx: &[[usize; M]; L],
-) -> UpdateOut<M> {
-    // Σxy = Σ Cᵀ and S = C Σ Cᵀ + Σv
-    let pct: [[V; M]; N] = mul_t(cov, c);
-    let cx = mul_vec(c, mean);
-    let e: [V; M] = std::array::from_fn(|a| {
-        std::array::from_fn(|l| if on::<MASKED>(k, a, l) { y[a][l] - cx[a][l] } else { 0.0 })
-    });
-    let mut s = add(&mul(c, &pct), r);
-    let bad = cholesky::<M, MASKED>(&mut s, k);
-    let d: [V; M] = std::array::from_fn(|i| {
-        std::array::from_fn(|l| if on::<MASKED>(k, i, l) { 1.0 / s[i][i][l] } else { 0.0 })
-    });
-    let mut alpha = e;
-    solve_lower::<M, MASKED>(&s, &d, k, &mut alpha);
-    let mut nis = ZERO;
-    for (a, z) in alpha.iter().enumerate() {
-        for l in 0..L {
-            if on::<MASKED>(k, a, l) {
-                nis[l] += z[l] * z[l];
+fn run_with<
+    S: Simd,
+    const N: usize,
+    const M: usize,
+    const P: usize,
+    const UPDATE: bool,
+    const PREDICT: bool,
+    const JOSEPH: bool,
+>(
+    simd: S,
+    job: &Job<'_, M, P>,
+    chunk: &mut Chunk<'_, M>,
+    systems: &[SysLanes<N, M, P>],
+    failures: &mut Vec<FilterFailure>,
+) {
+    let blocks = chunk.present.len() / L;
+    let width = S::F64_LANES;
+    let mut g = Gathered::<N, M> { y: [ZERO; M], c: [[ZERO; N]; M], r: [[ZERO; M]; M], yk: [ZERO; M] };
+    let mut mine = Vec::new();
+    for bi in 0..blocks {
+        let b = chunk.first_block + bi;
+        let sys = &systems[if job.shared { 0 } else { b }];
+        let state = &mut chunk.state[bi * state_rows(N)..(bi + 1) * state_rows(N)];
+        let innov = &mut chunk.innov[bi * innov_rows(M)..(bi + 1) * innov_rows(M)];
+        let present = &mut chunk.present[bi * L..(bi + 1) * L];
+        let f0 = b * L;
+        let active = L.min(job.len - f0);
+        for t in 0..job.steps {
+            let base = t * job.len + f0;
+            // the step's measurements and inputs by lanes (empty lanes: zeros, all present)
+            let mut u = [ZERO; P];
+            let mut masks = [[true; M]; L];
+            if UPDATE {
+                g.y = [ZERO; M];
+                for (l, yl) in job.ys[base..base + active].iter().enumerate() {
+                    for a in 0..M {
+                        g.y[a][l] = yl[a];
+                    }
+                }
+                if let Some(p) = job.present {
+                    masks[..active].copy_from_slice(&p[base..base + active]);
+                }
             }
-        }
-    }
-    solve_upper_t::<M, MASKED>(&s, &d, k, &mut alpha);
-    let pivots: [V; M] = std::array::from_fn(|a| s[a][a]);
-    // K = Σxy S⁻¹, row by row
-    let mut gain = pct;
-    for row in &mut gain {
-        for (a, v) in row.iter_mut().enumerate() {
-            for l in 0..L {
-                if !on::<MASKED>(k, a, l) {
-                    v[l] = 0.0;
+            if PREDICT && let Some(us) = job.u {
+                for (l, ul) in us[base..base + active].iter().enumerate() {
+                    for a in 0..P {
+                        u[a][l] = ul[a];
+                    }
+                }
+            }
+            let mut codes = [OK; L];
+            let mut e = [ZERO; M];
+            let mut k = [M; L];
+            let mut idx = [[0usize; M]; L];
+            let masked = UPDATE && !masks.iter().flatten().all(|&v| v);
+            if masked {
+                // per lane, the present components gathered to the front, as
+                // `FixedKalman::update_partial` does; rows past k repeat the last
+                for l in 0..L {
+                    k[l] = 0;
+                    for a in 0..M {
+                        if masks[l][a] {
+                            idx[l][k[l]] = a;
+                            k[l] += 1;
+                        }
+                    }
+                    let at = |a: usize| if k[l] == 0 { a } else { idx[l][a.min(k[l] - 1)] };
+                    for a in 0..M {
+                        for j in 0..N {
+                            g.c[a][j][l] = sys.c[at(a)][j][l];
+                        }
+                        for bb in 0..M {
+                            g.r[a][bb][l] = sys.sv[at(a)][at(bb)][l];
+                        }
+                        g.yk[a][l] = g.y[at(a)][l];
+                    }
+                }
+                let kf: V = std::array::from_fn(|l| k[l] as f64);
+                for c in 0..L / width {
+                    chunk_step::<S, N, M, P, UPDATE, PREDICT, JOSEPH, true>(
+                        simd, c, state, innov, sys, &g.c, &g.r, &g.yk, &u, &kf, active, &mut codes, &mut e,
+                    );
+                }
+                // the residual in the components' own places
+                for a in 0..M {
+                    innov[a] = ZERO;
+                }
+                for l in 0..L {
+                    for a in 0..k[l] {
+                        innov[idx[l][a]][l] = e[a][l];
+                    }
+                }
+            } else {
+                let kf = [M as f64; L];
+                for c in 0..L / width {
+                    chunk_step::<S, N, M, P, UPDATE, PREDICT, JOSEPH, false>(
+                        simd, c, state, innov, sys, &sys.c, &sys.sv, &g.y, &u, &kf, active, &mut codes,
+                        &mut e,
+                    );
+                }
+                if UPDATE {
+                    innov[..M].copy_from_slice(&e);
+                }
+            }
+            if UPDATE {
+                for l in 0..active {
+                    present[l] = if codes[l] != OK || k[l] == 0 { [false; M] } else { masks[l] };
+                }
+            }
+            for (l, &code) in codes.iter().enumerate().take(active) {
+                if code != OK {
+                    mine.push(FilterFailure { filter: f0 + l, step: t, error: fail_error(code) });
                 }
             }
         }
-        solve_lower::<M, MASKED>(&s, &d, k, row);
-        solve_upper_t::<M, MASKED>(&s, &d, k, row);
     }
+    // blocks run all their steps in turn: order the failures by step, then filter
+    mine.sort_by_key(|f: &FilterFailure| (f.step, f.filter));
+    failures.append(&mut mine);
+}
+
+/// Vector `c` of a row of lanes.
+#[inline(always)]
+fn ld<S: Simd>(row: &V, c: usize) -> F<S> {
+    pulp::bytemuck::cast_slice::<f64, F<S>>(row)[c]
+}
+
+#[inline(always)]
+fn st<S: Simd>(row: &mut V, c: usize, x: F<S>) {
+    pulp::bytemuck::cast_slice_mut::<f64, F<S>>(row)[c] = x;
+}
+
+/// The lanes of a vector.
+#[inline(always)]
+fn lanes_of<S: Simd>(x: &F<S>) -> &[f64] {
+    pulp::bytemuck::cast_slice::<F<S>, f64>(std::slice::from_ref(x))
+}
+
+/// Adds `x − x` to a probe: 0 for finite `x`, NaN for an infinity or a NaN, so that a
+/// probe stays 0 exactly when everything added is finite (no branch per value).
+#[inline(always)]
+fn probe<S: Simd>(simd: S, p: F<S>, x: F<S>) -> F<S> {
+    simd.add_f64s(p, simd.sub_f64s(x, x))
+}
+
+/// One step of vector `c` of a block's lanes: `FixedKalman`'s step for each of its
+/// filters, operation for operation, each vector instruction doing one operation for
+/// every lane of the vector. `cm`, `rm` and `ym` are the rows of `C`, `Σv` and `y` the
+/// lanes use (gathered per lane when `MASKED`, with `kf` the number present per lane).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn chunk_step<
+    S: Simd,
+    const N: usize,
+    const M: usize,
+    const P: usize,
+    const UPDATE: bool,
+    const PREDICT: bool,
+    const JOSEPH: bool,
+    const MASKED: bool,
+>(
+    simd: S,
+    c: usize,
+    state: &mut [V],
+    innov: &mut [V],
+    sys: &SysLanes<N, M, P>,
+    cm: &[[V; N]; M],
+    rm: &[[V; M]; M],
+    ym: &[V; M],
+    um: &[V; P],
+    kf: &V,
+    active: usize,
+    codes: &mut [u8; L],
+    e_out: &mut [V; M],
+) {
+    let width = S::F64_LANES;
+    let zero = simd.splat_f64s(0.0);
+    let state = &mut state[..state_rows(N)];
+    let innov = &mut innov[..innov_rows(M)];
+    // no `array::from_fn` here: its closures are not compiled with the level's features,
+    // and every vector operation in them would be a call
+    let mut mean = [zero; N];
+    let mut cov = [[zero; N]; N];
     for i in 0..N {
-        for a in 0..M {
-            for l in 0..L {
-                if on::<MASKED>(k, a, l) {
-                    mean[i][l] += pct[i][a][l] * alpha[a][l];
-                }
-            }
+        mean[i] = ld::<S>(&state[i], c);
+        for j in i..N {
+            let v = ld::<S>(&state[cov_row(N, i, j)], c);
+            cov[i][j] = v;
+            cov[j][i] = v;
         }
     }
-    *cov = match form {
-        CovarianceForm::Joseph => {
-            let kc = mul(&gain, c);
-            let ikc: [[V; N]; N] = std::array::from_fn(|i| {
-                std::array::from_fn(|j| {
-                    let one = f64::from(u8::from(i == j));
-                    std::array::from_fn(|l| one - kc[i][j][l])
-                })
-            });
-            let kpc = mul_t(&gain, &pct);
-            let left: [[V; N]; N] = std::array::from_fn(|i| {
-                std::array::from_fn(|j| std::array::from_fn(|l| cov[i][j][l] - kpc[i][j][l]))
-            });
-            let p = mul_t_symmetric(&left, &ikc);
-            add(&p, &mul_t_symmetric(&mul(&gain, r), &gain))
+    let (old_mean, old_cov) = (mean, cov);
+    let kv = ld::<S>(kf, c);
+    // the lanes where component `a` takes part
+    let on = |a: usize| simd.less_than_f64s(simd.splat_f64s(a as f64), kv);
+    let pick = |m: Mask<S>, yes: F<S>, no: F<S>| if MASKED { simd.select_f64s(m, yes, no) } else { yes };
+    let mut bad = simd.splat_f64s(M as f64);
+    let mut probe_update = zero;
+    if UPDATE {
+        let mut cv = [[zero; N]; M];
+        let mut rv = [[zero; M]; M];
+        for a in 0..M {
+            for j in 0..N {
+                cv[a][j] = ld::<S>(&cm[a][j], c);
+            }
+            for j in 0..M {
+                rv[a][j] = ld::<S>(&rm[a][j], c);
+            }
         }
-        CovarianceForm::Conditioning => {
-            let kpc = mul_t(&gain, &pct);
-            let mut p: [[V; N]; N] = std::array::from_fn(|i| {
-                std::array::from_fn(|j| std::array::from_fn(|l| cov[i][j][l] - kpc[i][j][l]))
-            });
+        // Σxy = Σ Cᵀ and S = C Σ Cᵀ + Σv
+        let pct = mul_t(simd, &cov, &cv);
+        let cx = mul_vec(simd, &cv, &mean);
+        let mut e = [zero; M];
+        for a in 0..M {
+            e[a] = pick(on(a), simd.sub_f64s(ld::<S>(&ym[a], c), cx[a]), zero);
+        }
+        let mut s = mul_add(simd, &rv, &cv, &pct);
+        cholesky::<S, M, MASKED>(simd, &mut s, kv, &mut bad);
+        let one = simd.splat_f64s(1.0);
+        let mut d = [zero; M];
+        for i in 0..M {
+            d[i] = pick(on(i), simd.div_f64s(one, s[i][i]), zero);
+        }
+        // α = S⁻¹ e; NIS = eᵀ α = ‖L⁻¹ e‖²
+        let mut alpha = e;
+        solve_lower::<S, M, MASKED>(simd, &s, &d, kv, &mut alpha);
+        let mut nis = zero;
+        for a in 0..M {
+            nis = pick(on(a), simd.mul_add_f64s(alpha[a], alpha[a], nis), nis);
+        }
+        solve_upper_t::<S, M, MASKED>(simd, &s, &d, kv, &mut alpha);
+        // K = Σxy S⁻¹, row by row
+        let mut gain = pct;
+        for row in &mut gain {
+            for (a, v) in row.iter_mut().enumerate() {
+                *v = pick(on(a), *v, zero);
+            }
+            solve_lower::<S, M, MASKED>(simd, &s, &d, kv, row);
+            solve_upper_t::<S, M, MASKED>(simd, &s, &d, kv, row);
+        }
+        for i in 0..N {
+            for a in 0..M {
+                mean[i] = pick(on(a), simd.mul_add_f64s(pct[i][a], alpha[a], mean[i]), mean[i]);
+            }
+        }
+        cov = if JOSEPH {
+            // (I − K C) Σ (I − K C)ᵀ + K Σv Kᵀ as (I − K C) Σ + (K Σv − (I − K C) Σ Cᵀ) Kᵀ:
+            // the left factor Σ − K (Σ Cᵀ)ᵀ, then W = K Σv − left Cᵀ, then left + W Kᵀ,
+            // whose upper triangle is computed and mirrored
+            let mut left = cov;
+            for i in 0..N {
+                for j in 0..N {
+                    for a in 0..M {
+                        left[i][j] = simd.negate_mul_add_f64s(gain[i][a], pct[j][a], left[i][j]);
+                    }
+                }
+            }
+            let lct = mul_t(simd, &left, &cv);
+            let mut w = [[zero; M]; N];
+            for i in 0..N {
+                for a in 0..M {
+                    let mut acc = simd.neg_f64s(lct[i][a]);
+                    for b in 0..M {
+                        acc = simd.mul_add_f64s(gain[i][b], rv[b][a], acc);
+                    }
+                    w[i][a] = acc;
+                }
+            }
+            mul_t_symmetric_add(simd, &left, &w, &gain)
+        } else {
+            // Σ − K Σyx, made exactly symmetric
+            let mut p = cov;
+            for i in 0..N {
+                for j in 0..N {
+                    for a in 0..M {
+                        p[i][j] = simd.negate_mul_add_f64s(gain[i][a], pct[j][a], p[i][j]);
+                    }
+                }
+            }
+            let half = simd.splat_f64s(0.5);
             for i in 0..N {
                 for j in 0..i {
-                    for l in 0..L {
-                        let v = 0.5 * (p[i][j][l] + p[j][i][l]);
-                        p[i][j][l] = v;
-                        p[j][i][l] = v;
-                    }
+                    let v = simd.mul_f64s(half, simd.add_f64s(p[i][j], p[j][i]));
+                    p[i][j] = v;
+                    p[j][i] = v;
                 }
             }
             p
-        }
-    };
-    // the residual in the components' own places
-    let residual: [V; M] = if MASKED {
-        let mut res = [ZERO; M];
-        for l in 0..L {
-            for a in 0..k[l] {
-                res[idx[l][a]][l] = e[a][l];
-            }
-        }
-        res
-    } else {
-        e
-    };
-    // failures, in FixedKalman's order: the factorisation, then anything not finite
-    let mut fail = [Fail::None; L];
-    for l in 0..L {
-        if bad[l] < M {
-            fail[l] = Fail::Pivot(bad[l]);
-            continue;
-        }
-        let mut finite = nis[l].is_finite();
+        };
         for a in 0..M {
-            finite &= !on::<MASKED>(k, a, l) || pivots[a][l].is_finite();
+            st::<S>(&mut e_out[a], c, e[a]);
+            st::<S>(&mut innov[M + 1 + a], c, s[a][a]);
+            probe_update = probe(simd, probe_update, pick(on(a), s[a][a], zero));
         }
+        st::<S>(&mut innov[M], c, nis);
+        probe_update = probe(simd, probe_update, nis);
         for i in 0..N {
-            finite &= mean[i][l].is_finite();
-            for j in 0..N {
-                finite &= cov[i][j][l].is_finite();
+            probe_update = probe(simd, probe_update, mean[i]);
+            for j in i..N {
+                probe_update = probe(simd, probe_update, cov[i][j]);
             }
         }
-        if !finite {
-            fail[l] = Fail::Posterior;
-        }
-    }
-    UpdateOut { residual, nis, pivots, fail }
-}
-
-/// `FixedKalman`'s `predict_in_place` on every lane, with its checks.
-#[inline(always)]
-fn predict_lanes<const N: usize, const M: usize, const P: usize>(
-    sys: &SysLanes<N, M, P>,
-    mean: &mut [V; N],
-    cov: &mut [[V; N]; N],
-    u: &[V; P],
-) -> [Fail; L] {
-    let mut next = mul_vec(&sys.a, mean);
-    let bu = mul_vec(&sys.b, u);
-    for i in 0..N {
-        for l in 0..L {
-            next[i][l] += bu[i][l];
-        }
-    }
-    *mean = next;
-    *cov = add(&mul_t_symmetric(&mul(&sys.a, cov), &sys.a), &sys.sw);
-    std::array::from_fn(|l| {
-        let mean_ok = mean.iter().all(|v| v[l].is_finite());
-        let cov_ok = cov.iter().flatten().all(|v| v[l].is_finite());
-        match (mean_ok, cov_ok) {
-            (true, true) => Fail::None,
-            (true, false) => Fail::PredictedCov,
-            _ => Fail::PredictedMean,
-        }
-    })
-}
-
-// The small-matrix operations of `vesta_linalg::small`, on rows of lanes, each in the same
-// order of operations as its scalar twin.
-
-#[inline(always)]
-fn mul<const R: usize, const K: usize, const C: usize>(a: &[[V; K]; R], b: &[[V; C]; K]) -> [[V; C]; R] {
-    let mut out = [[ZERO; C]; R];
-    for i in 0..R {
-        for k in 0..K {
-            let aik = a[i][k];
-            for j in 0..C {
-                for l in 0..L {
-                    out[i][j][l] += aik[l] * b[k][j][l];
+        if MASKED {
+            // lanes with nothing present are left as they were
+            let none = simd.less_than_f64s(kv, simd.splat_f64s(0.5));
+            for i in 0..N {
+                mean[i] = simd.select_f64s(none, old_mean[i], mean[i]);
+                for j in 0..N {
+                    cov[i][j] = simd.select_f64s(none, old_cov[i][j], cov[i][j]);
                 }
             }
         }
     }
-    out
+    let (mut probe_mean, mut probe_cov) = (zero, zero);
+    if PREDICT {
+        // `FixedKalman`'s predict_in_place
+        let mut a = [[zero; N]; N];
+        let mut sw = [[zero; N]; N];
+        let mut b = [[zero; P]; N];
+        let mut u = [zero; P];
+        for i in 0..N {
+            for j in 0..N {
+                a[i][j] = ld::<S>(&sys.a[i][j], c);
+                sw[i][j] = ld::<S>(&sys.sw[i][j], c);
+            }
+            for j in 0..P {
+                b[i][j] = ld::<S>(&sys.b[i][j], c);
+            }
+        }
+        for j in 0..P {
+            u[j] = ld::<S>(&um[j], c);
+        }
+        // A μ + B u, B u accumulated onto A μ
+        let mut next = mul_vec(simd, &a, &mean);
+        for i in 0..N {
+            for j in 0..P {
+                next[i] = simd.mul_add_f64s(b[i][j], u[j], next[i]);
+            }
+        }
+        mean = next;
+        cov = mul_t_symmetric_add(simd, &sw, &mul(simd, &a, &cov), &a);
+        for i in 0..N {
+            probe_mean = probe(simd, probe_mean, mean[i]);
+            for j in i..N {
+                probe_cov = probe(simd, probe_cov, cov[i][j]);
+            }
+        }
+    }
+    // each lane's outcome, in FixedKalman's order; the lanes that stepped are committed
+    let mut keep = ZERO;
+    {
+        let (bad, pu, pm, pc) = (
+            lanes_of::<S>(&bad),
+            lanes_of::<S>(&probe_update),
+            lanes_of::<S>(&probe_mean),
+            lanes_of::<S>(&probe_cov),
+        );
+        for w in 0..width {
+            let l = c * width + w;
+            let mut code = OK;
+            if UPDATE && !(MASKED && kf[l] == 0.0) {
+                if bad[w] < M as f64 {
+                    code = PIVOT + bad[w] as u8;
+                } else if pu[w] != 0.0 {
+                    code = POSTERIOR;
+                }
+            }
+            if PREDICT && code == OK {
+                if pm[w] != 0.0 {
+                    code = PREDICTED_MEAN;
+                } else if pc[w] != 0.0 {
+                    code = PREDICTED_COV;
+                }
+            }
+            codes[l] = code;
+            keep[l] = if l >= active || code != OK { 1.0 } else { 0.0 };
+        }
+    }
+    let keep = simd.greater_than_f64s(ld::<S>(&keep, c), simd.splat_f64s(0.5));
+    for i in 0..N {
+        st::<S>(&mut state[i], c, simd.select_f64s(keep, old_mean[i], mean[i]));
+        for j in i..N {
+            st::<S>(&mut state[cov_row(N, i, j)], c, simd.select_f64s(keep, old_cov[i][j], cov[i][j]));
+        }
+    }
 }
 
+// Products on vectors of lanes, with fused multiply-adds (`pulp`'s `mul_add_f64s`, fused on
+// every level: FMA instructions from x86-64-v3, the correctly rounded `fma` below), each
+// sum in a fixed order (`k` ascending), so that every level gives the same bits.
+
+/// `A B`.
 #[inline(always)]
-fn mul_t<const R: usize, const K: usize, const C: usize>(a: &[[V; K]; R], b: &[[V; K]; C]) -> [[V; C]; R] {
-    let mut out = [[ZERO; C]; R];
+fn mul<S: Simd, const R: usize, const K: usize, const C: usize>(
+    simd: S,
+    a: &[[F<S>; K]; R],
+    b: &[[F<S>; C]; K],
+) -> [[F<S>; C]; R] {
+    let mut out = [[simd.splat_f64s(0.0); C]; R];
     for i in 0..R {
         for j in 0..C {
-            let mut s = ZERO;
-            for k in 0..K {
-                for l in 0..L {
-                    s[l] += a[i][k][l] * b[j][k][l];
-                }
+            let mut acc = if K == 0 { simd.splat_f64s(0.0) } else { simd.mul_f64s(a[i][0], b[0][j]) };
+            for k in 1..K {
+                acc = simd.mul_add_f64s(a[i][k], b[k][j], acc);
             }
-            out[i][j] = s;
+            out[i][j] = acc;
         }
     }
     out
 }
 
+/// `Z + A B`.
 #[inline(always)]
-fn mul_t_symmetric<const N: usize, const K: usize>(a: &[[V; K]; N], b: &[[V; K]; N]) -> [[V; N]; N] {
-    let mut out = [[ZERO; N]; N];
+fn mul_add<S: Simd, const R: usize, const K: usize, const C: usize>(
+    simd: S,
+    z: &[[F<S>; C]; R],
+    a: &[[F<S>; K]; R],
+    b: &[[F<S>; C]; K],
+) -> [[F<S>; C]; R] {
+    let mut out = *z;
+    for i in 0..R {
+        for j in 0..C {
+            for k in 0..K {
+                out[i][j] = simd.mul_add_f64s(a[i][k], b[k][j], out[i][j]);
+            }
+        }
+    }
+    out
+}
+
+/// `A Bᵀ`.
+#[inline(always)]
+fn mul_t<S: Simd, const R: usize, const K: usize, const C: usize>(
+    simd: S,
+    a: &[[F<S>; K]; R],
+    b: &[[F<S>; K]; C],
+) -> [[F<S>; C]; R] {
+    let mut out = [[simd.splat_f64s(0.0); C]; R];
+    for i in 0..R {
+        for j in 0..C {
+            let mut acc = if K == 0 { simd.splat_f64s(0.0) } else { simd.mul_f64s(a[i][0], b[j][0]) };
+            for k in 1..K {
+                acc = simd.mul_add_f64s(a[i][k], b[j][k], acc);
+            }
+            out[i][j] = acc;
+        }
+    }
+    out
+}
+
+/// `Z + A Bᵀ` for a result known to be symmetric: the upper triangle, mirrored.
+#[inline(always)]
+fn mul_t_symmetric_add<S: Simd, const N: usize, const K: usize>(
+    simd: S,
+    z: &[[F<S>; N]; N],
+    a: &[[F<S>; K]; N],
+    b: &[[F<S>; K]; N],
+) -> [[F<S>; N]; N] {
+    let mut out = *z;
     for i in 0..N {
         for j in i..N {
-            let mut s = ZERO;
+            let mut acc = z[i][j];
             for k in 0..K {
-                for l in 0..L {
-                    s[l] += a[i][k][l] * b[j][k][l];
-                }
+                acc = simd.mul_add_f64s(a[i][k], b[j][k], acc);
             }
-            out[i][j] = s;
-            out[j][i] = s;
+            out[i][j] = acc;
+            out[j][i] = acc;
         }
     }
     out
 }
 
+/// `A x`.
 #[inline(always)]
-fn mul_vec<const R: usize, const C: usize>(a: &[[V; C]; R], x: &[V; C]) -> [V; R] {
-    let mut out = [ZERO; R];
+fn mul_vec<S: Simd, const R: usize, const C: usize>(simd: S, a: &[[F<S>; C]; R], x: &[F<S>; C]) -> [F<S>; R] {
+    let mut out = [simd.splat_f64s(0.0); R];
     for i in 0..R {
-        let mut s = ZERO;
-        for j in 0..C {
-            for l in 0..L {
-                s[l] += a[i][j][l] * x[j][l];
-            }
+        let mut acc = if C == 0 { simd.splat_f64s(0.0) } else { simd.mul_f64s(a[i][0], x[0]) };
+        for j in 1..C {
+            acc = simd.mul_add_f64s(a[i][j], x[j], acc);
         }
-        out[i] = s;
+        out[i] = acc;
     }
     out
 }
 
+/// `cholesky_in_place` per lane on the leading `k` block (`kv`, per lane); records in `bad`
+/// each lane's first pivot that is not positive (`M` for none).
 #[inline(always)]
-fn add<const R: usize, const C: usize>(a: &[[V; C]; R], b: &[[V; C]; R]) -> [[V; C]; R] {
-    let mut out = *a;
-    for i in 0..R {
-        for j in 0..C {
-            for l in 0..L {
-                out[i][j][l] += b[i][j][l];
-            }
-        }
-    }
-    out
-}
-
-/// `cholesky_in_place` per lane on the leading `k[l]` block; returns each lane's first
-/// failing pivot (`usize::MAX` for none).
-#[inline(always)]
-fn cholesky<const M: usize, const MASKED: bool>(a: &mut [[V; M]; M], k: &[usize; L]) -> [usize; L] {
-    let mut bad = [usize::MAX; L];
+fn cholesky<S: Simd, const M: usize, const MASKED: bool>(
+    simd: S,
+    a: &mut [[F<S>; M]; M],
+    kv: F<S>,
+    bad: &mut F<S>,
+) {
+    let none = simd.splat_f64s(M as f64);
+    let on = |i: usize| simd.less_than_f64s(simd.splat_f64s(i as f64), kv);
     for j in 0..M {
         let mut d = a[j][j];
         for p in 0..j {
-            for l in 0..L {
-                d[l] -= a[j][p][l] * a[j][p][l];
-            }
+            d = simd.negate_mul_add_f64s(a[j][p], a[j][p], d);
         }
-        for l in 0..L {
-            if on::<MASKED>(k, j, l) && (d[l].is_nan() || d[l] <= 0.0) && bad[l] == usize::MAX {
-                bad[l] = j;
-            }
-        }
-        let mut inv = ZERO;
-        for l in 0..L {
-            d[l] = d[l].sqrt();
-            inv[l] = 1.0 / d[l];
-            if on::<MASKED>(k, j, l) {
-                a[j][j][l] = d[l];
-            }
-        }
+        // not `d > 0` (a NaN pivot fails too), in a lane that takes part, first failure
+        let fails = simd.and_m64s(
+            simd.not_m64s(simd.greater_than_f64s(d, simd.splat_f64s(0.0))),
+            simd.equal_f64s(*bad, none),
+        );
+        let fails = if MASKED { simd.and_m64s(fails, on(j)) } else { fails };
+        *bad = simd.select_f64s(fails, simd.splat_f64s(j as f64), *bad);
+        let d = simd.sqrt_f64s(d);
+        a[j][j] = if MASKED { simd.select_f64s(on(j), d, a[j][j]) } else { d };
+        let inv = simd.div_f64s(simd.splat_f64s(1.0), d);
         for i in j + 1..M {
             let mut s = a[i][j];
             for p in 0..j {
-                for l in 0..L {
-                    s[l] -= a[i][p][l] * a[j][p][l];
-                }
+                s = simd.negate_mul_add_f64s(a[i][p], a[j][p], s);
             }
-            for l in 0..L {
-                if on::<MASKED>(k, i, l) {
-                    a[i][j][l] = s[l] * inv[l];
-                }
-            }
+            let v = simd.mul_f64s(s, inv);
+            a[i][j] = if MASKED { simd.select_f64s(on(i), v, a[i][j]) } else { v };
         }
     }
-    bad
 }
 
+/// `solve_lower_in_place` per lane, for the leading `k` entries.
 #[inline(always)]
-fn solve_lower<const M: usize, const MASKED: bool>(
-    s: &[[V; M]; M],
-    d: &[V; M],
-    k: &[usize; L],
-    b: &mut [V; M],
+fn solve_lower<S: Simd, const M: usize, const MASKED: bool>(
+    simd: S,
+    l: &[[F<S>; M]; M],
+    d: &[F<S>; M],
+    kv: F<S>,
+    b: &mut [F<S>; M],
 ) {
     for i in 0..M {
         let mut acc = b[i];
         for p in 0..i {
-            for l in 0..L {
-                acc[l] -= s[i][p][l] * b[p][l];
-            }
+            acc = simd.negate_mul_add_f64s(l[i][p], b[p], acc);
         }
-        for l in 0..L {
-            if on::<MASKED>(k, i, l) {
-                b[i][l] = acc[l] * d[i][l];
-            }
-        }
+        let v = simd.mul_f64s(acc, d[i]);
+        b[i] = if MASKED {
+            simd.select_f64s(simd.less_than_f64s(simd.splat_f64s(i as f64), kv), v, b[i])
+        } else {
+            v
+        };
     }
 }
 
+/// `solve_upper_t_in_place` per lane, for the leading `k` entries.
 #[inline(always)]
-fn solve_upper_t<const M: usize, const MASKED: bool>(
-    s: &[[V; M]; M],
-    d: &[V; M],
-    k: &[usize; L],
-    b: &mut [V; M],
+fn solve_upper_t<S: Simd, const M: usize, const MASKED: bool>(
+    simd: S,
+    l: &[[F<S>; M]; M],
+    d: &[F<S>; M],
+    kv: F<S>,
+    b: &mut [F<S>; M],
 ) {
+    let on = |i: usize| simd.less_than_f64s(simd.splat_f64s(i as f64), kv);
     for i in (0..M).rev() {
         let mut acc = b[i];
         for p in i + 1..M {
-            for l in 0..L {
-                if on::<MASKED>(k, p, l) {
-                    acc[l] -= s[p][i][l] * b[p][l];
-                }
-            }
+            let v = simd.negate_mul_add_f64s(l[p][i], b[p], acc);
+            acc = if MASKED { simd.select_f64s(on(p), v, acc) } else { v };
         }
-        for l in 0..L {
-            if on::<MASKED>(k, i, l) {
-                b[i][l] = acc[l] * d[i][l];
-            }
-        }
+        let v = simd.mul_f64s(acc, d[i]);
+        b[i] = if MASKED { simd.select_f64s(on(i), v, b[i]) } else { v };
     }
 }
