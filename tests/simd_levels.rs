@@ -157,7 +157,8 @@ fn bank_bits(rng: &mut StdRng, form: vesta_kalman::CovarianceForm) -> Vec<u64> {
         bank.push(&prior).unwrap();
     }
     for t in 0..30 {
-        let ys: Vec<[f64; 2]> = (0..21).map(|_| [rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0)]).collect();
+        let ys: Vec<[f64; 2]> =
+            (0..21).map(|_| [rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0)]).collect();
         let masks: Vec<[bool; 2]> = (0..21).map(|i| [(i + t) % 5 != 0, (i * t) % 7 != 3]).collect();
         let us: Vec<[f64; 1]> = (0..21).map(|_| [rng.random_range(-1.0..1.0)]).collect();
         bank.step(&ys, (t % 2 == 1).then_some(&masks[..]), Some(&us)).unwrap();

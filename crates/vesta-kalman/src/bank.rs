@@ -57,6 +57,18 @@ const L: usize = BANK_LANES;
 /// One row of a block: a value per lane.
 type V = [f64; L];
 const ZERO: V = [0.0; L];
+/// Each lane's index.
+const LANE_INDEX: V = {
+    let mut v = [0.0; L];
+    let mut l = 0;
+    while l < L {
+        v[l] = l as f64;
+        l += 1;
+    }
+    v
+};
+/// The state a group of blocks keeps in L1 while it runs many steps (half of a 32 KiB L1).
+const L1_STATE_BYTES: usize = 16 * 1024;
 
 /// Rows of state per block: the mean, then the covariance's upper triangle by rows.
 const fn state_rows(n: usize) -> usize {
@@ -891,104 +903,112 @@ fn run_with<
     let width = S::F64_LANES;
     let mut g = Gathered::<N, M> { y: [ZERO; M], c: [[ZERO; N]; M], r: [[ZERO; M]; M], yk: [ZERO; M] };
     let mut mine = Vec::new();
-    for bi in 0..blocks {
-        let b = chunk.first_block + bi;
-        let sys = &systems[if job.shared { 0 } else { b }];
-        let state = &mut chunk.state[bi * state_rows(N)..(bi + 1) * state_rows(N)];
-        let innov = &mut chunk.innov[bi * innov_rows(M)..(bi + 1) * innov_rows(M)];
-        let present = &mut chunk.present[bi * L..(bi + 1) * L];
-        let f0 = b * L;
-        let active = L.min(job.len - f0);
+    // Groups of blocks small enough to stay in L1 run all the steps, step by step, each
+    // step over the group's blocks: consecutive blocks are independent, so the processor
+    // overlaps one block's step with the next one's, which it cannot do between the steps
+    // of one block (each needs the last).
+    let group = (L1_STATE_BYTES / (8 * L * (state_rows(N) + innov_rows(M)))).max(1);
+    for g0 in (0..blocks).step_by(group) {
         for t in 0..job.steps {
-            let base = t * job.len + f0;
-            // the step's measurements and inputs by lanes (empty lanes: zeros, all present)
-            let mut u = [ZERO; P];
-            let mut masks = [[true; M]; L];
-            if UPDATE {
-                g.y = [ZERO; M];
-                for (l, yl) in job.ys[base..base + active].iter().enumerate() {
-                    for a in 0..M {
-                        g.y[a][l] = yl[a];
-                    }
-                }
-                if let Some(p) = job.present {
-                    masks[..active].copy_from_slice(&p[base..base + active]);
-                }
-            }
-            if PREDICT && let Some(us) = job.u {
-                for (l, ul) in us[base..base + active].iter().enumerate() {
-                    for a in 0..P {
-                        u[a][l] = ul[a];
-                    }
-                }
-            }
-            let mut codes = [OK; L];
-            let mut e = [ZERO; M];
-            let mut k = [M; L];
-            let mut idx = [[0usize; M]; L];
-            let masked = UPDATE && !masks.iter().flatten().all(|&v| v);
-            if masked {
-                // per lane, the present components gathered to the front, as
-                // `FixedKalman::update_partial` does; rows past k repeat the last
-                for l in 0..L {
-                    k[l] = 0;
-                    for a in 0..M {
-                        if masks[l][a] {
-                            idx[l][k[l]] = a;
-                            k[l] += 1;
+            for bi in g0..blocks.min(g0 + group) {
+                let b = chunk.first_block + bi;
+                let sys = &systems[if job.shared { 0 } else { b }];
+                let state = &mut chunk.state[bi * state_rows(N)..(bi + 1) * state_rows(N)];
+                let innov = &mut chunk.innov[bi * innov_rows(M)..(bi + 1) * innov_rows(M)];
+                let present = &mut chunk.present[bi * L..(bi + 1) * L];
+                let f0 = b * L;
+                let active = L.min(job.len - f0);
+                let base = t * job.len + f0;
+                // the step's measurements and inputs by lanes (empty lanes: zeros, all present)
+                let mut u = [ZERO; P];
+                let mut masks = [[true; M]; L];
+                if UPDATE {
+                    g.y = [ZERO; M];
+                    for (l, yl) in job.ys[base..base + active].iter().enumerate() {
+                        for a in 0..M {
+                            g.y[a][l] = yl[a];
                         }
                     }
-                    let at = |a: usize| if k[l] == 0 { a } else { idx[l][a.min(k[l] - 1)] };
+                    if let Some(p) = job.present {
+                        masks[..active].copy_from_slice(&p[base..base + active]);
+                    }
+                }
+                if PREDICT && let Some(us) = job.u {
+                    for (l, ul) in us[base..base + active].iter().enumerate() {
+                        for a in 0..P {
+                            u[a][l] = ul[a];
+                        }
+                    }
+                }
+                let mut codes = [OK; L];
+                let mut e = [ZERO; M];
+                let mut k = [M; L];
+                let mut idx = [[0usize; M]; L];
+                let masked = UPDATE && !masks.iter().flatten().all(|&v| v);
+                if masked {
+                    // per lane, the present components gathered to the front, as
+                    // `FixedKalman::update_partial` does; rows past k repeat the last
+                    for l in 0..L {
+                        k[l] = 0;
+                        for a in 0..M {
+                            if masks[l][a] {
+                                idx[l][k[l]] = a;
+                                k[l] += 1;
+                            }
+                        }
+                        let at = |a: usize| if k[l] == 0 { a } else { idx[l][a.min(k[l] - 1)] };
+                        for a in 0..M {
+                            for j in 0..N {
+                                g.c[a][j][l] = sys.c[at(a)][j][l];
+                            }
+                            for bb in 0..M {
+                                g.r[a][bb][l] = sys.sv[at(a)][at(bb)][l];
+                            }
+                            g.yk[a][l] = g.y[at(a)][l];
+                        }
+                    }
+                    let kf: V = std::array::from_fn(|l| k[l] as f64);
+                    for c in 0..L / width {
+                        chunk_step::<S, N, M, P, UPDATE, PREDICT, JOSEPH, true>(
+                            simd, c, state, innov, sys, &g.c, &g.r, &g.yk, &u, &kf, active, &mut codes,
+                            &mut e,
+                        );
+                    }
+                    // the residual in the components' own places
                     for a in 0..M {
-                        for j in 0..N {
-                            g.c[a][j][l] = sys.c[at(a)][j][l];
-                        }
-                        for bb in 0..M {
-                            g.r[a][bb][l] = sys.sv[at(a)][at(bb)][l];
-                        }
-                        g.yk[a][l] = g.y[at(a)][l];
+                        innov[a] = ZERO;
                     }
-                }
-                let kf: V = std::array::from_fn(|l| k[l] as f64);
-                for c in 0..L / width {
-                    chunk_step::<S, N, M, P, UPDATE, PREDICT, JOSEPH, true>(
-                        simd, c, state, innov, sys, &g.c, &g.r, &g.yk, &u, &kf, active, &mut codes, &mut e,
-                    );
-                }
-                // the residual in the components' own places
-                for a in 0..M {
-                    innov[a] = ZERO;
-                }
-                for l in 0..L {
-                    for a in 0..k[l] {
-                        innov[idx[l][a]][l] = e[a][l];
+                    for l in 0..L {
+                        for a in 0..k[l] {
+                            innov[idx[l][a]][l] = e[a][l];
+                        }
                     }
-                }
-            } else {
-                let kf = [M as f64; L];
-                for c in 0..L / width {
-                    chunk_step::<S, N, M, P, UPDATE, PREDICT, JOSEPH, false>(
-                        simd, c, state, innov, sys, &sys.c, &sys.sv, &g.y, &u, &kf, active, &mut codes,
-                        &mut e,
-                    );
+                } else {
+                    let kf = [M as f64; L];
+                    for c in 0..L / width {
+                        chunk_step::<S, N, M, P, UPDATE, PREDICT, JOSEPH, false>(
+                            simd, c, state, innov, sys, &sys.c, &sys.sv, &g.y, &u, &kf, active, &mut codes,
+                            &mut e,
+                        );
+                    }
+                    if UPDATE {
+                        innov[..M].copy_from_slice(&e);
+                    }
                 }
                 if UPDATE {
-                    innov[..M].copy_from_slice(&e);
+                    for l in 0..active {
+                        present[l] = if codes[l] != OK || k[l] == 0 { [false; M] } else { masks[l] };
+                    }
                 }
-            }
-            if UPDATE {
-                for l in 0..active {
-                    present[l] = if codes[l] != OK || k[l] == 0 { [false; M] } else { masks[l] };
-                }
-            }
-            for (l, &code) in codes.iter().enumerate().take(active) {
-                if code != OK {
-                    mine.push(FilterFailure { filter: f0 + l, step: t, error: fail_error(code) });
+                for (l, &code) in codes.iter().enumerate().take(active) {
+                    if code != OK {
+                        mine.push(FilterFailure { filter: f0 + l, step: t, error: fail_error(code) });
+                    }
                 }
             }
         }
     }
-    // blocks run all their steps in turn: order the failures by step, then filter
+    // groups run all their steps in turn: order the failures by step, then filter
     mine.sort_by_key(|f: &FilterFailure| (f.step, f.filter));
     failures.append(&mut mine);
 }
@@ -1010,11 +1030,12 @@ fn lanes_of<S: Simd>(x: &F<S>) -> &[f64] {
     pulp::bytemuck::cast_slice::<F<S>, f64>(std::slice::from_ref(x))
 }
 
-/// Adds `x − x` to a probe: 0 for finite `x`, NaN for an infinity or a NaN, so that a
-/// probe stays 0 exactly when everything added is finite (no branch per value).
+/// Adds `0 · x` to a probe (one fused multiply-add): 0 for finite `x`, NaN for an
+/// infinity or a NaN, so that a probe stays 0 exactly when everything added is finite (no
+/// branch per value).
 #[inline(always)]
 fn probe<S: Simd>(simd: S, p: F<S>, x: F<S>) -> F<S> {
-    simd.add_f64s(p, simd.sub_f64s(x, x))
+    simd.mul_add_f64s(x, simd.splat_f64s(0.0), p)
 }
 
 /// One step of vector `c` of a block's lanes: `FixedKalman`'s step for each of its
@@ -1089,11 +1110,10 @@ fn chunk_step<
             e[a] = pick(on(a), simd.sub_f64s(ld::<S>(&ym[a], c), cx[a]), zero);
         }
         let mut s = mul_add(simd, &rv, &cv, &pct);
-        cholesky::<S, M, MASKED>(simd, &mut s, kv, &mut bad);
-        let one = simd.splat_f64s(1.0);
-        let mut d = [zero; M];
+        // d: the reciprocal pivots 1/l_ii, from the factorisation
+        let mut d = cholesky::<S, M, MASKED>(simd, &mut s, kv, &mut bad);
         for i in 0..M {
-            d[i] = pick(on(i), simd.div_f64s(one, s[i][i]), zero);
+            d[i] = pick(on(i), d[i], zero);
         }
         // α = S⁻¹ e; NIS = eᵀ α = ‖L⁻¹ e‖²
         let mut alpha = e;
@@ -1220,9 +1240,27 @@ fn chunk_step<
             }
         }
     }
-    // each lane's outcome, in FixedKalman's order; the lanes that stepped are committed
-    let mut keep = ZERO;
-    {
+    // the lanes that stepped, as a mask computed on vectors (no lane is read unless one
+    // failed): the factorisation, and everything finite
+    let mut good = simd.equal_f64s(zero, zero);
+    if UPDATE {
+        good = simd
+            .and_m64s(simd.equal_f64s(bad, simd.splat_f64s(M as f64)), simd.equal_f64s(probe_update, zero));
+        if MASKED {
+            // a lane with nothing present did not update, so it did not fail to
+            good = simd.or_m64s(good, simd.less_than_f64s(kv, simd.splat_f64s(0.5)));
+        }
+    }
+    if PREDICT {
+        good = simd.and_m64s(
+            good,
+            simd.and_m64s(simd.equal_f64s(probe_mean, zero), simd.equal_f64s(probe_cov, zero)),
+        );
+    }
+    let in_use = simd.less_than_f64s(ld::<S>(&LANE_INDEX, c), simd.splat_f64s(active as f64));
+    let failed = simd.and_m64s(simd.not_m64s(good), in_use);
+    if simd.first_true_m64s(failed) < width {
+        // each failed lane's code, in FixedKalman's order
         let (bad, pu, pm, pc) = (
             lanes_of::<S>(&bad),
             lanes_of::<S>(&probe_update),
@@ -1247,10 +1285,9 @@ fn chunk_step<
                 }
             }
             codes[l] = code;
-            keep[l] = if l >= active || code != OK { 1.0 } else { 0.0 };
         }
     }
-    let keep = simd.greater_than_f64s(ld::<S>(&keep, c), simd.splat_f64s(0.5));
+    let keep = simd.not_m64s(simd.and_m64s(good, in_use));
     for i in 0..N {
         st::<S>(&mut state[i], c, simd.select_f64s(keep, old_mean[i], mean[i]));
         for j in i..N {
@@ -1359,15 +1396,17 @@ fn mul_vec<S: Simd, const R: usize, const C: usize>(simd: S, a: &[[F<S>; C]; R],
 }
 
 /// `cholesky_in_place` per lane on the leading `k` block (`kv`, per lane); records in `bad`
-/// each lane's first pivot that is not positive (`M` for none).
+/// each lane's first pivot that is not positive (`M` for none); returns the reciprocals
+/// of the factor's diagonal.
 #[inline(always)]
 fn cholesky<S: Simd, const M: usize, const MASKED: bool>(
     simd: S,
     a: &mut [[F<S>; M]; M],
     kv: F<S>,
     bad: &mut F<S>,
-) {
+) -> [F<S>; M] {
     let none = simd.splat_f64s(M as f64);
+    let mut recip = [simd.splat_f64s(0.0); M];
     let on = |i: usize| simd.less_than_f64s(simd.splat_f64s(i as f64), kv);
     for j in 0..M {
         let mut d = a[j][j];
@@ -1384,6 +1423,7 @@ fn cholesky<S: Simd, const M: usize, const MASKED: bool>(
         let d = simd.sqrt_f64s(d);
         a[j][j] = if MASKED { simd.select_f64s(on(j), d, a[j][j]) } else { d };
         let inv = simd.div_f64s(simd.splat_f64s(1.0), d);
+        recip[j] = inv;
         for i in j + 1..M {
             let mut s = a[i][j];
             for p in 0..j {
@@ -1393,6 +1433,7 @@ fn cholesky<S: Simd, const M: usize, const MASKED: bool>(
             a[i][j] = if MASKED { simd.select_f64s(on(i), v, a[i][j]) } else { v };
         }
     }
+    recip
 }
 
 /// `solve_lower_in_place` per lane, for the leading `k` entries.
