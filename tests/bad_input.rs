@@ -832,6 +832,48 @@ fn kalman() {
     t.err("rts_smooth, NaN last step", rts_smooth(&bad_last, |_| &sys), |e| {
         matches!(e, E::Linalg(L::NonFinite { what: "filtered", .. }))
     });
+    // the filter bank: each bad input names the filter (and the step) at fault
+    let fsys = FixedSystem::<2, 1, 0>::try_from(&sys).unwrap();
+    let mut bank = KalmanBank::shared(&fsys);
+    for i in 0..10 {
+        bank.push(&FixedKalman::new([i as f64, 0.0], small::identity()).unwrap()).unwrap();
+    }
+    let mut ys = vec![[1.0]; 10];
+    ys[6] = [f64::NAN];
+    t.err("KalmanBank::step, NaN in one filter", bank.step(&ys, None, None), |e| {
+        matches!(e, E::InFilter { filter: 6, step: 0, .. })
+    });
+    t.err("KalmanBank::update, too few measurements", bank.update(&ys[..9], None), |e| {
+        matches!(e, E::Linalg(L::DimensionMismatch { expected: 10, got: 9, .. }))
+    });
+    t.err(
+        "KalmanBank::update, masks of the wrong length",
+        bank.update(&[[1.0]; 10], Some(&[[true]; 11])),
+        |e| matches!(e, E::Linalg(L::DimensionMismatch { .. })),
+    );
+    t.err("KalmanBank::run, not a whole number of steps", bank.run(&[[1.0]; 25], None, None), |e| {
+        matches!(e, E::Sequence { .. })
+    });
+    t.err("KalmanBank::mean, past the last filter", bank.mean(10), |e| {
+        matches!(e, E::NoSuchFilter { index: 10, len: 10 })
+    });
+    t.err("KalmanBank::swap_remove, past the last filter", bank.swap_remove(usize::MAX), |e| {
+        matches!(e, E::NoSuchFilter { .. })
+    });
+    t.err(
+        "KalmanBank::push_with_system, shared bank",
+        bank.push_with_system(&bank.filter(0).unwrap(), &fsys),
+        |e| matches!(e, E::Bank { .. }),
+    );
+    let huge1 = FixedSystem::<2, 1, 0>::try_from(&huge).unwrap();
+    let mut per = KalmanBank::per_filter();
+    per.push_with_system(&bank.filter(0).unwrap(), &fsys).unwrap();
+    per.push_with_system(&bank.filter(1).unwrap(), &huge1).unwrap();
+    t.err(
+        "KalmanBank::predict, one filter overflowing",
+        per.predict(None),
+        |e| matches!(e, E::FiltersFailed { failures } if failures.len() == 1 && failures[0].filter == 1),
+    );
     t.finish("vesta-kalman");
 }
 

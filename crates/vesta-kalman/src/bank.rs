@@ -20,10 +20,12 @@
 //! in rounding only:
 //! - products are summed with fused multiply-adds (one rounding per term instead of two),
 //!   which `FixedKalman` does not use;
-//! - the Joseph form is computed as
-//!   $$ \Sigma^+ = L\Sigma + (K \Sigma_v - L\Sigma\,C^\top) K^\top, \qquad L\Sigma = \Sigma - K (\Sigma C^\top)^\top, $$
-//!   which is `(I − KC) Σ (I − KC)ᵀ + K Σv Kᵀ` regrouped (one product fewer), its upper
-//!   triangle mirrored so that it is exactly symmetric.
+//! - the Joseph form `(I − KC) Σ (I − KC)ᵀ + K Σv Kᵀ` is computed expanded, as
+//!   $$ \Sigma^+ = \Sigma - K \Sigma_{xy}^\top + W K^\top, \qquad W = K S - \Sigma_{xy}, \quad \Sigma_{xy} = \Sigma C^\top,\ S = C \Sigma C^\top + \Sigma_v, $$
+//!   which is the same matrix for any `K` (expand the products); `W` would vanish were `K`
+//!   exactly `Σxy S⁻¹`, and carries the gain's rounding instead of dropping it, as the
+//!   Joseph form does. About half the products of the factored form; the upper triangle
+//!   is computed and mirrored, so the result is exactly symmetric.
 //!
 //! So a filter of the bank agrees with `FixedKalman` to rounding (one step from the
 //! same estimate, within about 1e-14 of each quantity's scale; `tests/bank.rs` measures
@@ -1110,6 +1112,8 @@ fn chunk_step<
             e[a] = pick(on(a), simd.sub_f64s(ld::<S>(&ym[a], c), cx[a]), zero);
         }
         let mut s = mul_add(simd, &rv, &cv, &pct);
+        // S itself, kept for the Joseph form (the factorisation overwrites it)
+        let s_full = s;
         // d: the reciprocal pivots 1/l_ii, from the factorisation
         let mut d = cholesky::<S, M, MASKED>(simd, &mut s, kv, &mut bad);
         for i in 0..M {
@@ -1138,29 +1142,33 @@ fn chunk_step<
             }
         }
         cov = if JOSEPH {
-            // (I − K C) Σ (I − K C)ᵀ + K Σv Kᵀ as (I − K C) Σ + (K Σv − (I − K C) Σ Cᵀ) Kᵀ:
-            // the left factor Σ − K (Σ Cᵀ)ᵀ, then W = K Σv − left Cᵀ, then left + W Kᵀ,
-            // whose upper triangle is computed and mirrored
-            let mut left = cov;
-            for i in 0..N {
-                for j in 0..N {
-                    for a in 0..M {
-                        left[i][j] = simd.negate_mul_add_f64s(gain[i][a], pct[j][a], left[i][j]);
-                    }
-                }
-            }
-            let lct = mul_t(simd, &left, &cv);
+            // (I − K C) Σ (I − K C)ᵀ + K Σv Kᵀ, expanded: with Σxy = Σ Cᵀ and S = C Σ Cᵀ + Σv
+            // it is Σ − K Σxyᵀ + W Kᵀ, W = K S − Σxy. W would be 0 were K exact: it carries
+            // the gain's rounding, which is what makes the Joseph form robust to it. The
+            // upper triangle is computed and mirrored.
             let mut w = [[zero; M]; N];
             for i in 0..N {
                 for a in 0..M {
-                    let mut acc = simd.neg_f64s(lct[i][a]);
+                    let mut acc = simd.neg_f64s(pct[i][a]);
                     for b in 0..M {
-                        acc = simd.mul_add_f64s(gain[i][b], rv[b][a], acc);
+                        acc = simd.mul_add_f64s(gain[i][b], s_full[b][a], acc);
                     }
                     w[i][a] = acc;
                 }
             }
-            mul_t_symmetric_add(simd, &left, &w, &gain)
+            let mut p = cov;
+            for i in 0..N {
+                for j in i..N {
+                    let mut acc = cov[i][j];
+                    for a in 0..M {
+                        acc = simd.negate_mul_add_f64s(gain[i][a], pct[j][a], acc);
+                        acc = simd.mul_add_f64s(w[i][a], gain[j][a], acc);
+                    }
+                    p[i][j] = acc;
+                    p[j][i] = acc;
+                }
+            }
+            p
         } else {
             // Σ − K Σyx, made exactly symmetric
             let mut p = cov;

@@ -1,7 +1,8 @@
 //! The Kalman filter (the homework's Problem 4): prediction and update with a control
 //! input, whole or partial measurements, innovation statistics and likelihoods; whole
 //! sequences, the Rauch–Tung–Striebel smoother, NEES for consistency checks; simulation;
-//! and a fixed-size fast path for few-state systems.
+//! a fixed-size fast path for few-state systems; and a bank of many such filters stepped
+//! together.
 //!
 //! # The model and the conventions
 //! A [`LinearSystem`] (equations 17–19):
@@ -36,11 +37,14 @@
 //! positive semi-definite under rounding over arbitrarily long runs, which the form of
 //! equation 29 (a difference) does not guarantee, for two extra `n × n` products.
 //!
-//! # Two paths
+//! # Three paths
 //! [`KalmanFilter`] works with faer matrices of any size, calling
 //! [`vesta_estimate::condition_linear`] for the update. [`FixedKalman`] runs the same
 //! equations on arrays with compile-time sizes, for the few-state systems where a general
-//! library's per-call overhead is most of the cost.
+//! library's per-call overhead is most of the cost. [`KalmanBank`] runs many independent
+//! `FixedKalman`s of the same sizes together (a multi-target tracker's tracks, a fleet),
+//! one filter per SIMD lane and, with the feature `rayon`, across threads; see
+//! [`KalmanBank`] for what it computes and how it fails.
 //!
 //! ```
 //! use vesta_kalman::faer::{col, mat};

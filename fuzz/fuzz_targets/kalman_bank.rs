@@ -1,0 +1,109 @@
+//! The filter bank with arbitrary small systems, arbitrary operations (filters pushed and
+//! removed, steps with arbitrary measurements, masks and inputs: some NaN, some huge) and
+//! arbitrary thread splits: never a panic; a refused call changes nothing; a filter that
+//! fails a step keeps its estimate and the others step; every filter left is finite and
+//! agrees with `FixedKalman` run on it alone, step by step, where the numbers are sane.
+#![no_main]
+
+use arbitrary::{Arbitrary, Result, Unstructured};
+use libfuzzer_sys::fuzz_target;
+use vesta_kalman::{FixedKalman, FixedSystem, KalmanBank, KalmanError};
+
+fn value(u: &mut Unstructured<'_>) -> Result<f64> {
+    Ok(if u.ratio(1, 32)? { f64::from_bits(u64::arbitrary(u)?) } else { f64::from(i16::arbitrary(u)?) / 1000.0 })
+}
+
+fn system(u: &mut Unstructured<'_>) -> Result<Option<FixedSystem<2, 2, 1>>> {
+    let mut m = || value(u);
+    let a = [[m()?, m()?], [m()?, m()?]];
+    let b = [[m()?], [m()?]];
+    let c = [[m()?, m()?], [m()?, m()?]];
+    let g = [[m()?, m()?], [m()?, m()?]];
+    let h = [[m()?, m()?], [m()?, m()?]];
+    let psd = |g: [[f64; 2]; 2]| {
+        let mut s = vesta_kalman::small::mul_t(&g, &g);
+        s[0][0] += 1e-3;
+        s[1][1] += 1e-3;
+        s
+    };
+    Ok(FixedSystem::new(a, b, c, psd(g), psd(h)).ok())
+}
+
+fn run(u: &mut Unstructured<'_>) -> Result<()> {
+    let Some(shared) = system(u)? else { return Ok(()) };
+    let per_filter = u.arbitrary::<bool>()?;
+    let mut bank = if per_filter { KalmanBank::per_filter() } else { KalmanBank::shared(&shared) };
+    // the lone twins: the bank's filter i is alone[i]
+    let mut alone: Vec<(FixedKalman<2, 2, 1>, FixedSystem<2, 2, 1>)> = Vec::new();
+    for _ in 0..u.int_in_range(0..=40usize)? {
+        match u.int_in_range(0..=4)? {
+            0 => {
+                let mean = [value(u)?, value(u)?];
+                let d = value(u)?.abs();
+                let Ok(kf) = FixedKalman::new(mean, [[1.0 + d, 0.5], [0.5, 1.0 + d]]) else { continue };
+                let sys = if per_filter { system(u)?.unwrap_or(shared) } else { shared };
+                let at = if per_filter { bank.push_with_system(&kf, &sys) } else { bank.push(&kf) };
+                assert_eq!(at.unwrap(), alone.len());
+                alone.push((kf, sys));
+            }
+            1 if !alone.is_empty() => {
+                let i = u.int_in_range(0..=alone.len() - 1)?;
+                let gone = bank.swap_remove(i).unwrap();
+                assert_eq!(gone.mean(), alone.swap_remove(i).0.mean());
+            }
+            _ => {
+                let n = alone.len();
+                let ys: Vec<[f64; 2]> = (0..n).map(|_| Ok([value(u)?, value(u)?])).collect::<Result<_>>()?;
+                let masks: Vec<[bool; 2]> = (0..n).map(|_| u.arbitrary()).collect::<Result<_>>()?;
+                let us: Vec<[f64; 1]> = (0..n).map(|_| Ok([value(u)?])).collect::<Result<_>>()?;
+                let use_masks = u.arbitrary::<bool>()?;
+                let before = bank.clone();
+                let got = if u.arbitrary::<bool>()? {
+                    bank.par_step(&ys, use_masks.then_some(&masks[..]), Some(&us))
+                } else {
+                    bank.step(&ys, use_masks.then_some(&masks[..]), Some(&us))
+                };
+                let failed: Vec<usize> = match &got {
+                    Ok(()) => Vec::new(),
+                    Err(KalmanError::FiltersFailed { failures }) => failures.iter().map(|f| f.filter).collect(),
+                    Err(KalmanError::InFilter { filter, .. }) => {
+                        assert!(*filter < n);
+                        for i in 0..n {
+                            assert_eq!(bank.mean(i).unwrap().map(f64::to_bits), before.mean(i).unwrap().map(f64::to_bits));
+                        }
+                        continue;
+                    }
+                    Err(e) => panic!("unexpected {e}"),
+                };
+                for (i, (kf, sys)) in alone.iter_mut().enumerate() {
+                    let mask = if use_masks { masks[i] } else { [true; 2] };
+                    let yo = [mask[0].then_some(ys[i][0]), mask[1].then_some(ys[i][1])];
+                    let mut lone = *kf;
+                    let lone_ok = lone.update_partial(sys, &yo).and_then(|_| lone.predict(sys, &us[i])).is_ok();
+                    if failed.contains(&i) {
+                        assert_eq!(bank.mean(i).unwrap().map(f64::to_bits), before.mean(i).unwrap().map(f64::to_bits));
+                    } else {
+                        let (m, c) = (bank.mean(i).unwrap(), bank.cov(i).unwrap());
+                        assert!(m.iter().chain(c.iter().flatten()).all(|v| v.is_finite()), "filter {i}: {m:?} {c:?}");
+                        // where both step and the numbers are of a sane size, they agree
+                        let sane = m.iter().chain(c.iter().flatten()).all(|v| v.abs() < 1e3)
+                            && lone.mean().iter().all(|v| v.abs() < 1e3);
+                        if lone_ok && sane {
+                            for a in 0..2 {
+                                let tol = 1e-6 * (1.0 + c[a][a].abs().sqrt());
+                                assert!((m[a] - lone.mean()[a]).abs() <= tol, "filter {i}: {m:?} vs {:?}", lone.mean());
+                            }
+                        }
+                    }
+                    // the twin follows the bank, so that rounding does not drift apart
+                    *kf = bank.filter(i).unwrap();
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fuzz_target!(|data: &[u8]| {
+    let _ = run(&mut Unstructured::new(data));
+});
