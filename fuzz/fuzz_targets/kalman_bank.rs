@@ -85,12 +85,15 @@ fn run(u: &mut Unstructured<'_>) -> Result<()> {
                     } else {
                         let (m, c) = (bank.mean(i).unwrap(), bank.cov(i).unwrap());
                         assert!(m.iter().chain(c.iter().flatten()).all(|v| v.is_finite()), "filter {i}: {m:?} {c:?}");
-                        // where both step and the numbers are of a sane size, they agree
+                        // where both step and the numbers are of a sane size, they agree to
+                        // their rounding, which an ill-conditioned S amplifies (found by
+                        // fuzzing: 1e-8 relative with S of condition ~1e9): the tolerance of
+                        // the `kalman` target, relative to the mean and to its deviation
                         let sane = m.iter().chain(c.iter().flatten()).all(|v| v.abs() < 1e3)
                             && lone.mean().iter().all(|v| v.abs() < 1e3);
                         if lone_ok && sane {
                             for a in 0..2 {
-                                let tol = 1e-6 * (1.0 + c[a][a].abs().sqrt());
+                                let tol = 1e-6 * (1.0 + m[a].abs()) + 1e-3 * c[a][a].abs().sqrt();
                                 assert!((m[a] - lone.mean()[a]).abs() <= tol, "filter {i}: {m:?} vs {:?}", lone.mean());
                             }
                         }

@@ -12,14 +12,16 @@
 //! `vesta-conv`.
 //!
 //! # What each lane computes
-//! Each lane runs the equations of [`FixedKalman`](crate::FixedKalman) for its filter:
-//! the same Cholesky factor of `S`, the same solves, the Joseph form by default, a
-//! partial measurement as [`FixedKalman::update_partial`](crate::FixedKalman::update_partial)
-//! takes it (the present components gathered to the front, the factorisation and the
-//! solves stopped at their count, which differs between lanes). Two things differ, both
-//! in rounding only:
-//! - products are summed with fused multiply-adds (one rounding per term instead of two),
-//!   which `FixedKalman` does not use;
+//! Each lane runs the equations of [`FixedKalman`](crate::FixedKalman) for its filter
+//! (26–29, the Joseph form by default), and takes a partial measurement as
+//! [`FixedKalman::update_partial`](crate::FixedKalman::update_partial) does: the present
+//! components gathered to the front, the factorisation and the solves stopped at their
+//! count, which differs between lanes. Three things differ, all in rounding only:
+//! - products are summed with fused multiply-adds (one rounding per term instead of two);
+//! - `S` is factored as `L D Lᵀ` with `L` unit lower triangular rather than as the
+//!   Cholesky `L Lᵀ`: the same test of positive definiteness (every `d_a > 0`), the same
+//!   pivots (`l_aa = √d_a`, taken aside for the log-likelihood), no square root on the
+//!   way to the gain, whose chain of dependent operations is what a step waits on;
 //! - the Joseph form `(I − KC) Σ (I − KC)ᵀ + K Σv Kᵀ` is computed expanded, as
 //!   $$ \Sigma^+ = \Sigma - K \Sigma_{xy}^\top + W K^\top, \qquad W = K S - \Sigma_{xy}, \quad \Sigma_{xy} = \Sigma C^\top,\ S = C \Sigma C^\top + \Sigma_v, $$
 //!   which is the same matrix for any `K` (expand the products); `W` would vanish were `K`
@@ -28,7 +30,7 @@
 //!   is computed and mirrored, so the result is exactly symmetric.
 //!
 //! So a filter of the bank agrees with `FixedKalman` to rounding (one step from the
-//! same estimate, within about 1e-14 of each quantity's scale; `tests/bank.rs` measures
+//! same estimate, within a few 1e-14 of each quantity's scale; `tests/bank.rs` measures
 //! it), not to the bit. **The bits do not depend on the SIMD level, the number of threads
 //! or how the steps are split into calls**: the fused multiply-add is correctly rounded on
 //! every level (an FMA instruction, or the correctly rounded `fma` on the baseline), and
@@ -1111,34 +1113,24 @@ fn chunk_step<
         for a in 0..M {
             e[a] = pick(on(a), simd.sub_f64s(ld::<S>(&ym[a], c), cx[a]), zero);
         }
-        let mut s = mul_add(simd, &rv, &cv, &pct);
-        // S itself, kept for the Joseph form (the factorisation overwrites it)
+        let s = mul_add(simd, &rv, &cv, &pct);
+        // S = L D Lᵀ, L unit lower triangular: no square root on the way to the gain (the
+        // Cholesky pivots l_aa = √d_a are taken aside, for the log-likelihood); r = 1/d,
+        // 0 for the components a lane does not have, which then drop out of every solve
+        let (l, d, r) = ldl::<S, M, MASKED>(simd, &s, kv, &mut bad);
         let s_full = s;
-        // d: the reciprocal pivots 1/l_ii, from the factorisation
-        let mut d = cholesky::<S, M, MASKED>(simd, &mut s, kv, &mut bad);
-        for i in 0..M {
-            d[i] = pick(on(i), d[i], zero);
-        }
-        // α = S⁻¹ e; NIS = eᵀ α = ‖L⁻¹ e‖²
+        // α = S⁻¹ e and NIS = eᵀ S⁻¹ e = Σ z_a² / d_a with z = L⁻¹ e
         let mut alpha = e;
-        solve_lower::<S, M, MASKED>(simd, &s, &d, kv, &mut alpha);
         let mut nis = zero;
-        for a in 0..M {
-            nis = pick(on(a), simd.mul_add_f64s(alpha[a], alpha[a], nis), nis);
-        }
-        solve_upper_t::<S, M, MASKED>(simd, &s, &d, kv, &mut alpha);
+        solve_ldl::<S, M>(simd, &l, &r, &mut alpha, Some(&mut nis));
         // K = Σxy S⁻¹, row by row
         let mut gain = pct;
         for row in &mut gain {
-            for (a, v) in row.iter_mut().enumerate() {
-                *v = pick(on(a), *v, zero);
-            }
-            solve_lower::<S, M, MASKED>(simd, &s, &d, kv, row);
-            solve_upper_t::<S, M, MASKED>(simd, &s, &d, kv, row);
+            solve_ldl::<S, M>(simd, &l, &r, row, None);
         }
         for i in 0..N {
             for a in 0..M {
-                mean[i] = pick(on(a), simd.mul_add_f64s(pct[i][a], alpha[a], mean[i]), mean[i]);
+                mean[i] = simd.mul_add_f64s(pct[i][a], alpha[a], mean[i]);
             }
         }
         cov = if JOSEPH {
@@ -1191,8 +1183,9 @@ fn chunk_step<
         };
         for a in 0..M {
             st::<S>(&mut e_out[a], c, e[a]);
-            st::<S>(&mut innov[M + 1 + a], c, s[a][a]);
-            probe_update = probe(simd, probe_update, pick(on(a), s[a][a], zero));
+            let pivot = simd.sqrt_f64s(d[a]);
+            st::<S>(&mut innov[M + 1 + a], c, pivot);
+            probe_update = probe(simd, probe_update, pick(on(a), pivot, zero));
         }
         st::<S>(&mut innov[M], c, nis);
         probe_update = probe(simd, probe_update, nis);
@@ -1403,87 +1396,79 @@ fn mul_vec<S: Simd, const R: usize, const C: usize>(simd: S, a: &[[F<S>; C]; R],
     out
 }
 
-/// `cholesky_in_place` per lane on the leading `k` block (`kv`, per lane); records in `bad`
-/// each lane's first pivot that is not positive (`M` for none); returns the reciprocals
-/// of the factor's diagonal.
+/// `S = L D Lᵀ` per lane on the leading `k` block (`kv`, per lane), `L` unit lower
+/// triangular: returns `L` (its strict lower triangle), `D`'s diagonal and its
+/// reciprocals (0 past a lane's `k`), and records in `bad` each lane's first pivot that is
+/// not positive (`M` for none). `d_a = l_aa²` of the Cholesky factor; the recurrence
+/// needs one division per pivot and no square root.
 #[inline(always)]
-fn cholesky<S: Simd, const M: usize, const MASKED: bool>(
+fn ldl<S: Simd, const M: usize, const MASKED: bool>(
     simd: S,
-    a: &mut [[F<S>; M]; M],
+    s: &[[F<S>; M]; M],
     kv: F<S>,
     bad: &mut F<S>,
-) -> [F<S>; M] {
+) -> ([[F<S>; M]; M], [F<S>; M], [F<S>; M]) {
+    let zero = simd.splat_f64s(0.0);
     let none = simd.splat_f64s(M as f64);
-    let mut recip = [simd.splat_f64s(0.0); M];
     let on = |i: usize| simd.less_than_f64s(simd.splat_f64s(i as f64), kv);
+    let (mut l, mut u) = ([[zero; M]; M], [[zero; M]; M]);
+    let (mut d, mut r) = ([zero; M], [zero; M]);
     for j in 0..M {
-        let mut d = a[j][j];
+        // d_j = s_jj − Σ_p l_jp u_jp, with u_jp = l_jp d_p
+        let mut dj = s[j][j];
         for p in 0..j {
-            d = simd.negate_mul_add_f64s(a[j][p], a[j][p], d);
+            dj = simd.negate_mul_add_f64s(l[j][p], u[j][p], dj);
         }
-        // not `d > 0` (a NaN pivot fails too), in a lane that takes part, first failure
-        let fails = simd.and_m64s(
-            simd.not_m64s(simd.greater_than_f64s(d, simd.splat_f64s(0.0))),
-            simd.equal_f64s(*bad, none),
-        );
+        // not `d > 0` (a NaN pivot fails too), in a lane that has the component, first failure
+        let fails =
+            simd.and_m64s(simd.not_m64s(simd.greater_than_f64s(dj, zero)), simd.equal_f64s(*bad, none));
         let fails = if MASKED { simd.and_m64s(fails, on(j)) } else { fails };
         *bad = simd.select_f64s(fails, simd.splat_f64s(j as f64), *bad);
-        let d = simd.sqrt_f64s(d);
-        a[j][j] = if MASKED { simd.select_f64s(on(j), d, a[j][j]) } else { d };
-        let inv = simd.div_f64s(simd.splat_f64s(1.0), d);
-        recip[j] = inv;
+        d[j] = dj;
+        let rj = simd.div_f64s(simd.splat_f64s(1.0), dj);
+        r[j] = if MASKED { simd.select_f64s(on(j), rj, zero) } else { rj };
         for i in j + 1..M {
-            let mut s = a[i][j];
+            let mut t = s[i][j];
             for p in 0..j {
-                s = simd.negate_mul_add_f64s(a[i][p], a[j][p], s);
+                t = simd.negate_mul_add_f64s(l[i][p], u[j][p], t);
             }
-            let v = simd.mul_f64s(s, inv);
-            a[i][j] = if MASKED { simd.select_f64s(on(i), v, a[i][j]) } else { v };
+            u[i][j] = t;
+            l[i][j] = simd.mul_f64s(t, r[j]);
         }
     }
-    recip
+    (l, d, r)
 }
 
-/// `solve_lower_in_place` per lane, for the leading `k` entries.
+/// Solves `S x = b` in place from [`ldl`]: `z = L⁻¹ b`, `w = D⁻¹ z`, `x = L⁻ᵀ w`; adds
+/// `Σ z_a² / d_a` (`bᵀ S⁻¹ b`) to `quad` when asked. A component with `r_a = 0` (absent)
+/// comes out 0 and adds nothing.
 #[inline(always)]
-fn solve_lower<S: Simd, const M: usize, const MASKED: bool>(
+fn solve_ldl<S: Simd, const M: usize>(
     simd: S,
     l: &[[F<S>; M]; M],
-    d: &[F<S>; M],
-    kv: F<S>,
+    r: &[F<S>; M],
     b: &mut [F<S>; M],
+    quad: Option<&mut F<S>>,
 ) {
     for i in 0..M {
-        let mut acc = b[i];
         for p in 0..i {
-            acc = simd.negate_mul_add_f64s(l[i][p], b[p], acc);
+            b[i] = simd.negate_mul_add_f64s(l[i][p], b[p], b[i]);
         }
-        let v = simd.mul_f64s(acc, d[i]);
-        b[i] = if MASKED {
-            simd.select_f64s(simd.less_than_f64s(simd.splat_f64s(i as f64), kv), v, b[i])
-        } else {
-            v
-        };
     }
-}
-
-/// `solve_upper_t_in_place` per lane, for the leading `k` entries.
-#[inline(always)]
-fn solve_upper_t<S: Simd, const M: usize, const MASKED: bool>(
-    simd: S,
-    l: &[[F<S>; M]; M],
-    d: &[F<S>; M],
-    kv: F<S>,
-    b: &mut [F<S>; M],
-) {
-    let on = |i: usize| simd.less_than_f64s(simd.splat_f64s(i as f64), kv);
-    for i in (0..M).rev() {
-        let mut acc = b[i];
-        for p in i + 1..M {
-            let v = simd.negate_mul_add_f64s(l[p][i], b[p], acc);
-            acc = if MASKED { simd.select_f64s(on(p), v, acc) } else { v };
+    let mut w = *b;
+    for i in 0..M {
+        w[i] = simd.mul_f64s(b[i], r[i]);
+    }
+    if let Some(q) = quad {
+        for i in 0..M {
+            *q = simd.mul_add_f64s(b[i], w[i], *q);
         }
-        let v = simd.mul_f64s(acc, d[i]);
-        b[i] = if MASKED { simd.select_f64s(on(i), v, b[i]) } else { v };
+    }
+    for i in (0..M).rev() {
+        let mut acc = w[i];
+        for p in i + 1..M {
+            acc = simd.negate_mul_add_f64s(l[p][i], b[p], acc);
+        }
+        b[i] = acc;
     }
 }
