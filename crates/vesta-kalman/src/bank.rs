@@ -1396,6 +1396,9 @@ fn mul_vec<S: Simd, const R: usize, const C: usize>(simd: S, a: &[[F<S>; C]; R],
     out
 }
 
+/// `L` (strict lower triangle), `D`'s diagonal and its reciprocals.
+type Ldl<S, const M: usize> = ([[F<S>; M]; M], [F<S>; M], [F<S>; M]);
+
 /// `S = L D Lᵀ` per lane on the leading `k` block (`kv`, per lane), `L` unit lower
 /// triangular: returns `L` (its strict lower triangle), `D`'s diagonal and its
 /// reciprocals (0 past a lane's `k`), and records in `bad` each lane's first pivot that is
@@ -1407,7 +1410,7 @@ fn ldl<S: Simd, const M: usize, const MASKED: bool>(
     s: &[[F<S>; M]; M],
     kv: F<S>,
     bad: &mut F<S>,
-) -> ([[F<S>; M]; M], [F<S>; M], [F<S>; M]) {
+) -> Ldl<S, M> {
     let zero = simd.splat_f64s(0.0);
     let none = simd.splat_f64s(M as f64);
     let on = |i: usize| simd.less_than_f64s(simd.splat_f64s(i as f64), kv);
