@@ -20,8 +20,8 @@
 //! - products are summed with fused multiply-adds (one rounding per term instead of two);
 //! - `S` is factored as `L D Lᵀ` with `L` unit lower triangular rather than as the
 //!   Cholesky `L Lᵀ`: the same test of positive definiteness (every `d_a > 0`), the same
-//!   pivots (`l_aa = √d_a`, taken aside for the log-likelihood), no square root on the
-//!   way to the gain, whose chain of dependent operations is what a step waits on;
+//!   pivots (`l_aa = √d_a`, taken when an innovation is read), no square root in a step,
+//!   whose chain of dependent operations is what it waits on;
 //! - the Joseph form `(I − KC) Σ (I − KC)ᵀ + K Σv Kᵀ` is computed expanded, as
 //!   $$ \Sigma^+ = \Sigma - K \Sigma_{xy}^\top + W K^\top, \qquad W = K S - \Sigma_{xy}, \quad \Sigma_{xy} = \Sigma C^\top,\ S = C \Sigma C^\top + \Sigma_v, $$
 //!   which is the same matrix for any `K` (expand the products); `W` would vanish were `K`
@@ -85,7 +85,8 @@ const fn cov_row(n: usize, i: usize, j: usize) -> usize {
     n + i * n - i * (i + 1) / 2 + j
 }
 
-/// Rows of innovation statistics per block: the residual (`M`), the NIS, the pivots (`M`).
+/// Rows of innovation statistics per block: the residual (`M`), the NIS, the diagonal of
+/// `D` in `S = L D Lᵀ` (`M`; the Cholesky pivots are their square roots).
 const fn innov_rows(m: usize) -> usize {
     2 * m + 1
 }
@@ -538,7 +539,8 @@ impl<const N: usize, const M: usize, const P: usize> KalmanBank<N, M, P> {
             present,
             residual: std::array::from_fn(|a| r[a][l]),
             nis: r[M][l],
-            pivots: std::array::from_fn(|a| r[M + 1 + a][l]),
+            // the Cholesky pivots l_aa = √d_a, taken here rather than at every step
+            pivots: std::array::from_fn(|a| r[M + 1 + a][l].sqrt()),
         })
     }
 
@@ -716,9 +718,12 @@ impl<const N: usize, const M: usize, const P: usize> KalmanBank<N, M, P> {
     #[cfg(feature = "rayon")]
     fn exec_par(&mut self, job: &Job<'_, M, P>, systems: &[SysLanes<N, M, P>]) -> Vec<FilterFailure> {
         use rayon::prelude::*;
-        // a few chunks per thread, so that a thread held up does not hold up the call;
-        // the bits do not depend on the split (the filters are independent)
-        let per = self.blocks().div_ceil(4 * rayon::current_num_threads()).max(1);
+        // one step: a few chunks per thread, so that a thread held up does not hold up the
+        // call; many steps: one chunk per thread, as even as whole blocks allow (each
+        // chunk's blocks interleave their steps, and the steps are the long part). The bits
+        // do not depend on the split (the filters are independent).
+        let threads = rayon::current_num_threads();
+        let per = if job.steps > 1 { self.blocks().div_ceil(threads) } else { self.blocks().div_ceil(4 * threads) };
         let mut failures: Vec<FilterFailure> = self
             .chunks(per)
             .into_par_iter()
@@ -1115,7 +1120,7 @@ fn chunk_step<
         }
         let s = mul_add(simd, &rv, &cv, &pct);
         // S = L D Lᵀ, L unit lower triangular: no square root on the way to the gain (the
-        // Cholesky pivots l_aa = √d_a are taken aside, for the log-likelihood); r = 1/d,
+        // Cholesky pivots l_aa = √d_a are taken when an innovation is read); r = 1/d,
         // 0 for the components a lane does not have, which then drop out of every solve
         let (l, d, r) = ldl::<S, M, MASKED>(simd, &s, kv, &mut bad);
         let s_full = s;
@@ -1183,9 +1188,9 @@ fn chunk_step<
         };
         for a in 0..M {
             st::<S>(&mut e_out[a], c, e[a]);
-            let pivot = simd.sqrt_f64s(d[a]);
-            st::<S>(&mut innov[M + 1 + a], c, pivot);
-            probe_update = probe(simd, probe_update, pick(on(a), pivot, zero));
+            // d_a, whose square root is the Cholesky pivot (taken when it is read)
+            st::<S>(&mut innov[M + 1 + a], c, d[a]);
+            probe_update = probe(simd, probe_update, pick(on(a), d[a], zero));
         }
         st::<S>(&mut innov[M], c, nis);
         probe_update = probe(simd, probe_update, nis);
