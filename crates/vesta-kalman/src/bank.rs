@@ -6,10 +6,20 @@
 //! block, every entry of the mean and of the upper triangle of the covariance is a row of
 //! `BANK_LANES` values, one per filter (the covariance is exactly symmetric, so its lower
 //! triangle is not stored: `N + N(N+1)/2` rows per block, 14 for four states). A step
-//! loads a block, runs the equations on whole rows, so that each arithmetic instruction
-//! serves `BANK_LANES` filters, and stores it back. The row kernels are compiled per
-//! [`SimdLevel`](vesta_linalg::simd::SimdLevel) and chosen at run time, as in
-//! `vesta-conv`.
+//! loads a block, runs the equations on vectors of lanes, so that each arithmetic
+//! instruction serves several filters, and stores it back.
+//!
+//! The kernel is written on `pulp`'s explicit vector types (LLVM's auto-vectoriser, given
+//! the loops over lanes, vectorised across matrix columns instead). The level is
+//! `vesta`'s own ([`simd_level`](vesta_linalg::simd::simd_level), which
+//! [`set_max_simd_level`](vesta_linalg::simd::set_max_simd_level) and `VESTA_SIMD` cap):
+//! from [`SimdLevel::X86V3`] up, AVX2 vectors of four `f64` (x86-64-v4 machines run them
+//! too); below, one `f64` at a time, with the same bits.
+//!
+//! A call for many steps ([`KalmanBank::run`]) takes the blocks in groups that fit in L1
+//! and runs the steps one after the other over each group: the blocks of a group are
+//! independent, so the processor overlaps one block's step with the next block's, which
+//! it cannot do between two steps of one block.
 //!
 //! # What each lane computes
 //! Each lane runs the equations of [`FixedKalman`](crate::FixedKalman) for its filter
@@ -53,8 +63,9 @@ use vesta_linalg::LinalgError;
 use vesta_linalg::simd::SimdLevel;
 use vesta_linalg::small::{SMat, SVec};
 
-/// Filters per block: the lanes a step works on at once (two AVX2 registers of `f64`, one
-/// AVX-512 register).
+/// Filters per block (two AVX2 vectors of four `f64`): the unit of storage; a bank's
+/// length is rounded up to a multiple of it, the empty lanes holding a filter that never
+/// changes.
 pub const BANK_LANES: usize = 8;
 
 const L: usize = BANK_LANES;
@@ -723,7 +734,8 @@ impl<const N: usize, const M: usize, const P: usize> KalmanBank<N, M, P> {
         // chunk's blocks interleave their steps, and the steps are the long part). The bits
         // do not depend on the split (the filters are independent).
         let threads = rayon::current_num_threads();
-        let per = if job.steps > 1 { self.blocks().div_ceil(threads) } else { self.blocks().div_ceil(4 * threads) };
+        let per =
+            if job.steps > 1 { self.blocks().div_ceil(threads) } else { self.blocks().div_ceil(4 * threads) };
         let mut failures: Vec<FilterFailure> = self
             .chunks(per)
             .into_par_iter()
@@ -803,8 +815,8 @@ fn benign_state<const N: usize>() -> impl Iterator<Item = V> {
     })
 }
 
-/// Runs a job's steps on a chunk of blocks, each block all steps in turn (one step per
-/// call but for [`KalmanBank::run`]), on explicit vectors of the active SIMD level:
+/// Runs a job's steps on a chunk of blocks (one step per call but for
+/// [`KalmanBank::run`]), on explicit vectors of the active SIMD level:
 /// `pulp`'s AVX2 vectors of four `f64` from [`SimdLevel::X86V3`] up (the level `vesta`
 /// detects and caps, through `pulp`'s own check of the CPU), one `f64` at a time below.
 fn run_blocks<const N: usize, const M: usize, const P: usize>(
@@ -1093,7 +1105,8 @@ fn chunk_step<
             cov[j][i] = v;
         }
     }
-    let (old_mean, old_cov) = (mean, cov);
+    // the estimate before the step is not kept in registers: it is still in `state`, which
+    // is only written at the end, and read back where a lane keeps it
     let kv = ld::<S>(kf, c);
     // the lanes where component `a` takes part
     let on = |a: usize| simd.less_than_f64s(simd.splat_f64s(a as f64), kv);
@@ -1204,9 +1217,10 @@ fn chunk_step<
             // lanes with nothing present are left as they were
             let none = simd.less_than_f64s(kv, simd.splat_f64s(0.5));
             for i in 0..N {
-                mean[i] = simd.select_f64s(none, old_mean[i], mean[i]);
+                mean[i] = simd.select_f64s(none, ld::<S>(&state[i], c), mean[i]);
                 for j in 0..N {
-                    cov[i][j] = simd.select_f64s(none, old_cov[i][j], cov[i][j]);
+                    let old = ld::<S>(&state[cov_row(N, i.min(j), i.max(j))], c);
+                    cov[i][j] = simd.select_f64s(none, old, cov[i][j]);
                 }
             }
         }
@@ -1294,10 +1308,23 @@ fn chunk_step<
         }
     }
     let keep = simd.not_m64s(simd.and_m64s(good, in_use));
-    for i in 0..N {
-        st::<S>(&mut state[i], c, simd.select_f64s(keep, old_mean[i], mean[i]));
-        for j in i..N {
-            st::<S>(&mut state[cov_row(N, i, j)], c, simd.select_f64s(keep, old_cov[i][j], cov[i][j]));
+    if simd.first_true_m64s(keep) == width {
+        // every lane stepped (the common case): no blend
+        for i in 0..N {
+            st::<S>(&mut state[i], c, mean[i]);
+            for j in i..N {
+                st::<S>(&mut state[cov_row(N, i, j)], c, cov[i][j]);
+            }
+        }
+    } else {
+        for i in 0..N {
+            let old = ld::<S>(&state[i], c);
+            st::<S>(&mut state[i], c, simd.select_f64s(keep, old, mean[i]));
+            for j in i..N {
+                let row = cov_row(N, i, j);
+                let old = ld::<S>(&state[row], c);
+                st::<S>(&mut state[row], c, simd.select_f64s(keep, old, cov[i][j]));
+            }
         }
     }
 }
