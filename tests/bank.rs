@@ -420,3 +420,52 @@ fn a_failing_filter_keeps_its_estimate_and_the_others_step() {
         KalmanError::Linalg(LinalgError::Overflow { what: "predicted covariance" })
     ));
 }
+
+/// Found by fuzzing (`fuzz/fuzz_targets/kalman_bank.rs`): a prior variance of 1.4e17 with
+/// a measurement that pins that direction down. The Joseph form as products damps the
+/// rounding of its left factor; the expanded form `Σ − KΣxyᵀ + (KS − Σxy)Kᵀ` the bank once
+/// used did not, and gave a predicted variance of 35.7 where it is 0.028. The expected
+/// values are the step in exact rational arithmetic (Python's `fractions` on the same
+/// doubles: K = Σ Cᵀ S⁻¹ with S inverted exactly, Σ⁺ = Σ − K C Σ, then A Σ⁺ Aᵀ + Σw).
+/// Both paths lose digits to the 1e17: FixedKalman's mean is off by up to 40 % of a
+/// standard deviation and its covariance by 0.1 % of its scale; the bank's mean by up to
+/// 7 %, its covariance by up to 8 %. Neither loses the estimate, which is what is checked
+/// (the expanded form was off by 1,000 times the scale).
+#[test]
+fn an_ill_conditioned_prior_keeps_the_joseph_forms_robustness() {
+    let sys = FixedSystem::<2, 2, 1>::new(
+        [[6.168, 11.302], [-10.538, -10.538]],
+        [[-0.042], [-10.538]],
+        [[-10.538, -10.538], [-0.001, -0.001]],
+        [[0.001002, 2e-6], [2e-6, 0.001002]],
+        [[0.001002, 0.019534000000000003], [0.019534000000000003, 191.97846]],
+    )
+    .unwrap();
+    let prior = FixedKalman::new(
+        [35.42239008818669, 134.831278183758],
+        [[1.4290471487369875e17, 21.2399441875], [21.2399441875, 0.0010020000000009882]],
+    )
+    .unwrap();
+    let exact_mean: [f64; 2] = [682.1546654348567, 19.303772124310377];
+    let exact_cov: [[f64; 2]; 2] =
+        [[0.027755264319075393, -0.0005833175723675455], [-0.0005833175723675455, 0.0020020124153062894]];
+    let mut bank = KalmanBank::shared(&sys);
+    bank.push(&prior).unwrap();
+    bank.step(&[[17.219, 17.219]], None, Some(&[[-0.198]])).unwrap();
+    let mut lone = prior;
+    lone.update(&sys, &[17.219, 17.219]).unwrap();
+    lone.predict(&sys, &[-0.198]).unwrap();
+    for (what, m, c) in
+        [("bank", bank.mean(0).unwrap(), bank.cov(0).unwrap()), ("FixedKalman", *lone.mean(), *lone.cov())]
+    {
+        println!("{what}: {m:?} {c:?}");
+        for a in 0..2 {
+            let sd = exact_cov[a][a].sqrt();
+            assert!((m[a] - exact_mean[a]).abs() <= 0.5 * sd, "{what}: mean {m:?}");
+            for b in 0..2 {
+                let scale = (exact_cov[a][a] * exact_cov[b][b]).sqrt();
+                assert!((c[a][b] - exact_cov[a][b]).abs() <= 0.15 * scale, "{what}: covariance {c:?}");
+            }
+        }
+    }
+}

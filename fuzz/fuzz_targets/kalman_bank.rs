@@ -89,12 +89,25 @@ fn run(u: &mut Unstructured<'_>) -> Result<()> {
                         // their rounding, which an ill-conditioned S amplifies (found by
                         // fuzzing: 1e-8 relative with S of condition ~1e9): the tolerance of
                         // the `kalman` target, relative to the mean and to its deviation
-                        let sane = m.iter().chain(c.iter().flatten()).all(|v| v.abs() < 1e3)
+                        // (found by fuzzing, too: a prior variance of 1e17 leaves both paths
+                        // with errors of a fraction of a deviation, different ones; the
+                        // scale in play includes the system and the estimate before the
+                        // step, as in the `kalman` target)
+                        let before = m.iter().chain(c.iter().flatten()).copied().chain(kf.mean().iter().copied());
+                        let system = sys.a().iter().chain(sys.c().iter()).flatten().copied();
+                        let sane = before.chain(system).all(|v| v.abs() < 1e3)
+                            && kf.cov().iter().flatten().all(|v| v.abs() < 1e6)
                             && lone.mean().iter().all(|v| v.abs() < 1e3);
                         if lone_ok && sane {
                             for a in 0..2 {
                                 let tol = 1e-6 * (1.0 + m[a].abs()) + 1e-3 * c[a][a].abs().sqrt();
-                                assert!((m[a] - lone.mean()[a]).abs() <= tol, "filter {i}: {m:?} vs {:?}", lone.mean());
+                                assert!(
+                                    (m[a] - lone.mean()[a]).abs() <= tol,
+                                    "filter {i}: {m:?} vs {:?}; before {:?} {:?}; {sys:?}",
+                                    lone.mean(),
+                                    kf.mean(),
+                                    kf.cov()
+                                );
                             }
                         }
                     }

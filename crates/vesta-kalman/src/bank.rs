@@ -32,12 +32,14 @@
 //!   Cholesky `L Lᵀ`: the same test of positive definiteness (every `d_a > 0`), the same
 //!   pivots (`l_aa = √d_a`, taken when an innovation is read), no square root in a step,
 //!   whose chain of dependent operations is what it waits on;
-//! - the Joseph form `(I − KC) Σ (I − KC)ᵀ + K Σv Kᵀ` is computed expanded, as
-//!   $$ \Sigma^+ = \Sigma - K \Sigma_{xy}^\top + W K^\top, \qquad W = K S - \Sigma_{xy}, \quad \Sigma_{xy} = \Sigma C^\top,\ S = C \Sigma C^\top + \Sigma_v, $$
-//!   which is the same matrix for any `K` (expand the products); `W` would vanish were `K`
-//!   exactly `Σxy S⁻¹`, and carries the gain's rounding instead of dropping it, as the
-//!   Joseph form does. About half the products of the factored form; the upper triangle
-//!   is computed and mirrored, so the result is exactly symmetric.
+//! - the Joseph form `(I − KC) Σ (I − KC)ᵀ + K Σv Kᵀ` keeps `FixedKalman`'s left factor
+//!   `(I − KC) Σ = Σ − K Σxyᵀ` (`Σxy = Σ Cᵀ`) and is regrouped as
+//!   $$ \Sigma^+ = L\Sigma + (K \Sigma_v - L\Sigma\,C^\top) K^\top, \qquad L\Sigma = \Sigma - K \Sigma_{xy}^\top, $$
+//!   the same product (`LΣ (I − KC)ᵀ = LΣ − LΣ Cᵀ Kᵀ`) with fewer multiplications, the
+//!   rounding of `LΣ` cancelling as in the product; the upper triangle is computed and
+//!   mirrored, so the result is exactly symmetric. (Expanding it further, into
+//!   `Σ − K Σxyᵀ + (K S − Σxy) Kᵀ`, loses that cancellation: see the ill-conditioned case
+//!   in `tests/bank.rs`.)
 //!
 //! So a filter of the bank agrees with `FixedKalman` to rounding (one step from the
 //! same estimate, within a few 1e-14 of each quantity's scale; `tests/bank.rs` measures
@@ -1136,7 +1138,6 @@ fn chunk_step<
         // Cholesky pivots l_aa = √d_a are taken when an innovation is read); r = 1/d,
         // 0 for the components a lane does not have, which then drop out of every solve
         let (l, d, r) = ldl::<S, M, MASKED>(simd, &s, kv, &mut bad);
-        let s_full = s;
         // α = S⁻¹ e and NIS = eᵀ S⁻¹ e = Σ z_a² / d_a with z = L⁻¹ e
         let mut alpha = e;
         let mut nis = zero;
@@ -1152,26 +1153,38 @@ fn chunk_step<
             }
         }
         cov = if JOSEPH {
-            // (I − K C) Σ (I − K C)ᵀ + K Σv Kᵀ, expanded: with Σxy = Σ Cᵀ and S = C Σ Cᵀ + Σv
-            // it is Σ − K Σxyᵀ + W Kᵀ, W = K S − Σxy. W would be 0 were K exact: it carries
-            // the gain's rounding, which is what makes the Joseph form robust to it. The
-            // upper triangle is computed and mirrored.
+            // (I − K C) Σ (I − K C)ᵀ + K Σv Kᵀ, with the left factor (I − K C) Σ = Σ − K Σxyᵀ
+            // as FixedKalman has it, then regrouped: left (I − K C)ᵀ = left − (left Cᵀ) Kᵀ, so
+            // the whole is left + W Kᵀ with W = K Σv − left Cᵀ, the upper triangle computed
+            // and mirrored. The rounding of `left` (of the size of Σ's) reaches W through
+            // left Cᵀ and cancels as it does in the product, damped in the directions the
+            // measurement pins down. (Expanded instead into Σ − K Σxyᵀ + (K S − Σxy) Kᵀ it
+            // does not cancel: a prior variance of 1e17 then came out 35 where it should be
+            // 0.03, found by fuzzing; `tests/bank.rs` keeps the case.)
+            let mut left = cov;
+            for i in 0..N {
+                for j in 0..N {
+                    for a in 0..M {
+                        left[i][j] = simd.negate_mul_add_f64s(gain[i][a], pct[j][a], left[i][j]);
+                    }
+                }
+            }
+            let lct = mul_t(simd, &left, &cv);
             let mut w = [[zero; M]; N];
             for i in 0..N {
                 for a in 0..M {
-                    let mut acc = simd.neg_f64s(pct[i][a]);
+                    let mut acc = simd.neg_f64s(lct[i][a]);
                     for b in 0..M {
-                        acc = simd.mul_add_f64s(gain[i][b], s_full[b][a], acc);
+                        acc = simd.mul_add_f64s(gain[i][b], rv[b][a], acc);
                     }
                     w[i][a] = acc;
                 }
             }
-            let mut p = cov;
+            let mut p = left;
             for i in 0..N {
                 for j in i..N {
-                    let mut acc = cov[i][j];
+                    let mut acc = left[i][j];
                     for a in 0..M {
-                        acc = simd.negate_mul_add_f64s(gain[i][a], pct[j][a], acc);
                         acc = simd.mul_add_f64s(w[i][a], gain[j][a], acc);
                     }
                     p[i][j] = acc;
