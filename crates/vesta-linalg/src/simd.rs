@@ -214,8 +214,7 @@ pub fn set_max_simd_level(cap: Option<SimdLevel>) -> Option<SimdLevel> {
 
 /// Defines a function whose body is compiled once per [`SimdLevel`] and chosen at each
 /// call from [`simd_level`]. The body is an `#[inline(always)]` function, so what it calls
-/// inline is compiled for the level too. Arguments are plain `name: Type` pairs; const
-/// generic parameters (`fn name<const N: usize>(…)`) are accepted, other generics are not.
+/// inline is compiled for the level too. Arguments are plain `name: Type` pairs.
 #[doc(hidden)]
 #[macro_export]
 macro_rules! simd_fn {
@@ -248,39 +247,6 @@ macro_rules! simd_fn {
                 }
             }
             imp($($arg),*)
-        }
-    };
-    // The same with const generic parameters (`fn name<const N: usize, ...>(...)`): each
-    // version declares them again and is called with them spelled out.
-    (
-        $(#[$meta:meta])*
-        $vis:vis fn $name:ident<$(const $g:ident : $gty:ty),+ $(,)?>($($arg:ident : $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block
-    ) => {
-        $(#[$meta])*
-        $vis fn $name<$(const $g: $gty),+>($($arg: $ty),*) $(-> $ret)? {
-            #[inline(always)]
-            fn imp<$(const $g: $gty),+>($($arg: $ty),*) $(-> $ret)? $body
-
-            #[cfg(target_arch = "x86_64")]
-            {
-                #[target_feature(enable = "cmpxchg16b,popcnt,sse3,sse4.1,sse4.2,ssse3,avx,avx2,bmi1,bmi2,f16c,fma,lzcnt,movbe,xsave,avx512f,avx512bw,avx512cd,avx512dq,avx512vl,avx512bitalg,avx512ifma,avx512vbmi,avx512vbmi2,avx512vnni,avx512vpopcntdq,gfni,vaes,vpclmulqdq")]
-                unsafe fn v4<$(const $g: $gty),+>($($arg: $ty),*) $(-> $ret)? { imp::<$($g),+>($($arg),*) }
-                #[target_feature(enable = "cmpxchg16b,popcnt,sse3,sse4.1,sse4.2,ssse3,avx,avx2,bmi1,bmi2,f16c,fma,lzcnt,movbe,xsave")]
-                unsafe fn v3<$(const $g: $gty),+>($($arg: $ty),*) $(-> $ret)? { imp::<$($g),+>($($arg),*) }
-                #[target_feature(enable = "cmpxchg16b,popcnt,sse3,sse4.1,sse4.2,ssse3")]
-                unsafe fn v2<$(const $g: $gty),+>($($arg: $ty),*) $(-> $ret)? { imp::<$($g),+>($($arg),*) }
-                match $crate::simd::simd_level() {
-                    // SAFETY: `simd_level` never exceeds the level the CPU was detected to
-                    // support, whose features are exactly the ones each version enables
-                    $crate::simd::SimdLevel::X86V4 => return unsafe { v4::<$($g),+>($($arg),*) },
-                    // SAFETY: as above
-                    $crate::simd::SimdLevel::X86V3 => return unsafe { v3::<$($g),+>($($arg),*) },
-                    // SAFETY: as above
-                    $crate::simd::SimdLevel::X86V2 => return unsafe { v2::<$($g),+>($($arg),*) },
-                    $crate::simd::SimdLevel::Baseline => {}
-                }
-            }
-            imp::<$($g),+>($($arg),*)
         }
     };
 }
