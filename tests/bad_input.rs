@@ -836,7 +836,7 @@ fn kalman() {
     let fsys = FixedSystem::<2, 1, 0>::try_from(&sys).unwrap();
     let mut bank = KalmanBank::shared(&fsys);
     for i in 0..10 {
-        bank.push(&FixedKalman::new([i as f64, 0.0], small::identity()).unwrap()).unwrap();
+        bank.push(&FixedKalman::new([f64::from(i), 0.0], small::identity()).unwrap()).unwrap();
     }
     let mut ys = vec![[1.0]; 10];
     ys[6] = [f64::NAN];
