@@ -153,7 +153,8 @@ fn bank_bits(rng: &mut StdRng, form: vesta_kalman::CovarianceForm) -> Vec<u64> {
     .unwrap();
     let mut bank = KalmanBank::shared(&sys).with_form(form).unwrap();
     for i in 0..21 {
-        let prior = FixedKalman::new([f64::from(i), -1.0, 0.5, 0.0], small::identity()).unwrap().with_form(form);
+        let prior =
+            FixedKalman::new([f64::from(i), -1.0, 0.5, 0.0], small::identity()).unwrap().with_form(form);
         bank.push(&prior).unwrap();
     }
     for t in 0..30 {
