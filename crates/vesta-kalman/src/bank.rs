@@ -184,18 +184,19 @@ impl<const N: usize, const M: usize, const P: usize> SysLanes<N, M, P> {
 /// let sys = FixedSystem::<1, 1, 0>::new([[1.0]], [[]], [[1.0]], [[1.0]], [[1.0]]).unwrap();
 /// let mut bank = KalmanBank::shared(&sys);
 /// for i in 0..20 {
-///     bank.push(&FixedKalman::new([i as f64], [[1.0]]).unwrap()).unwrap();
+///     bank.push(&FixedKalman::new([f64::from(i)], [[1.0]]).unwrap()).unwrap();
 /// }
 /// // filter 3 has no measurement this step
-/// let ys: Vec<[f64; 1]> = (0..20).map(|i| [i as f64 + 2.0]).collect();
+/// let ys: Vec<[f64; 1]> = (0..20).map(|i| [f64::from(i) + 2.0]).collect();
 /// let present: Vec<[bool; 1]> = (0..20).map(|i| [i != 3]).collect();
 /// bank.update(&ys, Some(&present)).unwrap();
-/// // each filter is what FixedKalman gives for it alone: μ = 0 + ½ (2 − 0), NIS = 2² / 2
+/// // each filter is what FixedKalman gives for it alone, to rounding:
+/// // μ = 0 + ½ (2 − 0), NIS = 2² / 2
 /// let mut one = FixedKalman::new([0.0], [[1.0]]).unwrap();
 /// let inn = one.update(&sys, &[2.0]).unwrap();
-/// assert_eq!(bank.mean(0).unwrap(), *one.mean());
-/// assert_eq!(bank.mean(0).unwrap(), [1.0]);
-/// assert_eq!(bank.innovation(0).unwrap().unwrap().nis, inn.nis);
+/// let near = |a: f64, b: f64| (a - b).abs() < 1e-15;
+/// assert!(near(bank.mean(0).unwrap()[0], one.mean()[0]) && near(one.mean()[0], 1.0));
+/// assert!(near(bank.innovation(0).unwrap().unwrap().nis, inn.nis) && near(inn.nis, 2.0));
 /// assert_eq!(bank.innovation(3).unwrap(), None);
 /// assert_eq!(bank.mean(3).unwrap(), [3.0]);
 /// ```
