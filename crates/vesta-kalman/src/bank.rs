@@ -1,60 +1,7 @@
 //! Many independent filters of the same sizes stepped together: a bank whose filters lie
 //! across SIMD lanes.
 //!
-//! # Layout
-//! The filters are stored as a structure of arrays in blocks of [`BANK_LANES`]: for each
-//! block, every entry of the mean and of the upper triangle of the covariance is a row of
-//! `BANK_LANES` values, one per filter (the covariance is exactly symmetric, so its lower
-//! triangle is not stored: `N + N(N+1)/2` rows per block, 14 for four states). A step
-//! loads a block, runs the equations on vectors of lanes, so that each arithmetic
-//! instruction serves several filters, and stores it back.
-//!
-//! The kernel is written on `pulp`'s explicit vector types (LLVM's auto-vectoriser, given
-//! the loops over lanes, vectorised across matrix columns instead). The level is
-//! `vesta`'s own ([`simd_level`](vesta_linalg::simd::simd_level), which
-//! [`set_max_simd_level`](vesta_linalg::simd::set_max_simd_level) and `VESTA_SIMD` cap):
-//! from [`SimdLevel::X86V3`] up, AVX2 vectors of four `f64` (x86-64-v4 machines run them
-//! too); below, one `f64` at a time, with the same bits.
-//!
-//! A call for many steps ([`KalmanBank::run`]) takes the blocks in groups that fit in L1
-//! and runs the steps one after the other over each group: the blocks of a group are
-//! independent, so the processor overlaps one block's step with the next block's, which
-//! it cannot do between two steps of one block.
-//!
-//! # What each lane computes
-//! Each lane runs the equations of [`FixedKalman`](crate::FixedKalman) for its filter
-//! (26–29, the Joseph form by default), and takes a partial measurement as
-//! [`FixedKalman::update_partial`](crate::FixedKalman::update_partial) does: the present
-//! components gathered to the front, the factorisation and the solves stopped at their
-//! count, which differs between lanes. Three things differ, all in rounding only:
-//! - products are summed with fused multiply-adds (one rounding per term instead of two);
-//! - `S` is factored as `L D Lᵀ` with `L` unit lower triangular rather than as the
-//!   Cholesky `L Lᵀ`: the same test of positive definiteness (every `d_a > 0`), the same
-//!   pivots (`l_aa = √d_a`, taken when an innovation is read), no square root in a step,
-//!   whose chain of dependent operations is what it waits on;
-//! - the Joseph form `(I − KC) Σ (I − KC)ᵀ + K Σv Kᵀ` keeps `FixedKalman`'s left factor
-//!   `(I − KC) Σ = Σ − K Σxyᵀ` (`Σxy = Σ Cᵀ`) and is regrouped as
-//!   $$ \Sigma^+ = L\Sigma + (K \Sigma_v - L\Sigma\,C^\top) K^\top, \qquad L\Sigma = \Sigma - K \Sigma_{xy}^\top, $$
-//!   the same product (`LΣ (I − KC)ᵀ = LΣ − LΣ Cᵀ Kᵀ`) with fewer multiplications, the
-//!   rounding of `LΣ` cancelling as in the product; the upper triangle is computed and
-//!   mirrored, so the result is exactly symmetric. (Expanding it further, into
-//!   `Σ − K Σxyᵀ + (K S − Σxy) Kᵀ`, loses that cancellation: see the ill-conditioned case
-//!   in `tests/bank.rs`.)
-//!
-//! So a filter of the bank agrees with `FixedKalman` to rounding (one step from the
-//! same estimate, within a few 1e-14 of each quantity's scale; `tests/bank.rs` measures
-//! it), not to the bit. **The bits do not depend on the SIMD level, the number of threads
-//! or how the steps are split into calls**: the fused multiply-add is correctly rounded on
-//! every level (an FMA instruction, or the correctly rounded `fma` on the baseline), and
-//! the order of every sum is fixed. The tests compare those bits.
-//!
-//! # Failures
-//! Bad input (a NaN measurement or input, slices of the wrong length) is found before
-//! anything changes, and named with the filter and the step. A numerical failure (an
-//! innovation covariance that is not positive definite, an overflow) is one filter's
-//! own: that filter keeps the estimate it had before the step, every other filter steps,
-//! and the call returns [`KalmanError::FiltersFailed`] listing each failure with the
-//! error `FixedKalman` gives for it.
+//! ([`KalmanBank`] documents the layout, what each lane computes and how a step fails.)
 
 use crate::error::{FilterFailure, check_len};
 use crate::fixed::{FixedInnovation, FixedKalman, FixedSystem};
@@ -167,7 +114,7 @@ impl<const N: usize, const M: usize, const P: usize> SysLanes<N, M, P> {
 
 /// A bank of `len` independent Kalman filters with `N` states, `M` measurement components
 /// and `P` inputs, stepped together across SIMD lanes: each filter is what [`FixedKalman`]
-/// gives for it alone, to rounding (see the [module docs](self) for the layout and what
+/// gives for it alone, to rounding (the sections below give the layout and what
 /// differs).
 ///
 /// The filters share one [`FixedSystem`] ([`KalmanBank::shared`]) or each has its own
@@ -200,6 +147,61 @@ impl<const N: usize, const M: usize, const P: usize> SysLanes<N, M, P> {
 /// assert_eq!(bank.innovation(3).unwrap(), None);
 /// assert_eq!(bank.mean(3).unwrap(), [3.0]);
 /// ```
+///
+/// # Layout
+/// The filters are stored as a structure of arrays in blocks of [`BANK_LANES`]: for each
+/// block, every entry of the mean and of the upper triangle of the covariance is a row of
+/// `BANK_LANES` values, one per filter (the covariance is exactly symmetric, so its lower
+/// triangle is not stored: `N + N(N+1)/2` rows per block, 14 for four states). A step
+/// loads a block, runs the equations on vectors of lanes, so that each arithmetic
+/// instruction serves several filters, and stores it back.
+///
+/// The kernel is written on `pulp`'s explicit vector types (LLVM's auto-vectoriser, given
+/// the loops over lanes, vectorised across matrix columns instead). The level is
+/// `vesta`'s own ([`simd_level`](vesta_linalg::simd::simd_level), which
+/// [`set_max_simd_level`](vesta_linalg::simd::set_max_simd_level) and `VESTA_SIMD` cap):
+/// from [`SimdLevel::X86V3`] up, AVX2 vectors of four `f64` (x86-64-v4 machines run them
+/// too); below, one `f64` at a time, with the same bits.
+///
+/// A call for many steps ([`KalmanBank::run`]) takes the blocks in groups that fit in L1
+/// and runs the steps one after the other over each group: the blocks of a group are
+/// independent, so the processor overlaps one block's step with the next block's, which
+/// it cannot do between two steps of one block.
+///
+/// # What each lane computes
+/// Each lane runs the equations of [`FixedKalman`](crate::FixedKalman) for its filter
+/// (26–29, the Joseph form by default), and takes a partial measurement as
+/// [`FixedKalman::update_partial`](crate::FixedKalman::update_partial) does: the present
+/// components gathered to the front, the factorisation and the solves stopped at their
+/// count, which differs between lanes. Three things differ, all in rounding only:
+/// - products are summed with fused multiply-adds (one rounding per term instead of two);
+/// - `S` is factored as `L D Lᵀ` with `L` unit lower triangular rather than as the
+///   Cholesky `L Lᵀ`: the same test of positive definiteness (every `d_a > 0`), the same
+///   pivots (`l_aa = √d_a`, taken when an innovation is read), no square root in a step,
+///   whose chain of dependent operations is what it waits on;
+/// - the Joseph form `(I − KC) Σ (I − KC)ᵀ + K Σv Kᵀ` keeps `FixedKalman`'s left factor
+///   `(I − KC) Σ = Σ − K Σxyᵀ` (`Σxy = Σ Cᵀ`) and is regrouped as
+///   $$ \Sigma^+ = L\Sigma + (K \Sigma_v - L\Sigma\,C^\top) K^\top, \qquad L\Sigma = \Sigma - K \Sigma_{xy}^\top, $$
+///   the same product (`LΣ (I − KC)ᵀ = LΣ − LΣ Cᵀ Kᵀ`) with fewer multiplications, the
+///   rounding of `LΣ` cancelling as in the product; the upper triangle is computed and
+///   mirrored, so the result is exactly symmetric. (Expanding it further, into
+///   `Σ − K Σxyᵀ + (K S − Σxy) Kᵀ`, loses that cancellation: see the ill-conditioned case
+///   in `tests/bank.rs`.)
+///
+/// So a filter of the bank agrees with `FixedKalman` to rounding (one step from the
+/// same estimate, within a few 1e-14 of each quantity's scale; `tests/bank.rs` measures
+/// it), not to the bit. **The bits do not depend on the SIMD level, the number of threads
+/// or how the steps are split into calls**: the fused multiply-add is correctly rounded on
+/// every level (an FMA instruction, or the correctly rounded `fma` on the baseline), and
+/// the order of every sum is fixed. The tests compare those bits.
+///
+/// # Failures
+/// Bad input (a NaN measurement or input, slices of the wrong length) is found before
+/// anything changes, and named with the filter and the step. A numerical failure (an
+/// innovation covariance that is not positive definite, an overflow) is one filter's
+/// own: that filter keeps the estimate it had before the step, every other filter steps,
+/// and the call returns [`KalmanError::FiltersFailed`] listing each failure with the
+/// error `FixedKalman` gives for it.
 #[derive(Clone, Debug)]
 pub struct KalmanBank<const N: usize, const M: usize, const P: usize> {
     len: usize,
