@@ -612,9 +612,9 @@ impl<const N: usize, const M: usize, const P: usize> KalmanBank<N, M, P> {
 
     /// `T` steps of every filter in one call, for offline runs: `ys` holds `T × len`
     /// measurements step by step (`ys[t * len + i]` is filter `i`'s at step `t`), and
-    /// `present` and `u`, when given, are laid out the same way. Each block of filters
-    /// runs all `T` steps while it is in cache. The innovations left are those of step
-    /// `T − 1`.
+    /// `present` and `u`, when given, are laid out the same way. Groups of blocks that fit
+    /// in L1 run all `T` steps, step by step over the group, while they are in cache. The
+    /// innovations left are those of step `T − 1`.
     ///
     /// # Errors
     /// [`KalmanError::Sequence`] when `ys` is not a whole number of steps (or is empty
