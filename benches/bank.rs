@@ -68,6 +68,8 @@ fn fixed_loop(sys: &Sys, filters: &mut [FixedKalman<4, 2, 0>], ys: &[SVec<2>]) -
 
 fn bank(c: &mut Criterion) {
     let sys = kit_system();
+    // two threads, whatever the machine, as the `_2threads` names say
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().expect("a pool of two threads");
     for (filters, steps, name) in
         [(10_000usize, 1_000usize, "bank_10k_filters_x1000"), (100, 100_000, "bank_100_filters_x100k")]
     {
@@ -101,9 +103,11 @@ fn bank(c: &mut Criterion) {
             b.iter_batched_ref(
                 || fresh.clone(),
                 |bank| {
-                    for step in ys.chunks_exact(filters) {
-                        bank.par_step(black_box(step), None, None).expect("finite");
-                    }
+                    pool.install(|| {
+                        for step in ys.chunks_exact(filters) {
+                            bank.par_step(black_box(step), None, None).expect("finite");
+                        }
+                    });
                 },
                 BatchSize::LargeInput,
             );
@@ -111,7 +115,7 @@ fn bank(c: &mut Criterion) {
         g.bench_function("bank_par_run_2threads", |b| {
             b.iter_batched_ref(
                 || fresh.clone(),
-                |bank| bank.par_run(black_box(&ys), None, None).expect("finite"),
+                |bank| pool.install(|| bank.par_run(black_box(&ys), None, None).expect("finite")),
                 BatchSize::LargeInput,
             );
         });

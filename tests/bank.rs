@@ -143,7 +143,7 @@ fn every_filter_is_what_fixed_kalman_gives_alone() {
             };
             let sys_of = |i: usize| &systems[if shared { 0 } else { i }];
             let mut bank =
-                if shared { Bank::shared(&systems[0]) } else { Bank::per_filter() }.with_form(form).unwrap();
+                if shared { Bank::shared(&systems[0]) } else { Bank::per_filter() }.with_form(form);
             let mut alone: Vec<Kf> = (0..count).map(|_| random_filter(&mut rng, form)).collect();
             for (i, kf) in alone.iter().enumerate() {
                 let at = if shared { bank.push(kf) } else { bank.push_with_system(kf, sys_of(i)) };
@@ -216,48 +216,163 @@ fn predict_update_step_and_run_agree() {
 
 #[test]
 fn tracks_are_born_and_die_mid_run() {
-    let mut rng = StdRng::seed_from_u64(99);
-    let mut bank = Bank::per_filter();
-    // the bank's index i holds the track alone[i], as swap_remove moves them
-    let mut alone: Vec<(Kf, Sys)> = Vec::new();
     let mut worst: f64 = 0.0;
-    for step in 0..120 {
-        // births
-        for _ in 0..rng.random_range(0..4) {
-            let (kf, sys) = (random_filter(&mut rng, CovarianceForm::Joseph), random_system(&mut rng));
-            assert_eq!(bank.push_with_system(&kf, &sys).unwrap(), alone.len());
-            alone.push((kf, sys));
-        }
-        // deaths, anywhere, the last too
-        for _ in 0..rng.random_range(0..3) {
-            if alone.is_empty() {
-                break;
+    for shared in [false, true] {
+        let mut rng = StdRng::seed_from_u64(99 + u64::from(shared));
+        let common = random_system(&mut rng);
+        let mut bank = if shared { Bank::shared(&common) } else { Bank::per_filter() };
+        // the bank's index i holds the track alone[i], as swap_remove moves them, with
+        // its last innovation
+        let mut alone: Vec<(Kf, Sys, Option<FixedInnovation<M>>)> = Vec::new();
+        for step in 0..120 {
+            // births
+            for _ in 0..rng.random_range(0..4) {
+                let kf = random_filter(&mut rng, CovarianceForm::Joseph);
+                let sys = if shared { common } else { random_system(&mut rng) };
+                let at = if shared { bank.push(&kf) } else { bank.push_with_system(&kf, &sys) };
+                assert_eq!(at.unwrap(), alone.len());
+                alone.push((kf, sys, None));
             }
-            let i = rng.random_range(0..alone.len());
-            let gone = bank.swap_remove(i).unwrap();
-            let (want, _) = alone.swap_remove(i);
-            assert_eq!(gone.mean(), want.mean());
-            assert_eq!(gone.cov(), want.cov());
+            // deaths, anywhere, the last too
+            for _ in 0..rng.random_range(0..3) {
+                if alone.is_empty() {
+                    break;
+                }
+                let i = rng.random_range(0..alone.len());
+                let gone = bank.swap_remove(i).unwrap();
+                let (want, ..) = alone.swap_remove(i);
+                assert_eq!(gone.mean(), want.mean());
+                assert_eq!(gone.cov(), want.cov());
+            }
+            assert_eq!(bank.len(), alone.len());
+            // the innovations moved with their tracks
+            for (i, (.., inn)) in alone.iter().enumerate() {
+                assert_same_innovation(
+                    bank.innovation(i).unwrap(),
+                    *inn,
+                    &format!("innovation {i} after removals"),
+                );
+            }
+            let ys: Vec<SVec<M>> = (0..alone.len())
+                .map(|_| [rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0)])
+                .collect();
+            let masks: Vec<[bool; M]> = (0..alone.len()).map(|_| random_mask(&mut rng)).collect();
+            bank.step(&ys, Some(&masks), None).unwrap();
+            for (i, (kf, sys, inn)) in alone.iter_mut().enumerate() {
+                let want = fixed_step(kf, sys, &ys[i], &masks[i], &[0.0]);
+                worst = worst.max(assert_close_filter(&bank, i, kf, &format!("step {step}")));
+                assert_close_innovation(bank.innovation(i).unwrap(), want, &format!("step {step}"));
+                // the lone filter follows the bank, so that rounding does not drift apart
+                *kf = bank.filter(i).unwrap();
+                *inn = bank.innovation(i).unwrap();
+                assert_eq!(bank.system(i).unwrap(), *sys);
+            }
         }
-        assert_eq!(bank.len(), alone.len());
-        let ys: Vec<SVec<M>> =
-            (0..alone.len()).map(|_| [rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0)]).collect();
-        let masks: Vec<[bool; M]> = (0..alone.len()).map(|_| random_mask(&mut rng)).collect();
-        bank.step(&ys, Some(&masks), None).unwrap();
-        for (i, (kf, sys)) in alone.iter_mut().enumerate() {
-            fixed_step(kf, sys, &ys[i], &masks[i], &[0.0]);
-            worst = worst.max(assert_close_filter(&bank, i, kf, &format!("step {step}")));
-            // the lone filter follows the bank, so that rounding does not drift apart
-            *kf = bank.filter(i).unwrap();
-            assert_eq!(bank.system(i).unwrap(), *sys);
+        assert!(bank.len() > 20, "the run ends with a crowd: {}", bank.len());
+        // the setters: a filter and a system replaced, then stepped as FixedKalman steps them
+        let (kf, sys) = (random_filter(&mut rng, CovarianceForm::Joseph), random_system(&mut rng));
+        bank.set_filter(5, &kf).unwrap();
+        assert_eq!(bank.innovation(5).unwrap(), None);
+        if shared {
+            bank.set_shared_system(&sys).unwrap();
+        } else {
+            bank.set_system(5, &sys).unwrap();
         }
+        let ys = vec![[0.3, -0.4]; bank.len()];
+        bank.step(&ys, None, None).unwrap();
+        let mut lone = kf;
+        let want = fixed_step(&mut lone, &sys, &ys[5], &[true; M], &[0.0]);
+        assert_close_filter(&bank, 5, &lone, "after set_filter and set_system");
+        assert_close_innovation(bank.innovation(5).unwrap(), want, "after set_filter");
+        assert_eq!(bank.innovations().len(), bank.len());
+        bank.clear();
+        assert!(bank.is_empty() && bank.step(&[], None, None).is_ok());
     }
     println!(
         "bank vs FixedKalman, one step from the same estimate: largest difference {worst:.2e} of the scale"
     );
-    assert!(bank.len() > 20, "the run ends with a crowd: {}", bank.len());
-    bank.clear();
-    assert!(bank.is_empty() && bank.step(&[], None, None).is_ok());
+    // one step apart, the two paths differ by their rounding only
+    assert!(worst < 1e-13, "{worst:e}");
+}
+
+/// A bank honours its covariance form: the Joseph and the conditioning forms round
+/// differently, so their banks, given the same steps, differ in the bits (and agree to
+/// rounding).
+#[test]
+fn the_covariance_form_is_honoured() {
+    let mut rng = StdRng::seed_from_u64(17);
+    let sys = random_system(&mut rng);
+    let filters: Vec<Kf> = (0..12).map(|_| random_filter(&mut rng, CovarianceForm::Joseph)).collect();
+    let mut joseph = Bank::shared(&sys);
+    let mut cond = Bank::shared(&sys).with_form(CovarianceForm::Conditioning);
+    for f in &filters {
+        joseph.push(f).unwrap();
+        cond.push(&f.with_form(CovarianceForm::Conditioning)).unwrap();
+    }
+    let ys: Vec<SVec<M>> =
+        (0..12 * 20).map(|_| [rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0)]).collect();
+    joseph.run(&ys, None, None).unwrap();
+    cond.run(&ys, None, None).unwrap();
+    let differ = (0..12).any(|i| joseph.cov(i).unwrap() != cond.cov(i).unwrap());
+    assert!(differ, "the two forms gave the same bits");
+    for i in 0..12 {
+        assert_close_filter(&cond, i, &joseph.filter(i).unwrap(), "the two forms");
+    }
+}
+
+/// Below the smallest normal pivot, `1/d` overflows though `1/√d` does not: the vector
+/// path gives up on the lane and FixedKalman steps it (found in review).
+#[test]
+fn a_lane_the_vectors_cannot_step_is_stepped_by_fixed_kalman() {
+    let sys = FixedSystem::<1, 1, 0>::new([[1.0]], [[]], [[1e-160]], [[0.0]], [[0.0]]).unwrap();
+    let prior = FixedKalman::<1, 1, 0>::new([0.0], [[1.0]]).unwrap();
+    let mut bank = KalmanBank::shared(&sys);
+    bank.push(&prior).unwrap();
+    bank.update(&[[1e-160]], None).unwrap();
+    let mut lone = prior;
+    let inn = lone.update(&sys, &[1e-160]).unwrap();
+    assert_eq!(bank.mean(0).unwrap().map(f64::to_bits), lone.mean().map(f64::to_bits));
+    assert_eq!(bank.cov(0).unwrap()[0][0].to_bits(), lone.cov()[0][0].to_bits());
+    let got = bank.innovation(0).unwrap().unwrap();
+    assert_eq!(
+        (got.nis.to_bits(), got.residual[0].to_bits()),
+        (inn.nis.to_bits(), inn.residual[0].to_bits())
+    );
+    assert_eq!(got.log_likelihood().to_bits(), inn.log_likelihood().to_bits());
+}
+
+/// In a run, a filter that fails a step keeps its estimate and takes the next steps; the
+/// failures come in the order of steps, then filters, on one thread or two.
+#[test]
+fn a_run_reports_every_failing_step_in_order() {
+    let mut rng = StdRng::seed_from_u64(23);
+    let good = random_system(&mut rng);
+    // C = 0, Σv = 0: every update of this filter fails
+    let singular = Sys::new(*good.a(), *good.b(), [[0.0; N]; M], *good.process_cov(), [[0.0; M]; M]).unwrap();
+    let count = 3 * BANK_LANES + 1;
+    let mut bank = Bank::per_filter();
+    for i in 0..count {
+        let sys = if i == 2 || i == count - 1 { singular } else { good };
+        bank.push_with_system(&random_filter(&mut rng, CovarianceForm::Joseph), &sys).unwrap();
+    }
+    let steps = 4;
+    let ys: Vec<SVec<M>> =
+        (0..steps * count).map(|_| [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)]).collect();
+    let before = bank.clone();
+    let mut par = bank.clone();
+    let e = bank.run(&ys, None, None).unwrap_err();
+    let KalmanError::FiltersFailed { failures } = &e else { panic!("{e}") };
+    let got: Vec<(usize, usize)> = failures.iter().map(|f| (f.step, f.filter)).collect();
+    let want: Vec<(usize, usize)> = (0..steps).flat_map(|t| [(t, 2), (t, count - 1)]).collect();
+    assert_eq!(got, want);
+    let pe = par.par_run(&ys, None, None).unwrap_err();
+    assert_eq!(pe, e, "two threads report the same failures");
+    for i in [2, count - 1] {
+        assert_same_filter(&bank, i, &before.filter(i).unwrap(), "a failing filter keeps its estimate");
+    }
+    for i in 0..count {
+        assert_same_filter(&par, i, &bank.filter(i).unwrap(), "two threads");
+    }
 }
 
 #[test]
@@ -323,7 +438,7 @@ fn bad_input_names_the_filter_and_changes_nothing() {
         KalmanError::InFilter {
             filter: 13,
             step: 0,
-            source: Box::new(LinalgError::NonFinite { what: "measurement y", row: 1, col: 0 }.into())
+            error: Box::new(LinalgError::NonFinite { what: "measurement y", row: 1, col: 0 }.into())
         }
     );
     assert_eq!(e.to_string(), "filter 13 at step 0: measurement y entry (1, 0) is not finite");
@@ -355,7 +470,6 @@ fn bad_input_names_the_filter_and_changes_nothing() {
     assert!(matches!(Bank::per_filter().push(&before.filter(0).unwrap()), Err(KalmanError::Bank { .. })));
     let other = before.filter(0).unwrap().with_form(CovarianceForm::Conditioning);
     assert!(matches!(bank.push(&other), Err(KalmanError::Bank { .. })));
-    assert!(matches!(bank.clone().with_form(CovarianceForm::Conditioning), Err(KalmanError::Bank { .. })));
     assert_eq!(bank.mean(20), Err(KalmanError::NoSuchFilter { index: 20, len: 20 }));
     assert!(
         bank.swap_remove(20).is_err() && bank.innovation(99).is_err() && bank.set_filter(20, &other).is_err()

@@ -151,7 +151,7 @@ fn bank_bits(rng: &mut StdRng, form: vesta_kalman::CovarianceForm) -> Vec<u64> {
         [[0.25, 0.05], [0.05, 0.3]],
     )
     .unwrap();
-    let mut bank = KalmanBank::shared(&sys).with_form(form).unwrap();
+    let mut bank = KalmanBank::shared(&sys).with_form(form);
     for i in 0..21 {
         let prior =
             FixedKalman::new([f64::from(i), -1.0, 0.5, 0.0], small::identity()).unwrap().with_form(form);

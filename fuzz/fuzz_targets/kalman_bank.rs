@@ -58,10 +58,13 @@ fn run(u: &mut Unstructured<'_>) -> Result<()> {
                 let us: Vec<[f64; 1]> = (0..n).map(|_| Ok([value(u)?])).collect::<Result<_>>()?;
                 let use_masks = u.arbitrary::<bool>()?;
                 let before = bank.clone();
-                let got = if u.arbitrary::<bool>()? {
-                    bank.par_step(&ys, use_masks.then_some(&masks[..]), Some(&us))
-                } else {
-                    bank.step(&ys, use_masks.then_some(&masks[..]), Some(&us))
+                // one step, by any of the four calls that take one
+                let (ms, us_) = (use_masks.then_some(&masks[..]), Some(&us[..]));
+                let got = match u.int_in_range(0..=3)? {
+                    0 => bank.par_step(&ys, ms, us_),
+                    1 => bank.run(&ys, ms, us_),
+                    2 => bank.par_run(&ys, ms, us_),
+                    _ => bank.step(&ys, ms, us_),
                 };
                 let failed: Vec<usize> = match &got {
                     Ok(()) => Vec::new(),
@@ -70,6 +73,7 @@ fn run(u: &mut Unstructured<'_>) -> Result<()> {
                         assert!(*filter < n);
                         for i in 0..n {
                             assert_eq!(bank.mean(i).unwrap().map(f64::to_bits), before.mean(i).unwrap().map(f64::to_bits));
+                            assert_eq!(bank.cov(i).unwrap(), before.cov(i).unwrap());
                         }
                         continue;
                     }
@@ -81,7 +85,10 @@ fn run(u: &mut Unstructured<'_>) -> Result<()> {
                     let mut lone = *kf;
                     let lone_ok = lone.update_partial(sys, &yo).and_then(|_| lone.predict(sys, &us[i])).is_ok();
                     if failed.contains(&i) {
+                        // a failure is FixedKalman's own: it fails the same step too
+                        assert!(!lone_ok, "filter {i}: the bank failed a step FixedKalman takes");
                         assert_eq!(bank.mean(i).unwrap().map(f64::to_bits), before.mean(i).unwrap().map(f64::to_bits));
+                        assert_eq!(bank.cov(i).unwrap(), before.cov(i).unwrap());
                     } else {
                         let (m, c) = (bank.mean(i).unwrap(), bank.cov(i).unwrap());
                         assert!(m.iter().chain(c.iter().flatten()).all(|v| v.is_finite()), "filter {i}: {m:?} {c:?}");
@@ -100,6 +107,11 @@ fn run(u: &mut Unstructured<'_>) -> Result<()> {
                             && lone.mean().iter().all(|v| v.abs() < 1e3);
                         if lone_ok && sane {
                             for a in 0..2 {
+                                for b in 0..2 {
+                                    let scale = (c[a][a] * c[b][b]).abs().sqrt();
+                                    let tol = 1e-6 * (1.0 + c[a][b].abs()) + 1e-3 * scale;
+                                    assert!((c[a][b] - lone.cov()[a][b]).abs() <= tol, "filter {i}: {c:?} vs {:?}", lone.cov());
+                                }
                                 let tol = 1e-6 * (1.0 + m[a].abs()) + 1e-3 * c[a][a].abs().sqrt();
                                 assert!(
                                     (m[a] - lone.mean()[a]).abs() <= tol,

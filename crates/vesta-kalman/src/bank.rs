@@ -62,8 +62,10 @@ struct SysLanes<const N: usize, const M: usize, const P: usize> {
 }
 
 impl<const N: usize, const M: usize, const P: usize> SysLanes<N, M, P> {
-    /// What empty lanes hold: `A = I`, `C = 0`, `Σw = 0`, `Σv = I`, under which an estimate
-    /// of mean 0 and covariance `I` never changes and never fails.
+    /// What the empty lanes of a per-filter bank hold: `A = I`, `C = 0`, `Σw = 0`,
+    /// `Σv = I`, under which an estimate of mean 0 and covariance `I` never changes and
+    /// never fails (in a shared bank they hold the shared system; either way they are
+    /// never written back).
     fn benign() -> Self {
         let eye = |i: usize, j: usize| if i == j { [1.0; L] } else { ZERO };
         Self {
@@ -173,12 +175,16 @@ impl<const N: usize, const M: usize, const P: usize> SysLanes<N, M, P> {
 /// (26–29, the Joseph form by default), and takes a partial measurement as
 /// [`FixedKalman::update_partial`](crate::FixedKalman::update_partial) does: the present
 /// components gathered to the front, the factorisation and the solves stopped at their
-/// count, which differs between lanes. Three things differ, all in rounding only:
+/// count, which differs between lanes. Four things differ, all in rounding only:
 /// - products are summed with fused multiply-adds (one rounding per term instead of two);
+/// - sums are grouped otherwise: `S` starts from `Σv` and the predicted covariance from
+///   `Σw` (`FixedKalman` adds them last), `B u` is accumulated onto `A μ` term by term, and
+///   `Σ − K Σxyᵀ` subtracts one product at a time;
 /// - `S` is factored as `L D Lᵀ` with `L` unit lower triangular rather than as the
-///   Cholesky `L Lᵀ`: the same test of positive definiteness (every `d_a > 0`), the same
-///   pivots (`l_aa = √d_a`, taken when an innovation is read), no square root in a step,
-///   whose chain of dependent operations is what it waits on;
+///   Cholesky `L Lᵀ`: the test of positive definiteness is the same in exact arithmetic
+///   (every `d_a = l_aa² > 0`), the pivots too (`l_aa = √d_a`, taken when an innovation
+///   is read), and there is no square root in a step, whose chain of dependent operations
+///   is what it waits on;
 /// - the Joseph form `(I − KC) Σ (I − KC)ᵀ + K Σv Kᵀ` keeps `FixedKalman`'s left factor
 ///   `(I − KC) Σ = Σ − K Σxyᵀ` (`Σxy = Σ Cᵀ`) and is regrouped as
 ///   $$ \Sigma^+ = L\Sigma + (K \Sigma_v - L\Sigma\,C^\top) K^\top, \qquad L\Sigma = \Sigma - K \Sigma_{xy}^\top, $$
@@ -188,20 +194,33 @@ impl<const N: usize, const M: usize, const P: usize> SysLanes<N, M, P> {
 ///   `Σ − K Σxyᵀ + (K S − Σxy) Kᵀ`, loses that cancellation: see the ill-conditioned case
 ///   in `tests/bank.rs`.)
 ///
-/// So a filter of the bank agrees with `FixedKalman` to rounding (one step from the
-/// same estimate, within a few 1e-14 of each quantity's scale; `tests/bank.rs` measures
-/// it), not to the bit. **The bits do not depend on the SIMD level, the number of threads
+/// So a filter of the bank agrees with `FixedKalman` to rounding, not to the bit: one
+/// step from the same estimate, within a few 1e-14 of each quantity's scale on the
+/// well-conditioned systems of `tests/bank.rs`, which measures it. The gap grows with the
+/// condition of `S` and the spread of the prior, as both paths' errors do: for a prior
+/// variance of 1.4e17 (the last test of `tests/bank.rs`, against the exact values) the two
+/// means are a fraction of a standard deviation apart, and each is that far from exact. **The bits do not depend on the SIMD level, the number of threads
 /// or how the steps are split into calls**: the fused multiply-add is correctly rounded on
 /// every level (an FMA instruction, or the correctly rounded `fma` on the baseline), and
 /// the order of every sum is fixed. The tests compare those bits.
 ///
 /// # Failures
-/// Bad input (a NaN measurement or input, slices of the wrong length) is found before
-/// anything changes, and named with the filter and the step. A numerical failure (an
-/// innovation covariance that is not positive definite, an overflow) is one filter's
-/// own: that filter keeps the estimate it had before the step, every other filter steps,
-/// and the call returns [`KalmanError::FiltersFailed`] listing each failure with the
-/// error `FixedKalman` gives for it.
+/// Bad input is found before anything changes: slices of the wrong length
+/// ([`KalmanError::Linalg`] with `DimensionMismatch`, or [`KalmanError::Sequence`] for a
+/// run), and a NaN or infinite measurement or input, named with the filter and the step
+/// ([`KalmanError::InFilter`]). A lane whose step the vector path cannot complete (a pivot
+/// of `S` that is not positive, a value out of range, or a `1/d` that overflows though
+/// `FixedKalman`'s `1/√d` would not) is stepped again by `FixedKalman` itself, from the
+/// estimate it had, and that step's result or error is the filter's. So every failure
+/// reported is `FixedKalman`'s own for that filter (in the borderline case of an `S` that
+/// rounding leaves positive definite for one factorisation and not for the other, the
+/// bank may step a filter that `FixedKalman` would refuse). A failure is one filter's:
+/// that filter keeps its estimate, every other filter steps, and the call returns
+/// [`KalmanError::FiltersFailed`] listing each failure.
+///
+/// Masks are given apart from the measurements (`present[i][a]`, rather than the
+/// `[Option<f64>; M]` of [`FixedKalman::update_partial`]) so that a bank's measurements
+/// are one plain slice; a masked-out component's value is not read.
 #[derive(Clone, Debug)]
 pub struct KalmanBank<const N: usize, const M: usize, const P: usize> {
     len: usize,
@@ -280,17 +299,17 @@ impl<const N: usize, const M: usize, const P: usize> KalmanBank<N, M, P> {
         }
     }
 
-    /// The same bank with another covariance form for every filter (set it before
-    /// pushing filters: each must have the bank's form).
-    ///
-    /// # Errors
-    /// [`KalmanError::Bank`] when the bank already holds filters.
-    pub fn with_form(mut self, form: CovarianceForm) -> Result<Self> {
-        if self.len > 0 && form != self.form {
-            return Err(KalmanError::Bank { what: "the covariance form is set before filters are added" });
-        }
+    /// The same bank with another covariance form for every filter, as
+    /// [`FixedKalman::with_form`] (filters pushed afterwards must have that form).
+    #[must_use]
+    pub fn with_form(mut self, form: CovarianceForm) -> Self {
         self.form = form;
-        Ok(self)
+        self
+    }
+
+    /// Sets the covariance form of every filter, from the next step on.
+    pub fn set_form(&mut self, form: CovarianceForm) {
+        self.form = form;
     }
 
     /// The covariance form of every filter.
@@ -578,14 +597,15 @@ impl<const N: usize, const M: usize, const P: usize> KalmanBank<N, M, P> {
         self.exec(&job, false)
     }
 
-    /// Update of every filter with its measurement `ys[i]` (equations 28 and 29, the
-    /// Joseph form by default); `present[i][a]` says whether component `a` of filter `i`'s
+    /// Update of every filter with its measurement `ys[i]` (equations 28 and 29, or the
+    /// Joseph form, the default); `present[i][a]` says whether component `a` of filter `i`'s
     /// measurement is there (`None`: all are). A filter with no component present is left
     /// as it was, as [`FixedKalman::update_partial`] leaves it.
     ///
     /// # Errors
     /// [`KalmanError::Linalg`] with `DimensionMismatch` for slices of the wrong length,
-    /// [`KalmanError::InFilter`] for a NaN in a present component (nothing is changed);
+    /// [`KalmanError::InFilter`] for a NaN or an infinity in a present component (nothing
+    /// is changed);
     /// [`KalmanError::FiltersFailed`] for filters whose innovation covariance is not
     /// positive definite or whose posterior overflows (they keep their estimate, the
     /// others are updated).
@@ -610,7 +630,9 @@ impl<const N: usize, const M: usize, const P: usize> KalmanBank<N, M, P> {
         self.exec(&job, false)
     }
 
-    /// `T` steps of every filter in one call, for offline runs: `ys` holds `T × len`
+    /// `T` steps of every filter in one call, for offline runs (only the last step's
+    /// innovations are kept: for each step's NIS or likelihood, call
+    /// [`step`](KalmanBank::step) per step): `ys` holds `T × len`
     /// measurements step by step (`ys[t * len + i]` is filter `i`'s at step `t`), and
     /// `present` and `u`, when given, are laid out the same way. Groups of blocks that fit
     /// in L1 run all `T` steps, step by step over the group, while they are in cache. The
@@ -618,8 +640,8 @@ impl<const N: usize, const M: usize, const P: usize> KalmanBank<N, M, P> {
     ///
     /// # Errors
     /// [`KalmanError::Sequence`] when `ys` is not a whole number of steps (or is empty
-    /// for a non-empty bank); otherwise as [`step`](KalmanBank::step), with the step
-    /// named. A filter that fails a step keeps its estimate of before that step and takes
+    /// for a non-empty bank, or not empty for an empty one); otherwise as
+    /// [`step`](KalmanBank::step), with the step named. A filter that fails a step keeps its estimate of before that step and takes
     /// the next ones.
     pub fn run(
         &mut self,
@@ -671,7 +693,7 @@ impl<const N: usize, const M: usize, const P: usize> KalmanBank<N, M, P> {
         let at = |k: usize, row: usize, what: &'static str| KalmanError::InFilter {
             filter: k % len,
             step: k / len,
-            source: Box::new(LinalgError::NonFinite { what, row, col: 0 }.into()),
+            error: Box::new(LinalgError::NonFinite { what, row, col: 0 }.into()),
         };
         if op.updates() {
             for (k, y) in ys.iter().enumerate() {
@@ -887,16 +909,53 @@ const PREDICTED_MEAN: u8 = 3;
 /// `PIVOT + j`: pivot `j` of `S` is not positive.
 const PIVOT: u8 = 4;
 
-/// The error `FixedKalman` gives for a lane's failure code.
-fn fail_error(code: u8) -> KalmanError {
-    match code {
-        POSTERIOR => LinalgError::Overflow { what: "posterior or innovation statistics" }.into(),
-        PREDICTED_COV => LinalgError::Overflow { what: "predicted covariance" }.into(),
-        PREDICTED_MEAN => LinalgError::Overflow { what: "predicted mean" }.into(),
-        j => LinalgError::NotPositiveDefinite { what: "matrix", index: usize::from(j - PIVOT) }
-            .named("innovation covariance S")
-            .into(),
+/// Steps lane `l` of a block with `FixedKalman` itself, for a lane the vector path could
+/// not step: its update with `y` (and the mask) if given, then its prediction with `u`
+/// if `PREDICT`; on success the lane, its innovation and its mask are written.
+#[allow(clippy::too_many_arguments)]
+fn step_by_fixed<const N: usize, const M: usize, const P: usize, const PREDICT: bool>(
+    form: CovarianceForm,
+    sys: &FixedSystem<N, M, P>,
+    state: &mut [V],
+    innov: &mut [V],
+    present: &mut [bool; M],
+    l: usize,
+    y: Option<(&SVec<M>, [bool; M])>,
+    u: &SVec<P>,
+) -> Result<()> {
+    let mean: SVec<N> = std::array::from_fn(|i| state[i][l]);
+    let cov: SMat<N, N> =
+        std::array::from_fn(|i| std::array::from_fn(|j| state[cov_row(N, i.min(j), i.max(j))][l]));
+    let mut kf = FixedKalman::from_parts(mean, cov, form);
+    let mut inn = None;
+    if let Some((y, mask)) = y {
+        inn = if mask.iter().all(|&p| p) {
+            Some(kf.update(sys, y)?)
+        } else {
+            kf.update_partial(sys, &std::array::from_fn(|a| mask[a].then_some(y[a])))?
+        };
     }
+    if PREDICT {
+        kf.predict(sys, u)?;
+    }
+    for i in 0..N {
+        state[i][l] = kf.mean()[i];
+        for j in i..N {
+            state[cov_row(N, i, j)][l] = kf.cov()[i][j];
+        }
+    }
+    if y.is_some() {
+        *present = inn.map_or([false; M], |i| i.present);
+        if let Some(i) = inn {
+            for a in 0..M {
+                innov[a][l] = i.residual[a];
+                // stored squared, as the vector path stores d_a = l_aa²
+                innov[M + 1 + a][l] = i.pivots[a] * i.pivots[a];
+            }
+            innov[M][l] = i.nis;
+        }
+    }
+    Ok(())
 }
 
 /// The rows a step reads for its measurement: `C`, `Σv` and `y` by lanes, gathered per
@@ -1026,9 +1085,26 @@ fn run_with<
                         present[l] = if codes[l] != OK || k[l] == 0 { [false; M] } else { masks[l] };
                     }
                 }
-                for (l, &code) in codes.iter().enumerate().take(active) {
-                    if code != OK {
-                        mine.push(FilterFailure { filter: f0 + l, step: t, error: fail_error(code) });
+                for l in 0..active {
+                    if codes[l] != OK {
+                        // the vector path could not step this filter (a pivot or a value out
+                        // of range): FixedKalman steps it, and its result, or its error, is
+                        // the filter's (the lane still holds the estimate before the step)
+                        let y = UPDATE.then(|| (&job.ys[base + l], masks[l]));
+                        let u = job.u.map_or([0.0; P], |u| u[base + l]);
+                        let lane_sys = sys.lane(l);
+                        if let Err(error) = step_by_fixed::<N, M, P, PREDICT>(
+                            job.form,
+                            &lane_sys,
+                            state,
+                            innov,
+                            &mut present[l],
+                            l,
+                            y,
+                            &u,
+                        ) {
+                            mine.push(FilterFailure { filter: f0 + l, step: t, error });
+                        }
                     }
                 }
             }

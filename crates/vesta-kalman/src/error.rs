@@ -37,20 +37,22 @@ pub enum KalmanError {
         /// What disagreed.
         what: &'static str,
     },
-    /// One filter of a [`KalmanBank`](crate::KalmanBank) was given bad input (a NaN
-    /// measurement or input); the call changed nothing.
-    #[error("filter {filter} at step {step}: {source}")]
+    /// One filter of a [`KalmanBank`](crate::KalmanBank) was given bad input (a NaN or
+    /// infinite measurement or input); the call changed nothing.
+    #[error("filter {filter} at step {step}: {error}")]
     InFilter {
         /// The filter's index in the bank.
         filter: usize,
         /// The step of the call (0 for a single step).
         step: usize,
-        /// What was wrong, as [`FixedKalman`](crate::FixedKalman) reports it.
-        source: Box<KalmanError>,
+        /// What was wrong, as [`FixedKalman`](crate::FixedKalman) reports it (a field of
+        /// its own rather than the error's `source()`, as the message already says it).
+        error: Box<KalmanError>,
     },
     /// Some filters of a [`KalmanBank`](crate::KalmanBank) failed numerically (an
-    /// innovation covariance that is not positive definite, an overflow). Each kept the
-    /// estimate it had before the failing step; **every other filter took its steps**.
+    /// innovation covariance that is not positive definite, an overflow): each failure is
+    /// the error [`FixedKalman`](crate::FixedKalman) gives for that filter's step. Each kept
+    /// the estimate it had before the failing step; **every other filter took its steps**.
     #[error("{}", failures_message(.failures))]
     FiltersFailed {
         /// Every failure, in the order of steps and then filters.

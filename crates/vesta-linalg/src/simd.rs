@@ -2,7 +2,9 @@
 //!
 //! Every vectorised kernel in vesta (convolution rows, Sobel, the Harris tensor, the
 //! RANSAC consensus counts, the dot products here) is compiled once per [`SimdLevel`] and
-//! chosen at run time from what the CPU supports. The kernels use plain adds and
+//! chosen at run time from what the CPU supports. (The Kalman filter bank's kernel, on
+//! `pulp`'s vectors, has two versions under the same level: AVX2 from x86-64-v3 up, and
+//! scalar.) The kernels use plain adds and
 //! multiplies and the correctly rounded `mul_add`, in a fixed order, so **every level gives
 //! the same bits**; the level only changes the speed. Pinning a lower level is how that
 //! claim is tested (`tests/simd_levels.rs` runs every filter on every level this machine
