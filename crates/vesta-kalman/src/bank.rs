@@ -1299,10 +1299,15 @@ fn chunk_step<
         }
         st::<S>(&mut innov[M], c, nis);
         probe_update = probe(simd, probe_update, nis);
-        for i in 0..N {
-            probe_update = probe(simd, probe_update, mean[i]);
-            for j in i..N {
-                probe_update = probe(simd, probe_update, cov[i][j]);
+        // a posterior that is not finite makes every predicted entry NaN (each is a dense
+        // sum over all of them, and 0 · ∞ is NaN), so a step checks the prediction only;
+        // which failure it was is then FixedKalman's to say (`step_by_fixed`)
+        if !PREDICT {
+            for i in 0..N {
+                probe_update = probe(simd, probe_update, mean[i]);
+                for j in i..N {
+                    probe_update = probe(simd, probe_update, cov[i][j]);
+                }
             }
         }
         if MASKED {
