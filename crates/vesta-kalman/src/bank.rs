@@ -906,7 +906,8 @@ const OK: u8 = 0;
 const POSTERIOR: u8 = 1;
 const PREDICTED_COV: u8 = 2;
 const PREDICTED_MEAN: u8 = 3;
-/// `PIVOT + j`: pivot `j` of `S` is not positive.
+/// A pivot of `S` is not positive (which one, and the error, are FixedKalman's to say
+/// when it steps the lane again).
 const PIVOT: u8 = 4;
 
 /// Steps lane `l` of a block with `FixedKalman` itself, for a lane the vector path could
@@ -1389,7 +1390,7 @@ fn chunk_step<
             let mut code = OK;
             if UPDATE && !(MASKED && kf[l] == 0.0) {
                 if bad[w] < M as f64 {
-                    code = PIVOT + bad[w] as u8;
+                    code = PIVOT;
                 } else if pu[w] != 0.0 {
                     code = POSTERIOR;
                 }
