@@ -61,9 +61,10 @@ fn assert_same_filter(bank: &Bank, i: usize, kf: &Kf, what: &str) {
     assert_eq!(bits(cov.as_flattened()), bits(kf.cov().as_flattened()), "{what}: covariance of filter {i}");
 }
 
-/// The largest difference seen between the bank and `FixedKalman`, in units of the
+/// The largest difference allowed between the bank and `FixedKalman`, in units of the
 /// quantity's scale (for a covariance entry `sqrt(Σii Σjj)`, for a mean entry the
-/// standard deviation): rounding only, so of the order of 1e-15.
+/// standard deviation): rounding only. Measured: about 3e-14 one step from the same
+/// estimate (asserted below 1e-13 there), up to about 1e-13 after 60 steps apart.
 const ROUNDING: f64 = 1e-12;
 
 fn assert_close_filter(bank: &Bank, i: usize, kf: &Kf, what: &str) -> f64 {

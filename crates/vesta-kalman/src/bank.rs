@@ -901,15 +901,6 @@ impl<const N: usize, const M: usize, const P: usize> WithSimd for Kernel<'_, '_,
     }
 }
 
-/// A lane's outcome as a small code: 0 stepped, then the failures.
-const OK: u8 = 0;
-const POSTERIOR: u8 = 1;
-const PREDICTED_COV: u8 = 2;
-const PREDICTED_MEAN: u8 = 3;
-/// A pivot of `S` is not positive (which one, and the error, are FixedKalman's to say
-/// when it steps the lane again).
-const PIVOT: u8 = 4;
-
 /// Steps lane `l` of a block with `FixedKalman` itself, for a lane the vector path could
 /// not step: its update with `y` (and the mask) if given, then its prediction with `u`
 /// if `PREDICT`; on success the lane, its innovation and its mask are written.
@@ -1026,7 +1017,8 @@ fn run_with<
                         }
                     }
                 }
-                let mut codes = [OK; L];
+                // the lanes the vector path could not step (FixedKalman says why, below)
+                let mut failed = [false; L];
                 let mut e = [ZERO; M];
                 let mut k = [M; L];
                 let mut idx = [[0usize; M]; L];
@@ -1056,7 +1048,18 @@ fn run_with<
                     let kf: V = std::array::from_fn(|l| k[l] as f64);
                     for c in 0..L / width {
                         chunk_step::<S, N, M, P, UPDATE, PREDICT, JOSEPH, true>(
-                            simd, c, state, innov, sys, &g.c, &g.r, &g.yk, &u, &kf, active, &mut codes,
+                            simd,
+                            c,
+                            state,
+                            innov,
+                            sys,
+                            &g.c,
+                            &g.r,
+                            &g.yk,
+                            &u,
+                            &kf,
+                            active,
+                            &mut failed,
                             &mut e,
                         );
                     }
@@ -1073,7 +1076,18 @@ fn run_with<
                     let kf = [M as f64; L];
                     for c in 0..L / width {
                         chunk_step::<S, N, M, P, UPDATE, PREDICT, JOSEPH, false>(
-                            simd, c, state, innov, sys, &sys.c, &sys.sv, &g.y, &u, &kf, active, &mut codes,
+                            simd,
+                            c,
+                            state,
+                            innov,
+                            sys,
+                            &sys.c,
+                            &sys.sv,
+                            &g.y,
+                            &u,
+                            &kf,
+                            active,
+                            &mut failed,
                             &mut e,
                         );
                     }
@@ -1083,11 +1097,11 @@ fn run_with<
                 }
                 if UPDATE {
                     for l in 0..active {
-                        present[l] = if codes[l] != OK || k[l] == 0 { [false; M] } else { masks[l] };
+                        present[l] = if failed[l] || k[l] == 0 { [false; M] } else { masks[l] };
                     }
                 }
                 for l in 0..active {
-                    if codes[l] != OK {
+                    if failed[l] {
                         // the vector path could not step this filter (a pivot or a value out
                         // of range): FixedKalman steps it, and its result, or its error, is
                         // the filter's (the lane still holds the estimate before the step)
@@ -1168,7 +1182,7 @@ fn chunk_step<
     um: &[V; P],
     kf: &V,
     active: usize,
-    codes: &mut [u8; L],
+    failed: &mut [bool; L],
     e_out: &mut [V; M],
 ) {
     let width = S::F64_LANES;
@@ -1193,7 +1207,7 @@ fn chunk_step<
     // the lanes where component `a` takes part
     let on = |a: usize| simd.less_than_f64s(simd.splat_f64s(a as f64), kv);
     let pick = |m: Mask<S>, yes: F<S>, no: F<S>| if MASKED { simd.select_f64s(m, yes, no) } else { yes };
-    let mut bad = simd.splat_f64s(M as f64);
+    // NaN in a lane where something failed: a pivot, or a value that is not finite
     let mut probe_update = zero;
     if UPDATE {
         let mut cv = [[zero; N]; M];
@@ -1217,7 +1231,7 @@ fn chunk_step<
         // S = L D Lᵀ, L unit lower triangular: no square root on the way to the gain (the
         // Cholesky pivots l_aa = √d_a are taken when an innovation is read); r = 1/d,
         // 0 for the components a lane does not have, which then drop out of every solve
-        let (l, d, r) = ldl::<S, M, MASKED>(simd, &s, kv, &mut bad);
+        let (l, d, r) = ldl::<S, M, MASKED>(simd, &s, kv, &mut probe_update);
         // α = S⁻¹ e and NIS = eᵀ S⁻¹ e = Σ z_a² / d_a with z = L⁻¹ e
         let mut alpha = e;
         let mut nis = zero;
@@ -1323,7 +1337,7 @@ fn chunk_step<
             }
         }
     }
-    let (mut probe_mean, mut probe_cov) = (zero, zero);
+    let mut probe_predict = zero;
     if PREDICT {
         // `FixedKalman`'s predict_in_place
         let mut a = [[zero; N]; N];
@@ -1352,9 +1366,9 @@ fn chunk_step<
         mean = next;
         cov = mul_t_symmetric_add(simd, &sw, &mul(simd, &a, &cov), &a);
         for i in 0..N {
-            probe_mean = probe(simd, probe_mean, mean[i]);
+            probe_predict = probe(simd, probe_predict, mean[i]);
             for j in i..N {
-                probe_cov = probe(simd, probe_cov, cov[i][j]);
+                probe_predict = probe(simd, probe_predict, cov[i][j]);
             }
         }
     }
@@ -1362,47 +1376,21 @@ fn chunk_step<
     // failed): the factorisation, and everything finite
     let mut good = simd.equal_f64s(zero, zero);
     if UPDATE {
-        good = simd
-            .and_m64s(simd.equal_f64s(bad, simd.splat_f64s(M as f64)), simd.equal_f64s(probe_update, zero));
+        good = simd.equal_f64s(probe_update, zero);
         if MASKED {
             // a lane with nothing present did not update, so it did not fail to
             good = simd.or_m64s(good, simd.less_than_f64s(kv, simd.splat_f64s(0.5)));
         }
     }
     if PREDICT {
-        good = simd.and_m64s(
-            good,
-            simd.and_m64s(simd.equal_f64s(probe_mean, zero), simd.equal_f64s(probe_cov, zero)),
-        );
+        good = simd.and_m64s(good, simd.equal_f64s(probe_predict, zero));
     }
     let in_use = simd.less_than_f64s(ld::<S>(&LANE_INDEX, c), simd.splat_f64s(active as f64));
-    let failed = simd.and_m64s(simd.not_m64s(good), in_use);
-    if simd.first_true_m64s(failed) < width {
-        // each failed lane's code, in FixedKalman's order
-        let (bad, pu, pm, pc) = (
-            lanes_of::<S>(&bad),
-            lanes_of::<S>(&probe_update),
-            lanes_of::<S>(&probe_mean),
-            lanes_of::<S>(&probe_cov),
-        );
-        for w in 0..width {
-            let l = c * width + w;
-            let mut code = OK;
-            if UPDATE && !(MASKED && kf[l] == 0.0) {
-                if bad[w] < M as f64 {
-                    code = PIVOT;
-                } else if pu[w] != 0.0 {
-                    code = POSTERIOR;
-                }
-            }
-            if PREDICT && code == OK {
-                if pm[w] != 0.0 {
-                    code = PREDICTED_MEAN;
-                } else if pc[w] != 0.0 {
-                    code = PREDICTED_COV;
-                }
-            }
-            codes[l] = code;
+    let lost = simd.and_m64s(simd.not_m64s(good), in_use);
+    if simd.first_true_m64s(lost) < width {
+        let flags = simd.select_f64s(lost, simd.splat_f64s(1.0), zero);
+        for (w, &f) in lanes_of::<S>(&flags).iter().enumerate() {
+            failed[c * width + w] = f != 0.0;
         }
     }
     let keep = simd.not_m64s(simd.and_m64s(good, in_use));
@@ -1531,18 +1519,17 @@ type Ldl<S, const M: usize> = ([[F<S>; M]; M], [F<S>; M], [F<S>; M]);
 
 /// `S = L D Lᵀ` per lane on the leading `k` block (`kv`, per lane), `L` unit lower
 /// triangular: returns `L` (its strict lower triangle), `D`'s diagonal and its
-/// reciprocals (0 past a lane's `k`), and records in `bad` each lane's first pivot that is
-/// not positive (`M` for none). `d_a = l_aa²` of the Cholesky factor; the recurrence
-/// needs one division per pivot and no square root.
+/// reciprocals (0 past a lane's `k`), and makes `probe` NaN in each lane with a pivot that
+/// is not positive. `d_a = l_aa²` of the Cholesky factor; the recurrence needs one
+/// division per pivot and no square root.
 #[inline(always)]
 fn ldl<S: Simd, const M: usize, const MASKED: bool>(
     simd: S,
     s: &[[F<S>; M]; M],
     kv: F<S>,
-    bad: &mut F<S>,
+    probe: &mut F<S>,
 ) -> Ldl<S, M> {
     let zero = simd.splat_f64s(0.0);
-    let none = simd.splat_f64s(M as f64);
     let on = |i: usize| simd.less_than_f64s(simd.splat_f64s(i as f64), kv);
     let (mut l, mut u) = ([[zero; M]; M], [[zero; M]; M]);
     let (mut d, mut r) = ([zero; M], [zero; M]);
@@ -1552,11 +1539,10 @@ fn ldl<S: Simd, const M: usize, const MASKED: bool>(
         for p in 0..j {
             dj = simd.negate_mul_add_f64s(l[j][p], u[j][p], dj);
         }
-        // not `d > 0` (a NaN pivot fails too), in a lane that has the component, first failure
-        let fails =
-            simd.and_m64s(simd.not_m64s(simd.greater_than_f64s(dj, zero)), simd.equal_f64s(*bad, none));
+        // not `d > 0` (a NaN pivot fails too), in a lane that has the component
+        let fails = simd.not_m64s(simd.greater_than_f64s(dj, zero));
         let fails = if MASKED { simd.and_m64s(fails, on(j)) } else { fails };
-        *bad = simd.select_f64s(fails, simd.splat_f64s(j as f64), *bad);
+        *probe = simd.add_f64s(*probe, simd.select_f64s(fails, simd.splat_f64s(f64::NAN), zero));
         d[j] = dj;
         let rj = simd.div_f64s(simd.splat_f64s(1.0), dj);
         r[j] = if MASKED { simd.select_f64s(on(j), rj, zero) } else { rj };
