@@ -344,15 +344,37 @@ fn update_in_place<const N: usize, const M: usize>(
     y: &SVec<M>,
     k: usize,
 ) -> Result<(SVec<M>, f64, SVec<M>)> {
-    // Σxy = Σ Cᵀ (N × k) and S = C Σ Cᵀ + Σv (k × k)
-    let pct: SMat<N, M> = mul_t(&*cov, c);
     let cx = mul_vec(c, &*mean);
     let e: SVec<M> = std::array::from_fn(|a| if a < k { y[a] - cx[a] } else { 0.0 });
+    let (pct, alpha, nis, pivots) = update_core(cov, form, c, r, &e, k)?;
+    for i in 0..N {
+        for a in 0..k {
+            mean[i] += pct[i][a] * alpha[a];
+        }
+    }
+    Ok((e, nis, pivots))
+}
+
+/// The covariance half of the update, shared with the extended filter: given the
+/// residual `e` (leading `k` entries), replaces `Σ` by the posterior covariance and
+/// returns `Σxy = Σ Cᵀ`, `α = S⁻¹ e` (so that the mean moves by `Σxy α = K e`), the NIS
+/// and the Cholesky pivots of `S`.
+#[inline(always)]
+pub(crate) fn update_core<const N: usize, const M: usize>(
+    cov: &mut SMat<N, N>,
+    form: CovarianceForm,
+    c: &SMat<M, N>,
+    r: &SMat<M, M>,
+    e: &SVec<M>,
+    k: usize,
+) -> Result<(SMat<N, M>, SVec<M>, f64, SVec<M>)> {
+    // Σxy = Σ Cᵀ (N × k) and S = C Σ Cᵀ + Σv (k × k)
+    let pct: SMat<N, M> = mul_t(&*cov, c);
     let mut l = add(&mul(c, &pct), r);
     cholesky_in_place(&mut l, k).map_err(|e| KalmanError::from(e.named("innovation covariance S")))?;
     let d = inverse_diagonal(&l, k);
     // α = S⁻¹ e; NIS = eᵀ α = ‖L⁻¹ e‖²; log det S = 2 Σ log l_ii
-    let mut alpha = e;
+    let mut alpha = *e;
     solve_lower_in_place(&l, &d, k, &mut alpha);
     let nis: f64 = alpha[..k].iter().map(|z| z * z).sum();
     solve_upper_t_in_place(&l, &d, k, &mut alpha);
@@ -365,11 +387,6 @@ fn update_in_place<const N: usize, const M: usize>(
         }
         solve_lower_in_place(&l, &d, k, row);
         solve_upper_t_in_place(&l, &d, k, row);
-    }
-    for i in 0..N {
-        for a in 0..k {
-            mean[i] += pct[i][a] * alpha[a];
-        }
     }
     *cov = match form {
         CovarianceForm::Joseph => {
@@ -391,7 +408,7 @@ fn update_in_place<const N: usize, const M: usize>(
             p
         }
     };
-    Ok((e, nis, pivots))
+    Ok((pct, alpha, nis, pivots))
 }
 
 /// Equations 26 and 27 on arrays; `(A Σ) Aᵀ` is symmetric, so half of it is computed,

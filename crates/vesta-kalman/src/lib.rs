@@ -67,6 +67,7 @@ mod bank;
 mod error;
 mod filter;
 mod fixed;
+pub mod nonlinear;
 mod run;
 mod stats;
 mod system;
