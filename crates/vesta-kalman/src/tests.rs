@@ -638,7 +638,7 @@ fn bad_input_is_typed() {
 
 /// A random stable system: `A` scaled to spectral radius below 0.98 (by its Frobenius
 /// norm), noises `G Gᵀ` with nearly singular measurement noise to stress the update.
-fn random_system(seed: u64) -> FixedSystem<4, 2, 0> {
+pub(crate) fn random_system(seed: u64) -> FixedSystem<4, 2, 0> {
     let mut rng = StdRng::seed_from_u64(seed);
     let mut draw = || rng.random_range(-1.0..1.0);
     let a = Mat::from_fn(4, 4, |_, _| draw());

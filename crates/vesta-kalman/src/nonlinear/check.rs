@@ -34,7 +34,11 @@ pub(crate) fn check_noise<const D: usize>(what: &'static str, mut m: SMat<D, D>)
     let tolerance = SYMMETRY_TOL * scale;
     for i in 0..D {
         if m[i][i] < 0.0 {
-            return Err(KalmanError::Estimate(EstimateError::NegativeVariance { what, index: i, value: m[i][i] }));
+            return Err(KalmanError::Estimate(EstimateError::NegativeVariance {
+                what,
+                index: i,
+                value: m[i][i],
+            }));
         }
         for j in i + 1..D {
             let asymmetry = (m[i][j] - m[j][i]).abs();

@@ -121,7 +121,10 @@ impl<const N: usize, S: Manifold<N>> FixedEkf<N, S> {
     /// ([`MAX_ITERATIONS`]) and `tolerance` is finite and non-negative.
     pub fn with_iterations(mut self, max_iterations: usize, tolerance: f64) -> Result<Self> {
         if !(1..=MAX_ITERATIONS).contains(&max_iterations) {
-            return Err(KalmanError::InvalidParameter { what: "max_iterations", value: max_iterations as f64 });
+            return Err(KalmanError::InvalidParameter {
+                what: "max_iterations",
+                value: max_iterations as f64,
+            });
         }
         if !(tolerance.is_finite() && tolerance >= 0.0) {
             return Err(KalmanError::InvalidParameter { what: "tolerance", value: tolerance });
@@ -159,7 +162,12 @@ impl<const N: usize, S: Manifold<N>> FixedEkf<N, S> {
     /// `"process noise Q"`; `NotSymmetric` or [`KalmanError::Estimate`] (a negative
     /// variance) for `Q`; `Overflow` for a predicted covariance that overflows. The
     /// estimate is then left as it was.
-    pub fn predict<const P: usize, F: ProcessModel<N, P>>(&mut self, model: &F, u: &SVec<P>, dt: f64) -> Result<()> {
+    pub fn predict<const P: usize, F: ProcessModel<N, P>>(
+        &mut self,
+        model: &F,
+        u: &SVec<P>,
+        dt: f64,
+    ) -> Result<()> {
         check_vec("control input u", u)?;
         check_vec("time step dt", &[dt])?;
         let (fx, jac) = model.jacobian(&self.mean, u, dt);
@@ -169,7 +177,8 @@ impl<const N: usize, S: Manifold<N>> FixedEkf<N, S> {
         let mean = self.space.add(&fx, &[0.0; N]);
         check_vec("process model f(x, u, dt)", &mean)?;
         let cov = add(&mul_t_symmetric(&mul(&jac, &self.cov), &jac), &q);
-        check_mat("predicted covariance", &cov).map_err(|_| LinalgError::Overflow { what: "predicted covariance" })?;
+        check_mat("predicted covariance", &cov)
+            .map_err(|_| LinalgError::Overflow { what: "predicted covariance" })?;
         (self.mean, self.cov) = (mean, cov);
         Ok(())
     }

@@ -76,7 +76,12 @@ mod ekf;
 mod model;
 mod ukf;
 
-pub use dual::{Dual, JacobianCheck, Real, central_difference, central_difference_step, check_jacobian, jacobian};
+pub use dual::{
+    Dual, JacobianCheck, Real, central_difference, central_difference_step, check_jacobian, jacobian,
+};
 pub use ekf::{FixedEkf, MAX_ITERATIONS};
 pub use model::{Angles, Manifold, MeasurementModel, ProcessModel, Vector, WeightedPoints, wrap_angle};
 pub use ukf::{FixedUkf, SigmaPoints, SigmaWeights};
+
+#[cfg(test)]
+mod tests;

@@ -5,7 +5,8 @@ use super::model::{Manifold, MeasurementModel, ProcessModel, Vector, WeightedPoi
 use crate::{FixedInnovation, FixedKalman, KalmanError, Result};
 use vesta_linalg::LinalgError;
 use vesta_linalg::small::{
-    SMat, SVec, cholesky_in_place, inverse_diagonal, mul_t_symmetric, solve_lower_in_place, solve_upper_t_in_place,
+    SMat, SVec, cholesky_in_place, inverse_diagonal, mul_t_symmetric, solve_lower_in_place,
+    solve_upper_t_in_place,
 };
 
 /// A set of `2n + 1` sigma points for `n` states: the mean `χ₀ = μ` and
@@ -209,7 +210,8 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
     /// The outer sigma points of `N(μ, Σ)` (the centre is `μ`).
     fn sigma(&self) -> Result<Outer<N, N>> {
         let mut l = self.cov;
-        cholesky_in_place(&mut l, N).map_err(|e| KalmanError::from(e.named("covariance Σ for the sigma points")))?;
+        cholesky_in_place(&mut l, N)
+            .map_err(|e| KalmanError::from(e.named("covariance Σ for the sigma points")))?;
         let mut out = [[[0.0; N]; N]; 2];
         for j in 0..N {
             // column j of L (its lower triangle; the rest of `l` is the old Σ)
@@ -230,7 +232,12 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
     /// Q"` or `"predicted mean"`; `NotSymmetric` or [`KalmanError::Estimate`] for `Q`;
     /// `Overflow` for a predicted covariance that overflows. The estimate is then left as
     /// it was.
-    pub fn predict<const P: usize, F: ProcessModel<N, P>>(&mut self, model: &F, u: &SVec<P>, dt: f64) -> Result<()> {
+    pub fn predict<const P: usize, F: ProcessModel<N, P>>(
+        &mut self,
+        model: &F,
+        u: &SVec<P>,
+        dt: f64,
+    ) -> Result<()> {
         check_vec("control input u", u)?;
         check_vec("time step dt", &[dt])?;
         let chi = self.sigma()?;
@@ -251,14 +258,16 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
         let mean = self.space.mean(&points);
         check_vec("predicted mean", &mean)?;
         let d0 = self.space.difference(&y0, &mean);
-        let ds: Outer<N, N> = std::array::from_fn(|s| std::array::from_fn(|j| self.space.difference(&ys[s][j], &mean)));
+        let ds: Outer<N, N> =
+            std::array::from_fn(|s| std::array::from_fn(|j| self.space.difference(&ys[s][j], &mean)));
         let mut cov = spread_symmetric(&d0, ds.as_flattened(), &self.w);
         for i in 0..N {
             for j in 0..N {
                 cov[i][j] += q[i][j];
             }
         }
-        check_mat("predicted covariance", &cov).map_err(|_| LinalgError::Overflow { what: "predicted covariance" })?;
+        check_mat("predicted covariance", &cov)
+            .map_err(|_| LinalgError::Overflow { what: "predicted covariance" })?;
         (self.mean, self.cov) = (mean, cov);
         Ok(())
     }
@@ -332,7 +341,8 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
         let zhat = model.mean(&self.weighted(&z0, zs.as_flattened(), self.w.mean_center));
         check_vec("predicted measurement", &zhat)?;
         let dz0 = model.residual(&z0, &zhat);
-        let dzs: Outer<M, N> = std::array::from_fn(|s| std::array::from_fn(|j| model.residual(&zs[s][j], &zhat)));
+        let dzs: Outer<M, N> =
+            std::array::from_fn(|s| std::array::from_fn(|j| model.residual(&zs[s][j], &zhat)));
         let dx0 = [0.0; N];
         let dxs: Outer<N, N> =
             std::array::from_fn(|s| std::array::from_fn(|j| self.space.difference(&chi[s][j], &self.mean)));
