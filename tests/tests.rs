@@ -5,6 +5,8 @@
 //! - `kalman_kit`: the Kalman filter on the first 2,000 steps of the peer kit's data
 //!   (`fixtures/`), against filterpy's estimates.
 //! - `ransac_kit`: RANSAC on the peer kit's 10,000 points (`fixtures/`).
+//! - `nonlinear_filterpy`: the extended and unscented filters against filterpy's on a robot
+//!   crossing ±π and a radar (`fixtures/`).
 //! - `par`: the threaded filters give the single-threaded bits.
 //! - `simd_levels`: every SIMD level gives the baseline's bits.
 mod assets;
@@ -12,6 +14,7 @@ mod bad_input;
 mod bank;
 mod corners;
 mod kalman_kit;
+mod nonlinear_filterpy;
 mod par;
 mod ransac_kit;
 mod simd_levels;
