@@ -74,6 +74,7 @@ mod check;
 mod dual;
 mod ekf;
 mod model;
+mod run;
 mod ukf;
 
 pub use dual::{
@@ -81,6 +82,7 @@ pub use dual::{
 };
 pub use ekf::{FixedEkf, MAX_ITERATIONS};
 pub use model::{Angles, Manifold, MeasurementModel, ProcessModel, Vector, WeightedPoints, wrap_angle};
+pub use run::{FixedEstimate, NonlinearFilter, NonlinearRun, filter, rts_smooth};
 pub use ukf::{FixedUkf, SigmaPoints, SigmaWeights};
 
 #[cfg(test)]

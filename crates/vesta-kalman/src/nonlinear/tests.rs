@@ -608,3 +608,137 @@ fn bad_input_is_refused_and_the_estimate_kept() {
     assert!(u1.update_partial(&Exact, &[None]).unwrap().is_none());
     assert_eq!(u1.mean(), &[1.0]);
 }
+
+/// The extended and unscented smoothers on a linear model are the linear
+/// [`crate::rts_smooth`] over the linear [`crate::filter`] (faer, an independent route).
+#[test]
+fn on_linear_models_the_nonlinear_smoothers_are_the_linear_smoother() {
+    use crate::{KalmanFilter, LinearSystem, Observation};
+    use vesta_linalg::faer::Col;
+    for seed in 0..5u64 {
+        let sys = crate::tests::random_system(seed);
+        let model = Linear(sys);
+        let mut rng = StdRng::seed_from_u64(seed + 77);
+        let (m0, p0) = random_prior(&mut rng);
+        let obs: Vec<[Option<f64>; 2]> = (0..60)
+            .map(|k| {
+                let y = [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)];
+                match k % 5 {
+                    3 => [None, Some(y[1])],
+                    4 => [None, None],
+                    _ => [Some(y[0]), Some(y[1])],
+                }
+            })
+            .collect();
+        let lin = LinearSystem::new(
+            vesta_linalg::small::to_faer(sys.a()).as_ref(),
+            None,
+            vesta_linalg::small::to_faer(sys.c()).as_ref(),
+            vesta_linalg::small::to_faer(sys.process_cov()).as_ref(),
+            vesta_linalg::small::to_faer(sys.measurement_cov()).as_ref(),
+        )
+        .unwrap();
+        let prior = vesta_estimate::Gaussian::new(
+            Col::from_fn(4, |i| m0[i]).as_ref(),
+            vesta_linalg::small::to_faer(&p0).as_ref(),
+        )
+        .unwrap();
+        let lobs: Vec<Observation> = obs.iter().map(|y| Observation::Partial(y.to_vec())).collect();
+        let lrun = crate::filter(KalmanFilter::new(&prior), |_| &lin, |_| None, &lobs).unwrap();
+        let lsmooth = crate::rts_smooth(&lrun, |_| &lin).unwrap();
+        let ekf_run = filter(FixedEkf::new(m0, p0).unwrap(), &model, &model, |_| [], 0.1, &obs).unwrap();
+        let points = SigmaPoints::Merwe { alpha: 1.0, beta: 2.0, kappa: 0.0 };
+        let ukf_run =
+            filter(FixedUkf::new(m0, p0, points).unwrap(), &model, &model, |_| [], 0.1, &obs).unwrap();
+        for (name, run, tol) in [("EKF", &ekf_run, 1e-11), ("UKF", &ukf_run, 1e-9)] {
+            assert!(
+                (run.log_likelihood - lrun.log_likelihood).abs() < tol * (1.0 + lrun.log_likelihood.abs())
+            );
+            let smooth = rts_smooth(run, &Vector).unwrap();
+            for (k, (s, l)) in smooth.iter().zip(&lsmooth).enumerate() {
+                let lm: SVec<4> = std::array::from_fn(|i| l.mean[i]);
+                let lc: SMat<4, 4> = vesta_linalg::small::from_faer(l.cov.as_ref()).unwrap();
+                assert!(
+                    rel_diff(&s.mean, &lm) < tol,
+                    "{name} seed {seed} step {k}: {:e}",
+                    rel_diff(&s.mean, &lm)
+                );
+                assert!(rel_diff_mat(&s.cov, &lc) < tol, "{name} seed {seed} step {k}");
+            }
+        }
+    }
+}
+
+/// On the robot the smoothers know more than the filters: a smaller position error over
+/// seeded runs, and the heading still wrapped.
+#[test]
+fn the_smoothers_improve_on_the_filters_for_the_robot() {
+    let motion = Unicycle { q: [2e-3, 2e-3, 2e-4] };
+    let sensor = TwoLandmarks { at: [[4.0, 3.0], [-2.0, 5.0]], var: [0.05, 1e-3], wrap: true };
+    let (dt, u) = (0.1, [1.0, 0.5]);
+    let start = [0.0, 0.0, 2.5];
+    let p0 = [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.005]];
+    let points = SigmaPoints::Merwe { alpha: 0.5, beta: 2.0, kappa: 0.0 };
+    let mut rng = StdRng::seed_from_u64(5);
+    let mut sq = [0.0f64; 4]; // EKF filtered, smoothed; UKF filtered, smoothed
+    for _ in 0..20 {
+        let truth = simulate(&mut rng, start, 80, &motion, &sensor, u, dt);
+        // the filter's step k measures the state after k predictions; the first is the prior
+        let (states, obs): (Vec<[f64; 3]>, Vec<[Option<f64>; 4]>) =
+            std::iter::once((start, [None; 4])).chain(truth.iter().map(|(x, y)| (*x, y.map(Some)))).unzip();
+        let ekf =
+            filter(FixedEkf::new(start, p0).unwrap().with_space(POSE), &motion, &sensor, |_| u, dt, &obs)
+                .unwrap();
+        let ukf = filter(
+            FixedUkf::new(start, p0, points).unwrap().with_space(POSE),
+            &motion,
+            &sensor,
+            |_| u,
+            dt,
+            &obs,
+        )
+        .unwrap();
+        for (i, run) in [&ekf, &ukf].into_iter().enumerate() {
+            let smooth = rts_smooth(run, &POSE).unwrap();
+            for (k, x) in states.iter().enumerate() {
+                let e = |m: &SVec<3>| (m[0] - x[0]).powi(2) + (m[1] - x[1]).powi(2);
+                sq[2 * i] += e(&run.filtered[k].mean);
+                sq[2 * i + 1] += e(&smooth[k].mean);
+                assert!(smooth[k].mean[2] > -PI && smooth[k].mean[2] <= PI);
+            }
+        }
+    }
+    println!(
+        "squared position error, filtered vs smoothed: EKF {:.3} vs {:.3}, UKF {:.3} vs {:.3}",
+        sq[0], sq[1], sq[2], sq[3]
+    );
+    assert!(sq[1] < 0.8 * sq[0] && sq[3] < 0.8 * sq[2], "{sq:?}");
+}
+
+#[test]
+fn sequences_refuse_bad_runs() {
+    let model = Linear(crate::tests::random_system(1));
+    let p0 = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
+    let ekf = FixedEkf::new([0.0; 4], p0).unwrap();
+    assert!(matches!(filter(ekf, &model, &model, |_| [], 0.1, &[]), Err(KalmanError::Sequence { .. })));
+    let obs = [[Some(0.1), None], [None, Some(0.2)], [Some(0.0), Some(0.0)]];
+    let mut run = filter(ekf, &model, &model, |_| [], 0.1, &obs).unwrap();
+    assert_eq!((run.filtered.len(), run.predicted.len(), run.cross.len()), (3, 3, 2));
+    run.cross.pop();
+    assert!(matches!(rts_smooth(&run, &Vector), Err(KalmanError::Sequence { .. })));
+    let mut run = filter(ekf, &model, &model, |_| [], 0.1, &obs).unwrap();
+    run.predicted[1].cov[2][1] = f64::NAN;
+    assert!(matches!(
+        rts_smooth(&run, &Vector),
+        Err(KalmanError::Linalg(LinalgError::NonFinite { what: "predicted", row: 2, col: 1 }))
+    ));
+    let mut run = filter(ekf, &model, &model, |_| [], 0.1, &obs).unwrap();
+    run.predicted[2].cov = [[0.0; 4]; 4];
+    assert!(matches!(
+        rts_smooth(&run, &Vector),
+        Err(KalmanError::Linalg(LinalgError::NotPositiveDefinite {
+            what: "predicted covariance Σ_{k+1|k}",
+            index: 0
+        }))
+    ));
+}

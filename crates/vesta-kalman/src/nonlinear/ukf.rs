@@ -238,6 +238,17 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
         u: &SVec<P>,
         dt: f64,
     ) -> Result<()> {
+        self.predict_cross(model, u, dt).map(|_| ())
+    }
+
+    /// [`FixedUkf::predict`], returning the cross-covariance of the estimate before and
+    /// after, `Σ_i W^c_i (χ_i ⊖ μ)(Y_i ⊖ μ⁻)ᵀ` (for the smoother).
+    pub(crate) fn predict_cross<const P: usize, F: ProcessModel<N, P>>(
+        &mut self,
+        model: &F,
+        u: &SVec<P>,
+        dt: f64,
+    ) -> Result<SMat<N, N>> {
         check_vec("control input u", u)?;
         check_vec("time step dt", &[dt])?;
         let chi = self.sigma()?;
@@ -268,8 +279,13 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
         }
         check_mat("predicted covariance", &cov)
             .map_err(|_| LinalgError::Overflow { what: "predicted covariance" })?;
+        let dx: Outer<N, N> =
+            std::array::from_fn(|s| std::array::from_fn(|j| self.space.difference(&chi[s][j], &self.mean)));
+        let cross = spread(&[0.0; N], &d0, dx.as_flattened(), ds.as_flattened(), &self.w);
+        check_mat("cross-covariance", &cross)
+            .map_err(|_| LinalgError::Overflow { what: "cross-covariance" })?;
         (self.mean, self.cov) = (mean, cov);
-        Ok(())
+        Ok(cross)
     }
 
     /// Update with a whole measurement `y` of the model (see the type's docs).
