@@ -9,11 +9,14 @@
 //!   64-state system on the general path.
 //! - `bank`: the filter bank on many constant-velocity targets (throughput in
 //!   filter-steps), against `FixedKalman` looped over them.
+//! - `nonlinear`: the extended and unscented filters on a unicycle robot with range and
+//!   bearing to two landmarks (throughput in steps).
 mod bank;
 mod conv;
 mod estimate;
 mod features;
 mod kalman;
+mod nonlinear;
 mod ransac;
 
 criterion::criterion_main!(
@@ -22,5 +25,6 @@ criterion::criterion_main!(
     estimate::benches,
     kalman::benches,
     bank::benches,
+    nonlinear::benches,
     ransac::benches
 );

@@ -9,48 +9,17 @@
 
 use vesta_kalman::SMat;
 use vesta_kalman::nonlinear::{
-    Angles, FixedEkf, FixedUkf, Manifold, MeasurementModel, ProcessModel, Real, SigmaPoints, WeightedPoints,
+    Angles, FixedEkf, FixedUkf, Manifold, MeasurementModel, ProcessModel, RangeBearing, Real, SigmaPoints,
+    Unicycle,
 };
 
 const DT: f64 = 0.1;
 const LANDMARKS: [[f64; 2]; 2] = [[-2.0, 3.0], [3.0, -2.0]];
-const Q_DIAG: [f64; 3] = [1e-3, 1e-3, 2e-4];
-const R_DIAG: [f64; 2] = [0.01, 1e-3];
-const POSE: Angles<3> = Angles::new([false, false, true]);
-const RB: Angles<4> = Angles::new([false, true, false, true]);
+const POSE: Angles<3> = Unicycle::POSE;
 
-struct Unicycle;
-
-impl ProcessModel<3, 2> for Unicycle {
-    fn f<S: Real>(&self, x: &[S; 3], u: &[f64; 2], dt: f64) -> [S; 3] {
-        [x[0] + x[2].cos() * (u[0] * dt), x[1] + x[2].sin() * (u[0] * dt), x[2] + u[1] * dt]
-    }
-    fn noise(&self, _x: &[f64; 3], _u: &[f64; 2], dt: f64) -> SMat<3, 3> {
-        std::array::from_fn(|i| std::array::from_fn(|j| if i == j { Q_DIAG[i] * dt } else { 0.0 }))
-    }
-}
-
-struct Landmarks;
-
-impl MeasurementModel<3, 4> for Landmarks {
-    fn h<S: Real>(&self, x: &[S; 3]) -> [S; 4] {
-        let mut out = [S::from_f64(0.0); 4];
-        for (l, p) in LANDMARKS.iter().enumerate() {
-            let (dx, dy) = (-(x[0] - p[0]), -(x[1] - p[1]));
-            out[2 * l] = dx.hypot(dy);
-            out[2 * l + 1] = dy.atan2(dx) - x[2];
-        }
-        out
-    }
-    fn noise(&self, _x: &[f64; 3]) -> SMat<4, 4> {
-        std::array::from_fn(|i| std::array::from_fn(|j| if i == j { R_DIAG[i % 2] } else { 0.0 }))
-    }
-    fn residual(&self, y: &[f64; 4], p: &[f64; 4]) -> [f64; 4] {
-        RB.difference(y, p)
-    }
-    fn mean(&self, p: &WeightedPoints<'_, 4>) -> [f64; 4] {
-        RB.mean(p)
-    }
+/// The fixture's robot, with vesta's ready-made models (filterpy's script writes its own).
+fn robot_models() -> (Unicycle, RangeBearing<2, 4>) {
+    (Unicycle { noise_density: [1e-3, 1e-3, 2e-4] }, RangeBearing::new(LANDMARKS, 0.01, 1e-3).unwrap())
 }
 
 fn fixture(name: &str) -> Vec<Vec<f64>> {
@@ -81,16 +50,17 @@ fn robot_across_pi_matches_filterpy() {
     assert_eq!(rows.len(), 300, "the fixture holds 300 steps");
     let x0 = [0.0, 0.0, std::f64::consts::PI - 0.5];
     let p0 = [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.005]];
+    let (motion, sensor) = robot_models();
     let mut ekf = FixedEkf::new(x0, p0).unwrap().with_space(POSE);
     let points = SigmaPoints::Merwe { alpha: 0.5, beta: 2.0, kappa: 0.0 };
     let mut ukf = FixedUkf::new(x0, p0, points).unwrap().with_space(POSE);
     let (mut worst, mut heading, mut naive_heading) = ([0.0f64; 4], [0.0f64; 2], 0.0f64);
     for r in &rows {
         let (u, truth, z) = ([r[1], r[2]], [r[3], r[4], r[5]], [r[6], r[7], r[8], r[9]]);
-        ekf.predict(&Unicycle, &u, DT).unwrap();
-        ekf.update(&Landmarks, &z).unwrap();
-        ukf.predict(&Unicycle, &u, DT).unwrap();
-        ukf.update(&Landmarks, &z).unwrap();
+        ekf.predict(&motion, &u, DT).unwrap();
+        ekf.update(&sensor, &z).unwrap();
+        ukf.predict(&motion, &u, DT).unwrap();
+        ukf.update(&sensor, &z).unwrap();
         worst[0] = worst[0].max(rel_pose(ekf.mean(), &r[10..13]));
         worst[1] = worst[1].max(rel(&upper(ekf.cov()), &r[13..19]));
         worst[2] = worst[2].max(rel_pose(ukf.mean(), &r[19..22]));

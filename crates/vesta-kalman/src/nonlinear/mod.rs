@@ -74,6 +74,7 @@ mod check;
 mod dual;
 mod ekf;
 mod model;
+mod models;
 mod run;
 mod ukf;
 
@@ -82,6 +83,7 @@ pub use dual::{
 };
 pub use ekf::{FixedEkf, MAX_ITERATIONS};
 pub use model::{Angles, Manifold, MeasurementModel, ProcessModel, Vector, WeightedPoints, wrap_angle};
+pub use models::{RangeBearing, Unicycle};
 pub use run::{FixedEstimate, NonlinearFilter, NonlinearRun, filter, rts_smooth};
 pub use ukf::{FixedUkf, SigmaPoints, SigmaWeights};
 

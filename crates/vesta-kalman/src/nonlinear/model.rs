@@ -14,7 +14,16 @@ use vesta_linalg::small::{SMat, SVec};
 /// assert_eq!(wrap_angle(-PI), PI);
 /// assert_eq!(wrap_angle(PI), PI);
 /// ```
+#[inline]
 pub fn wrap_angle(a: f64) -> f64 {
+    // the common cases without a division: already wrapped, or one turn out
+    if a > -PI && a <= PI {
+        return a;
+    }
+    let r = if a > PI { a - TAU } else { a + TAU };
+    if r > -PI && r <= PI {
+        return r;
+    }
     let r = a.rem_euclid(TAU);
     // rem_euclid can round up to exactly 2π for a tiny negative a
     if r > PI { r - TAU } else { r }
