@@ -6,6 +6,7 @@
 //! the checks that back its answers; `cargo xtask ci` runs the report into a temporary
 //! folder and verifies them.
 
+mod beyond;
 mod doc;
 mod p1;
 mod p2;
@@ -282,6 +283,7 @@ fn build(ctx: &mut Ctx, main: &p1::Photo, second: &p1::Photo, opts: &Options) ->
     blocks.extend(p2::run(ctx, main)?);
     blocks.extend(p3::run(ctx)?);
     blocks.extend(p4::run(ctx)?);
+    blocks.extend(beyond::run(ctx)?);
     blocks.push(doc::heading(2, "Checks"));
     blocks.push(doc::para(
         "Each number the answers rely on, recomputed in this run, with the bound it must meet.",
