@@ -154,6 +154,59 @@ impl JointGaussian {
         )?;
         Gaussian::from_owned(c.mean, c.cov)
     }
+
+    /// Conditioning given the residual `e = y ⊖ μy` rather than `y`, with the innovation
+    /// statistics: the same code as [`JointGaussian::condition`] (equation 16),
+    ///
+    /// $$ \mu = \mu_x + \Sigma_{xy} \Sigma_{yy}^{-1} e, \qquad \Sigma = \Sigma_{xx} - \Sigma_{xy} \Sigma_{yy}^{-1} \Sigma_{yx}, $$
+    ///
+    /// for measurements whose difference from their mean is not a subtraction (a bearing,
+    /// wrapped to `(−π, π]`): the unscented filter's update. The covariance is the
+    /// conditioning form (there is no `H` for a Joseph form); the result is not re-validated
+    /// as a [`Gaussian`] (a filter's estimate), only checked finite.
+    ///
+    /// ```
+    /// use vesta_estimate::JointGaussian;
+    /// use vesta_estimate::faer::{col, mat};
+    /// let j = JointGaussian::new(col![0.0].as_ref(), col![0.0].as_ref(), mat![[1.0]].as_ref(),
+    ///     mat![[1.0]].as_ref(), mat![[2.0]].as_ref()).unwrap();
+    /// let u = j.condition_residual(col![2.0].as_ref()).unwrap();
+    /// assert!((u.mean[0] - 1.0).abs() < 1e-15 && (u.cov[(0, 0)] - 0.5).abs() < 1e-15);
+    /// assert!((u.nis - 2.0).abs() < 1e-15 && (u.gain[(0, 0)] - 0.5).abs() < 1e-15);
+    /// ```
+    ///
+    /// # Errors
+    /// As [`JointGaussian::condition`], the residual named `"residual e"`.
+    pub fn condition_residual(&self, residual: ColRef<'_, f64>) -> Result<LinearUpdate> {
+        let m = self.dim_y();
+        check_len("length of the residual e", m, residual.nrows())?;
+        check_finite(residual.as_mat()).named("residual e")?;
+        let c = condition_blocks(
+            self.mean_x.as_ref(),
+            self.sxx.as_ref(),
+            self.sxy.as_ref(),
+            self.syy.as_ref(),
+            residual.to_owned(),
+        )?;
+        let mut lw = c.w.clone();
+        c.chol.solve_lower_transpose_in_place(lw.as_mut())?;
+        let nis = c.whitened.squared_norm_l2();
+        let log_det = c.chol.log_det();
+        let log_likelihood = -0.5 * (nis + log_det + m as f64 * (2.0 * std::f64::consts::PI).ln());
+        if !(nis.is_finite() && log_likelihood.is_finite()) {
+            return Err(vesta_linalg::LinalgError::Overflow { what: "innovation statistics" }.into());
+        }
+        Ok(LinearUpdate {
+            mean: c.mean,
+            cov: c.cov,
+            innovation: c.residual,
+            innovation_cov: self.syy.clone(),
+            gain: lw.transpose().to_owned(),
+            nis,
+            log_likelihood,
+            log_det,
+        })
+    }
 }
 
 /// What conditioning on `Y = y` computes, kept for the callers that need more than the

@@ -58,7 +58,7 @@ pub struct Innovation {
     /// The normalised innovation squared `eᵀ S⁻¹ e`, `χ²(k)` for `k` present components
     /// when the model is right.
     pub nis: f64,
-    log_det: f64,
+    pub(crate) log_det: f64,
 }
 
 impl Innovation {

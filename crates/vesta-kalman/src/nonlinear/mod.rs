@@ -73,6 +73,7 @@
 mod check;
 mod dual;
 mod ekf;
+mod general;
 mod model;
 mod models;
 mod run;
@@ -82,6 +83,7 @@ pub use dual::{
     Dual, JacobianCheck, Real, central_difference, central_difference_step, check_jacobian, jacobian,
 };
 pub use ekf::{FixedEkf, MAX_ITERATIONS};
+pub use general::{AsDyn, DynAngles, DynManifold, DynMeasurementModel, DynProcessModel, DynVector, Ekf, Ukf};
 pub use model::{Angles, Manifold, MeasurementModel, ProcessModel, Vector, WeightedPoints, wrap_angle};
 pub use models::{RangeBearing, Unicycle};
 pub use run::{FixedEstimate, NonlinearFilter, NonlinearRun, filter, rts_smooth};

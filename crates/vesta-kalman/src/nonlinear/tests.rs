@@ -742,3 +742,239 @@ fn sequences_refuse_bad_runs() {
         }))
     ));
 }
+
+/// A linear system of any size on the general path, written on a generic scalar (its
+/// Jacobians come by dual numbers).
+struct DynLinear {
+    a: vesta_linalg::faer::Mat<f64>,
+    c: vesta_linalg::faer::Mat<f64>,
+    q: vesta_linalg::faer::Mat<f64>,
+    r: vesta_linalg::faer::Mat<f64>,
+}
+
+fn mat_vec<S: Real>(m: &vesta_linalg::faer::Mat<f64>, x: &[S]) -> Vec<S> {
+    (0..m.nrows())
+        .map(|i| {
+            let mut acc = S::from_f64(0.0);
+            for (j, xj) in x.iter().enumerate() {
+                acc += *xj * m[(i, j)];
+            }
+            acc
+        })
+        .collect()
+}
+
+impl DynProcessModel for DynLinear {
+    fn state_dim(&self) -> usize {
+        self.a.nrows()
+    }
+    fn f<S: Real>(&self, x: &[S], _u: &[f64], _dt: f64) -> Vec<S> {
+        mat_vec(&self.a, x)
+    }
+    fn noise(&self, _x: &[f64], _u: &[f64], _dt: f64) -> vesta_linalg::faer::Mat<f64> {
+        self.q.clone()
+    }
+}
+
+impl DynMeasurementModel for DynLinear {
+    fn state_dim(&self) -> usize {
+        self.a.nrows()
+    }
+    fn measurement_dim(&self) -> usize {
+        self.c.nrows()
+    }
+    fn h<S: Real>(&self, x: &[S]) -> Vec<S> {
+        mat_vec(&self.c, x)
+    }
+    fn noise(&self, _x: &[f64]) -> vesta_linalg::faer::Mat<f64> {
+        self.r.clone()
+    }
+}
+
+#[test]
+fn the_general_path_is_the_linear_filter_on_a_linear_model_of_any_size() {
+    use crate::{KalmanFilter, LinearSystem};
+    use vesta_linalg::faer::{Col, Mat};
+    let (n, m) = (7, 3);
+    let mut rng = StdRng::seed_from_u64(99);
+    let mut draw = || rng.random_range(-1.0..1.0);
+    let a = Mat::from_fn(n, n, |_, _| draw());
+    let a = &a * (0.95 / a.norm_l2());
+    let c = Mat::from_fn(m, n, |_, _| draw());
+    let g = Mat::from_fn(n, n, |_, _| draw());
+    let mut q = &g * g.transpose() * 0.01;
+    vesta_linalg::symmetrize(q.as_mut()).unwrap();
+    let r = Mat::from_fn(m, m, |i, j| if i == j { 0.05 } else { 0.0 });
+    let sys = LinearSystem::new(a.as_ref(), None, c.as_ref(), q.as_ref(), r.as_ref()).unwrap();
+    let model = DynLinear { a, c, q, r };
+    let prior = vesta_estimate::Gaussian::new(
+        Col::from_fn(n, |i| 0.1 * i as f64).as_ref(),
+        Mat::identity(n, n).as_ref(),
+    )
+    .unwrap();
+    let mut kf = KalmanFilter::new(&prior);
+    let mut ekf = Ekf::new(&prior);
+    let mut ukf = Ukf::new(&prior, SigmaPoints::Merwe { alpha: 1.0, beta: 2.0, kappa: 0.0 }).unwrap();
+    let mut worst = [0.0f64; 2];
+    for step in 0..50 {
+        let y: Vec<Option<f64>> = (0..m).map(|i| (step % 3 != 0 || i == 1).then(|| draw())).collect();
+        let a = kf.update_partial(&sys, &y).unwrap().unwrap();
+        let b = ekf.update_partial(&model, &y).unwrap().unwrap();
+        let c = ukf.update_partial(&model, &y).unwrap().unwrap();
+        assert_eq!((&a.present, a.dim()), (&b.present, b.dim()));
+        assert!((a.log_likelihood() - b.log_likelihood()).abs() < 1e-10 * (1.0 + a.log_likelihood().abs()));
+        assert!((a.log_likelihood() - c.log_likelihood()).abs() < 1e-8 * (1.0 + a.log_likelihood().abs()));
+        kf.predict(&sys, None).unwrap();
+        ekf.predict(&model, None, 0.1).unwrap();
+        ukf.predict(&model, None, 0.1).unwrap();
+        let scale = 1.0 + kf.cov().norm_max();
+        worst[0] =
+            worst[0].max((ekf.mean() - kf.mean()).norm_max()).max((ekf.cov() - kf.cov()).norm_max() / scale);
+        worst[1] =
+            worst[1].max((ukf.mean() - kf.mean()).norm_max()).max((ukf.cov() - kf.cov()).norm_max() / scale);
+    }
+    println!(
+        "7 states, 3 measurements, 50 steps: general EKF within {:.1e}, UKF within {:.1e}",
+        worst[0], worst[1]
+    );
+    assert!(worst[0] < 1e-12 && worst[1] < 1e-10, "{worst:?}");
+}
+
+#[test]
+fn the_general_path_gives_the_fixed_paths_answers_on_the_robot() {
+    use vesta_linalg::faer::{Col, Mat};
+    let motion = super::Unicycle { noise_density: [2e-3, 2e-3, 2e-4] };
+    let sensor = super::RangeBearing::<2, 4>::new([[4.0, 3.0], [-2.0, 5.0]], 0.01, 1e-3).unwrap();
+    let (dmotion, dsensor) = (AsDyn::<_, 3, 2>::new(motion), AsDyn::<_, 3, 4>::new(sensor));
+    let pose = DynAngles::new(vec![false, false, true]);
+    let start = [0.0, 0.0, 3.0];
+    let p0 = [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.005]];
+    let prior = vesta_estimate::Gaussian::new(
+        Col::from_fn(3, |i| start[i]).as_ref(),
+        Mat::from_fn(3, 3, |i, j| p0[i][j]).as_ref(),
+    )
+    .unwrap();
+    let points = SigmaPoints::Merwe { alpha: 0.5, beta: 2.0, kappa: 0.0 };
+    let mut fe = FixedEkf::new(start, p0).unwrap().with_space(POSE);
+    let mut fu = FixedUkf::new(start, p0, points).unwrap().with_space(POSE);
+    let mut ge = Ekf::new(&prior).with_space(pose.clone()).with_iterations(1, 0.0).unwrap();
+    let mut gu = Ukf::new(&prior, points).unwrap().with_space(pose);
+    let mut rng = StdRng::seed_from_u64(4);
+    let truth = simulate(
+        &mut rng,
+        start,
+        80,
+        &Unicycle { q: [2e-3, 2e-3, 2e-4] },
+        &TwoLandmarks { at: [[4.0, 3.0], [-2.0, 5.0]], var: [0.01, 1e-3], wrap: true },
+        [1.0, 0.5],
+        0.1,
+    );
+    let mut worst = 0.0f64;
+    for (_, y) in &truth {
+        let u = Col::from_fn(2, |i| [1.0, 0.5][i]);
+        fe.predict(&motion, &[1.0, 0.5], 0.1).unwrap();
+        fu.predict(&motion, &[1.0, 0.5], 0.1).unwrap();
+        ge.predict(&dmotion, Some(u.as_ref()), 0.1).unwrap();
+        gu.predict(&dmotion, Some(u.as_ref()), 0.1).unwrap();
+        let a = fe.update(&sensor, y).unwrap();
+        fu.update(&sensor, y).unwrap();
+        let b = ge.update(&dsensor, Col::from_fn(4, |i| y[i]).as_ref()).unwrap();
+        gu.update(&dsensor, Col::from_fn(4, |i| y[i]).as_ref()).unwrap();
+        assert!((a.nis - b.nis).abs() < 1e-9 * (1.0 + a.nis));
+        for i in 0..3 {
+            worst = worst
+                .max(wrap_angle(fe.mean()[i] - ge.mean()[i]).abs())
+                .max(wrap_angle(fu.mean()[i] - gu.mean()[i]).abs());
+            for j in 0..3 {
+                worst = worst
+                    .max((fe.cov()[i][j] - ge.cov()[(i, j)]).abs())
+                    .max((fu.cov()[i][j] - gu.cov()[(i, j)]).abs());
+            }
+        }
+    }
+    println!("robot, 80 steps: general and fixed paths within {worst:.1e}");
+    assert!(worst < 1e-12, "{worst:e}");
+}
+
+#[test]
+fn the_general_path_refuses_models_of_the_wrong_shape() {
+    use vesta_linalg::faer::{Col, Mat, col};
+    fn bad<T>(r: crate::Result<T>) -> KalmanError {
+        r.map(|_| ()).unwrap_err()
+    }
+    let dim = |what: &'static str| move |e: KalmanError| matches!(e, KalmanError::Linalg(LinalgError::DimensionMismatch { what: w, .. }) if w == what);
+    /// A 3-state model that returns what it is told to.
+    struct Shapes {
+        out: usize,
+        jac: Option<(usize, usize)>,
+        q: usize,
+        n: usize,
+    }
+    impl DynProcessModel for Shapes {
+        fn state_dim(&self) -> usize {
+            self.n
+        }
+        fn f<S: Real>(&self, x: &[S], _u: &[f64], _dt: f64) -> Vec<S> {
+            (0..self.out).map(|i| x[i % x.len()]).collect()
+        }
+        fn noise(&self, _x: &[f64], _u: &[f64], _dt: f64) -> Mat<f64> {
+            Mat::identity(self.q, self.q)
+        }
+        fn jacobian(&self, _x: &[f64], _u: &[f64], _dt: f64) -> Option<Mat<f64>> {
+            self.jac.map(|(r, c)| Mat::zeros(r, c))
+        }
+    }
+    let prior = vesta_estimate::Gaussian::standard(3);
+    let mut ekf = Ekf::new(&prior);
+    let mut ukf = Ukf::new(&prior, SigmaPoints::Julier { kappa: 0.0 }).unwrap();
+    let ok = Shapes { out: 3, jac: None, q: 3, n: 3 };
+    ekf.predict(&ok, None, 1.0).unwrap();
+    ukf.predict(&ok, None, 1.0).unwrap();
+    let (m0, c0) = (ekf.mean().to_owned(), ekf.cov().to_owned());
+    assert!(dim("rows of the Jacobian F")(bad(ekf.predict(&Shapes { jac: Some((2, 3)), ..ok }, None, 1.0))));
+    assert!(dim("columns of the Jacobian F")(bad(ekf.predict(
+        &Shapes { jac: Some((3, 4)), ..ok },
+        None,
+        1.0
+    ))));
+    assert!(dim("length of f(x, u, dt)")(bad(ekf.predict(&Shapes { out: 4, ..ok }, None, 1.0))));
+    assert!(dim("length of f(x, u, dt)")(bad(ukf.predict(&Shapes { out: 2, ..ok }, None, 1.0))));
+    assert!(dim("rows of Q")(bad(ekf.predict(&Shapes { q: 2, ..ok }, None, 1.0))));
+    assert!(dim("state of the process model")(bad(ukf.predict(&Shapes { n: 4, ..ok }, None, 1.0))));
+    assert!(dim("control input u")(bad(ekf.predict(&ok, Some(col![1.0].as_ref()), 1.0))));
+    assert_eq!((ekf.mean().to_owned(), ekf.cov().to_owned()), (m0, c0), "nothing changed");
+    // measurements: a wrong length, and models of the wrong shape
+    let sensor = DynLinear {
+        a: Mat::identity(3, 3),
+        c: Mat::from_fn(2, 3, |i, j| f64::from(u8::from(i == j))),
+        q: Mat::identity(3, 3),
+        r: Mat::identity(2, 2),
+    };
+    assert!(dim("measurement y")(bad(ekf.update(&sensor, Col::zeros(3).as_ref()))));
+    assert!(dim("measurement y")(bad(ukf.update_partial(&sensor, &[Some(1.0)]))));
+    let wrong_r = DynLinear { r: Mat::identity(3, 3), ..sensor };
+    assert!(dim("rows of R")(bad(ekf.update(&wrong_r, Col::zeros(2).as_ref()))));
+    let nan = DynLinear { r: Mat::from_fn(2, 2, |i, j| if i == j { f64::NAN } else { 0.0 }), ..wrong_r };
+    assert!(matches!(
+        bad(ukf.update(&nan, Col::zeros(2).as_ref())),
+        KalmanError::Linalg(LinalgError::NonFinite { what: "measurement noise R", .. })
+    ));
+    // a covariance that is not positive definite: no sigma points
+    let singular =
+        vesta_estimate::Gaussian::new(Col::zeros(2).as_ref(), Mat::from_fn(2, 2, |_, _| 1.0).as_ref())
+            .unwrap();
+    let mut u2 = Ukf::new(&singular, SigmaPoints::Julier { kappa: 1.0 }).unwrap();
+    let two = DynLinear {
+        a: Mat::identity(2, 2),
+        c: Mat::identity(2, 2),
+        q: Mat::identity(2, 2),
+        r: Mat::identity(2, 2),
+    };
+    assert!(matches!(
+        bad(u2.predict(&two, None, 1.0)),
+        KalmanError::Linalg(LinalgError::NotPositiveDefinite {
+            what: "covariance Σ for the sigma points",
+            index: 1
+        })
+    ));
+}
