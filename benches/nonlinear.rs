@@ -14,8 +14,11 @@ use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, StandardNormal};
 use std::hint::black_box;
+use vesta_kalman::Gaussian;
+use vesta_kalman::faer::{Col, Mat};
 use vesta_kalman::nonlinear::{
-    FixedEkf, FixedUkf, MeasurementModel, ProcessModel, RangeBearing, SigmaPoints, Unicycle, wrap_angle,
+    AsDyn, DynAngles, Ekf, FixedEkf, FixedUkf, MeasurementModel, ProcessModel, RangeBearing, SigmaPoints,
+    Ukf, Unicycle, wrap_angle,
 };
 
 const STEPS: usize = 1000;
@@ -99,6 +102,41 @@ fn nonlinear(c: &mut Criterion) {
                     black_box(ekf.update(&sensor, z).expect("updates"));
                 }
                 ekf
+            },
+            BatchSize::SmallInput,
+        );
+    });
+    // the general path (faer, sizes at run time) on the same models through AsDyn, the
+    // data as faer vectors
+    let (dm, ds) = (AsDyn::<_, 3, 2>::new(motion), AsDyn::<_, 3, 4>::new(sensor));
+    let cols: Vec<(Col<f64>, Col<f64>)> =
+        data.iter().map(|(u, z)| (Col::from_fn(2, |i| u[i]), Col::from_fn(4, |i| z[i]))).collect();
+    let prior =
+        Gaussian::new(Col::from_fn(3, |i| X0[i]).as_ref(), Mat::from_fn(3, 3, |i, j| P0[i][j]).as_ref())
+            .expect("valid prior");
+    let pose = DynAngles::new(vec![false, false, true]);
+    g.bench_function("general_ekf_step", |b| {
+        b.iter_batched(
+            || Ekf::new(&prior).with_space(pose.clone()),
+            |mut ekf| {
+                for (u, z) in &cols {
+                    ekf.predict(&dm, Some(u.as_ref()), DT).expect("predicts");
+                    black_box(ekf.update(&ds, z.as_ref()).expect("updates"));
+                }
+                ekf
+            },
+            BatchSize::SmallInput,
+        );
+    });
+    g.bench_function("general_ukf_step", |b| {
+        b.iter_batched(
+            || Ukf::new(&prior, POINTS).expect("valid prior").with_space(pose.clone()),
+            |mut ukf| {
+                for (u, z) in &cols {
+                    ukf.predict(&dm, Some(u.as_ref()), DT).expect("predicts");
+                    black_box(ukf.update(&ds, z.as_ref()).expect("updates"));
+                }
+                ukf
             },
             BatchSize::SmallInput,
         );

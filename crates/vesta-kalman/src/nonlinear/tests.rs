@@ -817,7 +817,7 @@ fn the_general_path_is_the_linear_filter_on_a_linear_model_of_any_size() {
     let mut ukf = Ukf::new(&prior, SigmaPoints::Merwe { alpha: 1.0, beta: 2.0, kappa: 0.0 }).unwrap();
     let mut worst = [0.0f64; 2];
     for step in 0..50 {
-        let y: Vec<Option<f64>> = (0..m).map(|i| (step % 3 != 0 || i == 1).then(|| draw())).collect();
+        let y: Vec<Option<f64>> = (0..m).map(|i| (step % 3 != 0 || i == 1).then(&mut draw)).collect();
         let a = kf.update_partial(&sys, &y).unwrap().unwrap();
         let b = ekf.update_partial(&model, &y).unwrap().unwrap();
         let c = ukf.update_partial(&model, &y).unwrap().unwrap();
