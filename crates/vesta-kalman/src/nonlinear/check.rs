@@ -29,6 +29,23 @@ pub(crate) fn check_mat<const R: usize, const C: usize>(what: &'static str, m: &
 /// an indefinite `Q` or `R` shows up as an innovation or sigma-point covariance that is
 /// not positive definite.)
 pub(crate) fn check_noise<const D: usize>(what: &'static str, mut m: SMat<D, D>) -> Result<SMat<D, D>> {
+    // one pass without branches for the common case; the slow path below names the fault
+    let (mut finite, mut scale) = (true, 0.0f64);
+    for v in m.iter().flatten() {
+        finite &= v.is_finite();
+        scale = scale.max(v.abs());
+    }
+    let mut ok = finite;
+    for i in 0..D {
+        ok &= m[i][i] >= 0.0;
+        for j in i + 1..D {
+            ok &= (m[i][j] - m[j][i]).abs() <= SYMMETRY_TOL * scale;
+        }
+    }
+    if ok {
+        symmetrize_in_place(&mut m);
+        return Ok(m);
+    }
     check_mat(what, &m)?;
     let scale = m.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
     let tolerance = SYMMETRY_TOL * scale;

@@ -287,10 +287,15 @@ impl<const D: usize> Real for Dual<D> {
         self.chain(self.re.atan(), 1.0 / (1.0 + self.re * self.re))
     }
     fn atan2(self, x: Self) -> Self {
-        // ∂/∂y = x / (x² + y²), ∂/∂x = −y / (x² + y²), with r² = hypot² (no overflow
-        // in the sum of squares)
-        let r = self.re.hypot(x.re);
-        let (sy, sx) = ((x.re / r) / r, (-self.re / r) / r);
+        // ∂/∂y = x / (x² + y²), ∂/∂x = −y / (x² + y²); through hypot only when the sum
+        // of squares overflows or underflows
+        let r2 = self.re * self.re + x.re * x.re;
+        let (sy, sx) = if r2.is_finite() && r2 >= f64::MIN_POSITIVE {
+            (x.re / r2, -self.re / r2)
+        } else {
+            let r = self.re.hypot(x.re);
+            ((x.re / r) / r, (-self.re / r) / r)
+        };
         let mut du = [0.0; D];
         for ((d, a), b) in du.iter_mut().zip(self.du).zip(x.du) {
             *d = sy * a + sx * b;

@@ -251,8 +251,15 @@ impl<const N: usize, S: Manifold<N>> FixedEkf<N, S> {
             let hk: SMat<M, N> = std::array::from_fn(|a| jac[g.at(a)]);
             let ek = g.vec(&e);
             cov = self.cov;
-            let (pct, alpha, nis, pivots) = update_core(&mut cov, self.form, &hk, &rk, &ek, g.k)?;
-            let dx: SVec<N> = std::array::from_fn(|i| (0..g.k).map(|a| pct[i][a] * alpha[a]).sum());
+            // a whole measurement with the count known at compile time, so that the
+            // factorisation and the solves unroll (as FixedKalman::update's do)
+            let (pct, alpha, nis, pivots) = if g.k == M {
+                update_core(&mut cov, self.form, &hk, &rk, &ek, M)?
+            } else {
+                update_core(&mut cov, self.form, &hk, &rk, &ek, g.k)?
+            };
+            // alpha is 0 past k: the sum runs over all M entries, unrolled
+            let dx: SVec<N> = std::array::from_fn(|i| (0..M).map(|a| pct[i][a] * alpha[a]).sum());
             let next = self.space.add(&self.mean, &dx);
             if first.is_none() {
                 first = Some(FixedInnovation { present: *present, residual: g.scatter(&ek), nis, pivots });

@@ -269,8 +269,7 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
         let mean = self.space.mean(&points);
         check_vec("predicted mean", &mean)?;
         let d0 = self.space.difference(&y0, &mean);
-        let ds: Outer<N, N> =
-            std::array::from_fn(|s| std::array::from_fn(|j| self.space.difference(&ys[s][j], &mean)));
+        let ds: Outer<N, N> = map_outer(&ys, |y| self.space.difference(y, &mean));
         let mut cov = spread_symmetric(&d0, ds.as_flattened(), &self.w);
         for i in 0..N {
             for j in 0..N {
@@ -279,8 +278,7 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
         }
         check_mat("predicted covariance", &cov)
             .map_err(|_| LinalgError::Overflow { what: "predicted covariance" })?;
-        let dx: Outer<N, N> =
-            std::array::from_fn(|s| std::array::from_fn(|j| self.space.difference(&chi[s][j], &self.mean)));
+        let dx: Outer<N, N> = map_outer(&chi, |c| self.space.difference(c, &self.mean));
         let cross = spread(&[0.0; N], &d0, dx.as_flattened(), ds.as_flattened(), &self.w);
         check_mat("cross-covariance", &cross)
             .map_err(|_| LinalgError::Overflow { what: "cross-covariance" })?;
@@ -357,11 +355,9 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
         let zhat = model.mean(&self.weighted(&z0, zs.as_flattened(), self.w.mean_center));
         check_vec("predicted measurement", &zhat)?;
         let dz0 = model.residual(&z0, &zhat);
-        let dzs: Outer<M, N> =
-            std::array::from_fn(|s| std::array::from_fn(|j| model.residual(&zs[s][j], &zhat)));
+        let dzs: Outer<M, N> = map_outer(&zs, |z| model.residual(z, &zhat));
         let dx0 = [0.0; N];
-        let dxs: Outer<N, N> =
-            std::array::from_fn(|s| std::array::from_fn(|j| self.space.difference(&chi[s][j], &self.mean)));
+        let dxs: Outer<N, N> = map_outer(&chi, |c| self.space.difference(c, &self.mean));
         let yfull: SVec<M> = std::array::from_fn(|i| if present[i] { y[i] } else { zhat[i] });
         let e = model.residual(&yfull, &zhat);
         check_vec("measurement residual", &e)?;
@@ -406,6 +402,22 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
         (self.mean, self.cov) = (mean, cov);
         Ok(FixedInnovation { present: *present, residual: g.scatter(&ek), nis, pivots })
     }
+}
+
+/// `g` of every outer point (plain loops: `array::from_fn` over closures that call the
+/// models was not inlined, and cost a tenth of a step).
+#[inline(always)]
+fn map_outer<const D: usize, const E: usize, const N: usize>(
+    pts: &Outer<D, N>,
+    mut g: impl FnMut(&SVec<D>) -> SVec<E>,
+) -> Outer<E, N> {
+    let mut out = [[[0.0; E]; N]; 2];
+    for s in 0..2 {
+        for j in 0..N {
+            out[s][j] = g(&pts[s][j]);
+        }
+    }
+    out
 }
 
 /// `Σ_i W^c_i a_i b_iᵀ` over a centre and the outer points.
