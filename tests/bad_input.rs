@@ -877,6 +877,142 @@ fn kalman() {
     t.finish("vesta-kalman");
 }
 
+#[test]
+fn kalman_nonlinear() {
+    use vesta_kalman::faer::{Col, Mat, col};
+    use vesta_kalman::nonlinear::*;
+    use vesta_kalman::{Gaussian, KalmanError as E, LinalgError as L, SMat};
+    let mut t = Table::default();
+    let p0 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let motion = Unicycle { noise_density: [1e-3, 1e-3, 1e-4] };
+    let sensor = RangeBearing::<2, 4>::new([[1.0, 2.0], [-3.0, 1.0]], 0.01, 1e-3).unwrap();
+    t.err("FixedEkf::new, NaN mean", FixedEkf::new([f64::NAN, 0.0, 0.0], p0), |e| {
+        matches!(e, E::Linalg(L::NonFinite { .. }))
+    });
+    t.err(
+        "FixedEkf::new, negative variance",
+        FixedEkf::new([0.0; 3], [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
+        |e| matches!(e, E::Estimate(_)),
+    );
+    t.err(
+        "FixedUkf::new, alpha 0",
+        FixedUkf::new([0.0; 3], p0, SigmaPoints::Merwe { alpha: 0.0, beta: 2.0, kappa: 0.0 }),
+        |e| matches!(e, E::InvalidParameter { what: "alpha", .. }),
+    );
+    t.err(
+        "FixedUkf::new, kappa = -n",
+        FixedUkf::new([0.0; 3], p0, SigmaPoints::Julier { kappa: -3.0 }),
+        |e| matches!(e, E::InvalidParameter { what: "kappa", .. }),
+    );
+    t.err(
+        "SigmaPoints::weights, beta NaN",
+        SigmaPoints::Merwe { alpha: 1.0, beta: f64::NAN, kappa: 0.0 }.weights(3),
+        |e| matches!(e, E::InvalidParameter { what: "beta", .. }),
+    );
+    t.err(
+        "FixedEkf::with_iterations, 0",
+        FixedEkf::new([0.0; 3], p0).unwrap().with_iterations(0, 0.0),
+        |e| matches!(e, E::InvalidParameter { what: "max_iterations", .. }),
+    );
+    t.err("RangeBearing::new, M != 2L", RangeBearing::<2, 3>::new([[0.0; 2]; 2], 0.01, 1e-3), |e| {
+        matches!(e, E::InvalidParameter { what: "measurement size M", .. })
+    });
+    t.err(
+        "RangeBearing::new, infinite landmark",
+        RangeBearing::<1, 2>::new([[f64::INFINITY, 0.0]], 0.01, 1e-3),
+        |e| matches!(e, E::InvalidParameter { what: "landmark", .. }),
+    );
+    t.err(
+        "RangeBearing::new, zero bearing variance",
+        RangeBearing::<1, 2>::new([[1.0, 0.0]], 0.01, 0.0),
+        |e| matches!(e, E::InvalidParameter { what: "bearing_var", .. }),
+    );
+    let mut ekf = FixedEkf::new([0.0; 3], p0).unwrap().with_space(Unicycle::POSE);
+    let mut ukf = FixedUkf::new([0.0; 3], p0, SigmaPoints::Julier { kappa: 0.0 }).unwrap();
+    t.err("FixedEkf::predict, NaN input", ekf.predict(&motion, &[f64::NAN, 0.0], 0.1), |e| {
+        matches!(e, E::Linalg(L::NonFinite { what: "control input u", .. }))
+    });
+    t.err("FixedUkf::predict, infinite dt", ukf.predict(&motion, &[1.0, 0.0], f64::INFINITY), |e| {
+        matches!(e, E::Linalg(L::NonFinite { what: "time step dt", .. }))
+    });
+    t.err("FixedEkf::update, NaN measurement", ekf.update(&sensor, &[1.0, f64::NAN, 1.0, 1.0]), |e| {
+        matches!(e, E::Linalg(L::NonFinite { what: "measurement y", row: 1, .. }))
+    });
+    t.err(
+        "FixedUkf::update_partial, infinite component",
+        ukf.update_partial(&sensor, &[None, Some(f64::INFINITY), None, None]),
+        |e| matches!(e, E::Linalg(L::NonFinite { what: "measurement y", row: 1, .. })),
+    );
+    t.holds(
+        "FixedEkf::update_partial, nothing present is Ok(None)",
+        matches!(ekf.update_partial(&sensor, &[None; 4]), Ok(None)),
+    );
+    // a robot at a landmark: the bearing's derivative is 0/0
+    let at_landmark = RangeBearing::<1, 2>::new([[0.0, 0.0]], 0.01, 1e-3).unwrap();
+    t.err("FixedEkf::update, at the landmark", ekf.update(&at_landmark, &[0.0, 0.0]), |e| {
+        matches!(e, E::Linalg(L::NonFinite { what: "Jacobian H of the measurement model", .. }))
+    });
+    // huge but finite: the predicted covariance overflows and is reported, never Ok(∞)
+    let huge = [[1e300, 0.0, 0.0], [0.0, 1e300, 0.0], [0.0, 0.0, 1.0]];
+    struct Stretch;
+    impl ProcessModel<3, 2> for Stretch {
+        fn f<S: Real>(&self, x: &[S; 3], _u: &[f64; 2], _dt: f64) -> [S; 3] {
+            [x[0] * 1e10, x[1], x[2]]
+        }
+        fn noise(&self, _x: &[f64; 3], _u: &[f64; 2], _dt: f64) -> SMat<3, 3> {
+            [[0.0; 3]; 3]
+        }
+    }
+    let mut big = FixedEkf::new([0.0; 3], huge).unwrap();
+    t.err("FixedEkf::predict, covariance overflows", big.predict(&Stretch, &[0.0; 2], 1.0), |e| {
+        matches!(e, E::Linalg(L::Overflow { what: "predicted covariance" }))
+    });
+    let mut bigu = FixedUkf::new([0.0; 3], huge, SigmaPoints::Julier { kappa: 0.0 }).unwrap();
+    t.err("FixedUkf::predict, sigma point overflows", bigu.predict(&Stretch, &[0.0; 2], 1.0), |e| {
+        matches!(
+            e,
+            E::Linalg(L::NonFinite { what: "process model f(x, u, dt)", .. }) | E::Linalg(L::Overflow { .. })
+        )
+    });
+    t.err("nonlinear::filter, no observations", filter(ekf, &motion, &sensor, |_| [0.0; 2], 0.1, &[]), |e| {
+        matches!(e, E::Sequence { .. })
+    });
+    let mut run = filter(ekf, &motion, &sensor, |_| [1.0, 0.0], 0.1, &[[None; 4], [None; 4]]).unwrap();
+    run.filtered[0].mean[2] = f64::NAN;
+    t.err("nonlinear::rts_smooth, NaN in the run", rts_smooth(&run, &Unicycle::POSE), |e| {
+        matches!(e, E::Linalg(L::NonFinite { what: "filtered", .. }))
+    });
+    t.holds("wrap_angle(NaN) is NaN (documented)", wrap_angle(f64::NAN).is_nan());
+    t.holds("wrap_angle(1e300) is in (−π, π]", {
+        let w = wrap_angle(1e300);
+        w > -std::f64::consts::PI && w <= std::f64::consts::PI
+    });
+    t.holds(
+        "check_jacobian of a NaN entry reports NaN",
+        check_jacobian(|x: &[f64; 1]| [x[0]], &[[f64::NAN]], &[0.0]).error.is_nan(),
+    );
+    // the general path: shapes are checked
+    let prior = Gaussian::standard(3);
+    let (dm, ds) = (AsDyn::<_, 3, 2>::new(motion), AsDyn::<_, 3, 4>::new(sensor));
+    let mut g = Ekf::new(&prior);
+    t.err("Ekf::predict, input of the wrong length", g.predict(&dm, Some(col![1.0].as_ref()), 0.1), |e| {
+        matches!(e, E::Linalg(L::DimensionMismatch { what: "control input u", .. }))
+    });
+    t.err("Ekf::update, measurement of the wrong length", g.update(&ds, Col::zeros(3).as_ref()), |e| {
+        matches!(e, E::Linalg(L::DimensionMismatch { what: "measurement y", .. }))
+    });
+    let mut g4 = Ukf::new(&Gaussian::standard(4), SigmaPoints::Julier { kappa: 0.0 }).unwrap();
+    t.err("Ukf::predict, model of another state size", g4.predict(&dm, None, 0.1), |e| {
+        matches!(e, E::Linalg(L::DimensionMismatch { what: "state of the process model", .. }))
+    });
+    let singular = Gaussian::new(Col::zeros(3).as_ref(), Mat::from_fn(3, 3, |_, _| 1.0).as_ref()).unwrap();
+    let mut gs = Ukf::new(&singular, SigmaPoints::Julier { kappa: 0.0 }).unwrap();
+    t.err("Ukf::update, covariance not positive definite", gs.update(&ds, Col::zeros(4).as_ref()), |e| {
+        matches!(e, E::Linalg(L::NotPositiveDefinite { what: "covariance Σ for the sigma points", .. }))
+    });
+    t.finish("vesta-kalman nonlinear");
+}
+
 /// The words a user reads: each message names the argument at fault and says what is
 /// wrong with it in the terms of the maths (a NaN is a NaN, a negative variance is a
 /// negative variance), not in the terms of the step that tripped over it.

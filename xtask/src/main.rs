@@ -159,8 +159,16 @@ fn deep(args: &[String]) -> Result<()> {
 }
 
 /// The fuzz targets of `fuzz/`, in the order `cargo xtask fuzz` runs them.
-const FUZZ_TARGETS: &[&str] =
-    &["convolve", "smooth_gradients", "corners", "ransac", "conditioning", "kalman", "kalman_bank"];
+const FUZZ_TARGETS: &[&str] = &[
+    "convolve",
+    "smooth_gradients",
+    "corners",
+    "ransac",
+    "conditioning",
+    "kalman",
+    "kalman_bank",
+    "kalman_nonlinear",
+];
 
 /// `cargo xtask fuzz [--time SECONDS] [TARGET…]`: each target in turn under libFuzzer for
 /// `SECONDS` (default 60), stopping at the first crash (its input is left in

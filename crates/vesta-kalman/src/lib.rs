@@ -1,8 +1,9 @@
 //! The Kalman filter (the homework's Problem 4): prediction and update with a control
 //! input, whole or partial measurements, innovation statistics and likelihoods; whole
 //! sequences, the Rauch–Tung–Striebel smoother, NEES for consistency checks; simulation;
-//! a fixed-size fast path for few-state systems; and a bank of many such filters stepped
-//! together.
+//! a fixed-size fast path for few-state systems; a bank of many such filters stepped
+//! together; and, beyond the homework, the extended and unscented filters
+//! ([`nonlinear`]).
 //!
 //! # The model and the conventions
 //! A [`LinearSystem`] (equations 17–19):
@@ -45,6 +46,12 @@
 //! `FixedKalman`s of the same sizes together (a multi-target tracker's tracks, a fleet),
 //! one filter per SIMD lane and, with the feature `rayon`, across threads; see
 //! [`KalmanBank`] for what it computes and how it fails.
+//!
+//! # Nonlinear models
+//! [`nonlinear`] holds the extended ([`nonlinear::FixedEkf`], [`nonlinear::Ekf`]) and
+//! unscented ([`nonlinear::FixedUkf`], [`nonlinear::Ukf`]) filters for models written as
+//! traits, with Jacobians by automatic differentiation and states and measurements that
+//! hold angles; the EKF's update runs this crate's linear update with `C = H`.
 //!
 //! ```
 //! use vesta_kalman::faer::{col, mat};
