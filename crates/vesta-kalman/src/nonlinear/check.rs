@@ -119,3 +119,24 @@ pub(crate) fn gather<const M: usize>(present: &[bool; M]) -> Gather<M> {
     }
     Gather { idx, k }
 }
+
+/// The iterated EKF's parameters: `1 ≤ max_iterations ≤ MAX_ITERATIONS`, a finite
+/// non-negative tolerance.
+pub(crate) fn check_iterations(max_iterations: usize, tolerance: f64) -> Result<()> {
+    if !(1..=super::MAX_ITERATIONS).contains(&max_iterations) {
+        return Err(KalmanError::InvalidParameter { what: "max_iterations", value: max_iterations as f64 });
+    }
+    if !(tolerance.is_finite() && tolerance >= 0.0) {
+        return Err(KalmanError::InvalidParameter { what: "tolerance", value: tolerance });
+    }
+    Ok(())
+}
+
+/// A partial measurement split into which components are present and their values (0
+/// where absent); `Ok(None)` with none present, `NonFinite` for a NaN or an infinity.
+pub(crate) fn split_partial<const M: usize>(y: &[Option<f64>; M]) -> Result<Option<([bool; M], SVec<M>)>> {
+    let present: [bool; M] = std::array::from_fn(|i| y[i].is_some());
+    let values: SVec<M> = std::array::from_fn(|i| y[i].unwrap_or(0.0));
+    check_vec("measurement y", &values)?;
+    Ok(present.contains(&true).then_some((present, values)))
+}

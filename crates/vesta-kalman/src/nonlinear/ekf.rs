@@ -1,9 +1,9 @@
 //! The extended Kalman filter on fixed-size arrays.
 
-use super::check::{check_mat, check_noise, check_vec, gather};
+use super::check::{check_iterations, check_mat, check_noise, check_vec, gather, split_partial};
 use super::model::{Manifold, MeasurementModel, ProcessModel, Vector};
 use crate::fixed::update_core;
-use crate::{FixedInnovation, FixedKalman, KalmanError, Result};
+use crate::{FixedInnovation, FixedKalman, Result};
 use vesta_estimate::CovarianceForm;
 use vesta_linalg::LinalgError;
 use vesta_linalg::small::{SMat, SVec, add, mul, mul_t_symmetric};
@@ -120,15 +120,7 @@ impl<const N: usize, S: Manifold<N>> FixedEkf<N, S> {
     /// [`KalmanError::InvalidParameter`] unless `1 ≤ max_iterations ≤ 100`
     /// ([`MAX_ITERATIONS`]) and `tolerance` is finite and non-negative.
     pub fn with_iterations(mut self, max_iterations: usize, tolerance: f64) -> Result<Self> {
-        if !(1..=MAX_ITERATIONS).contains(&max_iterations) {
-            return Err(KalmanError::InvalidParameter {
-                what: "max_iterations",
-                value: max_iterations as f64,
-            });
-        }
-        if !(tolerance.is_finite() && tolerance >= 0.0) {
-            return Err(KalmanError::InvalidParameter { what: "tolerance", value: tolerance });
-        }
+        check_iterations(max_iterations, tolerance)?;
         (self.iterations, self.tolerance) = (max_iterations, tolerance);
         Ok(self)
     }
@@ -212,13 +204,10 @@ impl<const N: usize, S: Manifold<N>> FixedEkf<N, S> {
         model: &H,
         y: &[Option<f64>; M],
     ) -> Result<Option<FixedInnovation<M>>> {
-        let present: [bool; M] = std::array::from_fn(|i| y[i].is_some());
-        let values: SVec<M> = std::array::from_fn(|i| y[i].unwrap_or(0.0));
-        check_vec("measurement y", &values)?;
-        if !present.contains(&true) {
-            return Ok(None);
+        match split_partial(y)? {
+            None => Ok(None),
+            Some((present, values)) => self.update_mask(model, &values, &present).map(Some),
         }
-        self.update_mask(model, &values, &present).map(Some)
     }
 
     fn update_mask<const M: usize, H: MeasurementModel<N, M>>(

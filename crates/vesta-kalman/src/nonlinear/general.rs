@@ -399,15 +399,7 @@ impl<S: DynManifold> Ekf<S> {
     /// # Errors
     /// As [`super::FixedEkf::with_iterations`].
     pub fn with_iterations(mut self, max_iterations: usize, tolerance: f64) -> Result<Self> {
-        if !(1..=super::MAX_ITERATIONS).contains(&max_iterations) {
-            return Err(KalmanError::InvalidParameter {
-                what: "max_iterations",
-                value: max_iterations as f64,
-            });
-        }
-        if !(tolerance.is_finite() && tolerance >= 0.0) {
-            return Err(KalmanError::InvalidParameter { what: "tolerance", value: tolerance });
-        }
+        super::check::check_iterations(max_iterations, tolerance)?;
         (self.iterations, self.tolerance) = (max_iterations, tolerance);
         Ok(self)
     }

@@ -1,6 +1,6 @@
 //! The unscented Kalman filter on fixed-size arrays.
 
-use super::check::{check_mat, check_noise, check_vec, gather};
+use super::check::{check_mat, check_noise, check_vec, gather, split_partial};
 use super::model::{Manifold, MeasurementModel, ProcessModel, Vector, WeightedPoints};
 use crate::{FixedInnovation, FixedKalman, KalmanError, Result};
 use vesta_linalg::LinalgError;
@@ -314,13 +314,10 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
         model: &H,
         y: &[Option<f64>; M],
     ) -> Result<Option<FixedInnovation<M>>> {
-        let present: [bool; M] = std::array::from_fn(|i| y[i].is_some());
-        let values: SVec<M> = std::array::from_fn(|i| y[i].unwrap_or(0.0));
-        check_vec("measurement y", &values)?;
-        if !present.contains(&true) {
-            return Ok(None);
+        match split_partial(y)? {
+            None => Ok(None),
+            Some((present, values)) => self.update_mask(model, &values, &present).map(Some),
         }
-        self.update_mask(model, &values, &present).map(Some)
     }
 
     fn weighted<'a, const D: usize>(
