@@ -3,7 +3,7 @@
 //! landmarks) and `fixtures/nonlinear_radar.csv` (Labbe's radar), written by
 //! `fixtures/make_nonlinear_fixtures.py` with filterpy 2.0, never by vesta. Where the
 //! formulas are the same (filterpy given residual, mean and state-add functions for the
-//! angles, its sigma points drawn again before each update, vesta's choice) the means and
+//! angles; both draw the update's sigma points from the predicted estimate) the means and
 //! covariances agree within 1e-9 at every step; filterpy without the angle functions loses
 //! the heading at the ±π crossing and vesta does not. A missing fixture fails the tests.
 

@@ -75,7 +75,6 @@ def filters():
 
     def ukf_step(ukf, u, z):
         ukf.predict(u=u)
-        ukf.sigmas_f = ukf.points_fn.sigma_points(ukf.x, ukf.P)
         ukf.update(z)
 
     return {"filterpy ExtendedKalmanFilter": (ekf_make, ekf_step),
