@@ -117,7 +117,7 @@ fn nonlinear(c: &mut Criterion) {
     let pose = DynAngles::new(vec![false, false, true]);
     g.bench_function("general_ekf_step", |b| {
         b.iter_batched(
-            || Ekf::new(&prior).with_space(pose.clone()),
+            || Ekf::new(&prior).with_space(pose.clone()).expect("a valid manifold"),
             |mut ekf| {
                 for (u, z) in &cols {
                     ekf.predict(&dm, Some(u.as_ref()), DT).expect("predicts");
@@ -130,7 +130,7 @@ fn nonlinear(c: &mut Criterion) {
     });
     g.bench_function("general_ukf_step", |b| {
         b.iter_batched(
-            || Ukf::new(&prior, POINTS).expect("valid prior").with_space(pose.clone()),
+            || Ukf::new(&prior, POINTS).and_then(|f| f.with_space(pose.clone())).expect("valid prior"),
             |mut ukf| {
                 for (u, z) in &cols {
                     ukf.predict(&dm, Some(u.as_ref()), DT).expect("predicts");

@@ -52,8 +52,9 @@ fn run(u: &mut Unstructured<'_>) -> Result<()> {
     let prior = Gaussian::new(Col::from_fn(3, |i| mean[i]).as_ref(), Mat::from_fn(3, 3, |i, j| p0[i][j]).as_ref());
     let (dm, ds) = (AsDyn::<_, 3, 2>::new(motion), AsDyn::<_, 3, 4>::new(sensor));
     let pose = DynAngles::new(vec![false, false, true]);
-    let mut general = prior.ok().map(|p| {
-        (Ekf::new(&p).with_space(pose.clone()), Ukf::new(&p, points).map(|f| f.with_space(pose.clone())))
+    let mut general = prior.ok().and_then(|p| {
+        let ekf = Ekf::new(&p).with_space(pose.clone()).ok()?;
+        Some((ekf, Ukf::new(&p, points).and_then(|f| f.with_space(pose.clone()))))
     });
     let steps = u.int_in_range(0..=20usize)?;
     let mut obs = Vec::new();

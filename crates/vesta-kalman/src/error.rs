@@ -66,6 +66,19 @@ pub enum KalmanError {
         /// What was asked.
         what: &'static str,
     },
+    /// An unscented filter's sigma point does not stand where its offset from the mean
+    /// says, on the state's manifold: an offset along an angle past ±π wraps around. The
+    /// covariance is too wide along that component for the unscented transform (a heading
+    /// known to no better than about `π/√c` radians).
+    #[error(
+        "sigma point offset {offset} along state component {index} wraps on the state's manifold: the covariance is too wide there for sigma points"
+    )]
+    SigmaPointsWrap {
+        /// The state component.
+        index: usize,
+        /// The offset `±√c L_ij` along it.
+        offset: f64,
+    },
     /// An index past the last filter of a [`KalmanBank`](crate::KalmanBank).
     #[error("no filter {index} in a bank of {len}")]
     NoSuchFilter {

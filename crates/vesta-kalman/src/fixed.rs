@@ -115,7 +115,8 @@ impl<const N: usize, const M: usize, const P: usize> TryFrom<&LinearSystem> for 
 pub struct FixedInnovation<const M: usize> {
     /// Which components were present.
     pub present: [bool; M],
-    /// `e = y − C μ` (0 for absent components).
+    /// The residual `e = y − C μ` (for the nonlinear filters, `y ⊖ h(μ)` or `y ⊖ ẑ`; 0 for
+    /// absent components).
     pub residual: SVec<M>,
     /// The normalised innovation squared `eᵀ S⁻¹ e`.
     pub nis: f64,

@@ -45,7 +45,8 @@ pub trait Real:
     fn acos(self) -> Self;
     /// `atan`.
     fn atan(self) -> Self;
-    /// `self.atan2(x)`: the angle of the point `(x, self)`, in `(−π, π]`.
+    /// `self.atan2(x)`: the angle of the point `(x, self)`, in `[−π, π]` (`−π` for a
+    /// `−0.0` ordinate on the negative axis, as `f64::atan2`).
     fn atan2(self, x: Self) -> Self;
     /// `√self`.
     fn sqrt(self) -> Self;
@@ -130,7 +131,8 @@ pub struct Dual<const D: usize> {
 }
 
 impl<const D: usize> Dual<D> {
-    /// The `j`-th of `D` variables at `v`: derivative 1 along `j`, 0 along the others.
+    /// The `j`-th of `D` variables at `v`: derivative 1 along `j`, 0 along the others
+    /// (for `j ≥ D`, a constant: every derivative 0).
     pub fn variable(v: f64, j: usize) -> Self {
         let mut du = [0.0; D];
         if let Some(d) = du.get_mut(j) {
@@ -144,10 +146,18 @@ impl<const D: usize> Dual<D> {
     fn chain(self, value: f64, slope: f64) -> Self {
         let mut du = self.du;
         for d in &mut du {
-            *d *= slope;
+            // a direction the argument does not depend on stays 0, even where the slope
+            // is infinite (√x at 0 of a constant): 0 · ∞ would be NaN (found in review)
+            *d = times(*d, slope);
         }
         Self { re: value, du }
     }
+}
+
+/// `d · slope`, 0 when `d` is 0 whatever the slope.
+#[inline(always)]
+fn times(d: f64, slope: f64) -> f64 {
+    if d == 0.0 { 0.0 } else { d * slope }
 }
 
 impl<const D: usize> Add for Dual<D> {
@@ -298,7 +308,7 @@ impl<const D: usize> Real for Dual<D> {
         };
         let mut du = [0.0; D];
         for ((d, a), b) in du.iter_mut().zip(self.du).zip(x.du) {
-            *d = sy * a + sx * b;
+            *d = times(a, sy) + times(b, sx);
         }
         Self { re: self.re.atan2(x.re), du }
     }
@@ -311,7 +321,7 @@ impl<const D: usize> Real for Dual<D> {
         let (sa, sb) = (self.re / r, o.re / r);
         let mut du = [0.0; D];
         for ((d, a), b) in du.iter_mut().zip(self.du).zip(o.du) {
-            *d = sa * a + sb * b;
+            *d = times(a, sa) + times(b, sb);
         }
         Self { re: r, du }
     }
@@ -323,7 +333,12 @@ impl<const D: usize> Real for Dual<D> {
         self.chain(self.re.ln(), 1.0 / self.re)
     }
     fn powi(self, n: i32) -> Self {
-        let slope = if n == 0 { 0.0 } else { f64::from(n) * self.re.powi(n - 1) };
+        // n − 1 as a float for i32::MIN, where it does not fit an i32
+        let slope = match n.checked_sub(1) {
+            _ if n == 0 => 0.0,
+            Some(m) => f64::from(n) * self.re.powi(m),
+            None => f64::from(n) * self.re.powf(f64::from(n) - 1.0),
+        };
         self.chain(self.re.powi(n), slope)
     }
     fn powf(self, p: f64) -> Self {
@@ -413,7 +428,8 @@ pub struct JacobianCheck {
 }
 
 /// Checks a Jacobian (a hand-written one, say) against [`central_difference`] at `x` and
-/// reports the worst entry. An error above about `1e-6` points to a wrong derivative; a
+/// reports the worst entry (for an empty Jacobian, `N = 0` or `M = 0`, there is none:
+/// error 0 at `(0, 0)` with NaN entries). An error above about `1e-6` points to a wrong derivative; a
 /// correct one typically gives `1e-9` or less.
 ///
 /// ```

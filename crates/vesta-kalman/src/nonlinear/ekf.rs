@@ -41,7 +41,7 @@ pub const MAX_ITERATIONS: usize = 100;
 /// $$ x_{i+1} = \mu \oplus K_i \big( y \ominus h(x_i) - H_i (\mu \ominus x_i) \big), \qquad x_0 = \mu, $$
 ///
 /// with `H_i`, `K_i` at `x_i`, until a step moves every component by at most the
-/// tolerance times its prior standard deviation. The covariance is that of the last
+/// tolerance times its posterior standard deviation (of that linearisation). The covariance is that of the last
 /// linearisation; the innovation statistics are those of the first (the measurement's
 /// predictive distribution given the past, `N(h(μ), S)`).
 ///
@@ -114,7 +114,7 @@ impl<const N: usize, S: Manifold<N>> FixedEkf<N, S> {
 
     /// The iterated EKF: at most `max_iterations` linearisations per update (1 is the
     /// plain EKF), stopping early once a step moves every component by at most
-    /// `tolerance` prior standard deviations.
+    /// `tolerance` posterior standard deviations.
     ///
     /// # Errors
     /// [`KalmanError::InvalidParameter`] unless `1 ≤ max_iterations ≤ 100`
@@ -255,7 +255,9 @@ impl<const N: usize, S: Manifold<N>> FixedEkf<N, S> {
             }
             let step = self.space.difference(&next, &x);
             x = next;
-            let converged = (0..N).all(|j| step[j].abs() <= self.tolerance * self.cov[j][j].sqrt());
+            // in units of this linearisation's posterior deviations: the prior's would stop
+            // far from the mode when the measurement is informative (found in review)
+            let converged = (0..N).all(|j| step[j].abs() <= self.tolerance * cov[j][j].sqrt());
             if converged {
                 break;
             }

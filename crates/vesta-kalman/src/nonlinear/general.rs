@@ -26,7 +26,7 @@ pub trait DynManifold {
     /// centre). The default is the mean in the chart at the centre,
     /// `c ⊕ Σ w_i (p_i ⊖ c)`.
     fn mean(&self, points: &[Vec<f64>], weights: &[f64]) -> Vec<f64> {
-        let c = &points[0];
+        let Some(c) = points.first() else { return Vec::new() };
         let mut t = vec![0.0; c.len()];
         for (p, w) in points.iter().zip(weights) {
             for (ti, di) in t.iter_mut().zip(self.difference(p, c)) {
@@ -50,14 +50,16 @@ impl DynManifold for DynVector {
     fn add(&self, x: &[f64], dx: &[f64]) -> Vec<f64> {
         x.iter().zip(dx).map(|(x, d)| x + d).collect()
     }
+    /// `c + Σ_{i≥1} w_i (p_i − c)`, `c` the first point, as [`super::Vector`] computes it.
     fn mean(&self, points: &[Vec<f64>], weights: &[f64]) -> Vec<f64> {
-        let mut m = vec![0.0; points[0].len()];
-        for (p, w) in points.iter().zip(weights) {
-            for (mi, pi) in m.iter_mut().zip(p) {
-                *mi += w * pi;
+        let Some(c) = points.first() else { return Vec::new() };
+        let mut t = vec![0.0; c.len()];
+        for (p, w) in points.iter().zip(weights).skip(1) {
+            for ((ti, pi), ci) in t.iter_mut().zip(p).zip(c) {
+                *ti += w * (pi - ci);
             }
         }
-        m
+        c.iter().zip(t).map(|(ci, ti)| ci + ti).collect()
     }
 }
 
@@ -89,21 +91,34 @@ impl DynManifold for DynAngles {
         let s = x.iter().zip(dx).map(|(x, d)| x + d);
         s.enumerate().map(|(i, v)| if self.is_angle(i) { wrap_angle(v) } else { v }).collect()
     }
+    /// As [`super::Angles`]'s mean: the circular mean about the first point, or the chart
+    /// mean there when the resultant points away from it.
     fn mean(&self, points: &[Vec<f64>], weights: &[f64]) -> Vec<f64> {
-        let d = points[0].len();
-        let (mut m, mut s, mut c) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
-        for (p, w) in points.iter().zip(weights) {
-            for i in 0..d {
+        let Some(c) = points.first() else { return Vec::new() };
+        let w0 = weights.first().copied().unwrap_or(0.0);
+        let d = c.len();
+        let (mut t, mut s, mut k) = (vec![0.0; d], vec![0.0; d], vec![w0; d]);
+        let mut chart = vec![0.0; d];
+        for (p, w) in points.iter().zip(weights).skip(1) {
+            for (i, (pi, ci)) in p.iter().zip(c).enumerate() {
                 if self.is_angle(i) {
-                    let (si, ci) = p[i].sin_cos();
+                    let di = wrap_angle(pi - ci);
+                    let (si, co) = di.sin_cos();
                     s[i] += w * si;
-                    c[i] += w * ci;
+                    k[i] += w * co;
+                    chart[i] += w * di;
                 } else {
-                    m[i] += w * p[i];
+                    t[i] += w * (pi - ci);
                 }
             }
         }
-        (0..d).map(|i| if self.is_angle(i) { s[i].atan2(c[i]) } else { m[i] }).collect()
+        (0..d)
+            .map(|i| match (self.is_angle(i), k[i] > 0.0) {
+                (false, _) => c[i] + t[i],
+                (true, true) => wrap_angle(c[i] + s[i].atan2(k[i])),
+                (true, false) => wrap_angle(c[i] + chart[i]),
+            })
+            .collect()
     }
 }
 
@@ -177,8 +192,10 @@ impl<T, const N: usize, const K: usize> AsDyn<T, N, K> {
     }
 }
 
-fn array<S: Copy, const D: usize>(x: &[S]) -> [S; D] {
-    std::array::from_fn(|i| x[i])
+/// A slice as an array: entries past its end are `zero` (the filters check every length
+/// before they call a model, so only a direct call with a short slice sees the padding).
+fn array<S: Copy, const D: usize>(x: &[S], zero: S) -> [S; D] {
+    std::array::from_fn(|i| x.get(i).copied().unwrap_or(zero))
 }
 
 impl<T: ProcessModel<N, P>, const N: usize, const P: usize> DynProcessModel for AsDyn<T, N, P> {
@@ -189,13 +206,13 @@ impl<T: ProcessModel<N, P>, const N: usize, const P: usize> DynProcessModel for 
         P
     }
     fn f<S: Real>(&self, x: &[S], u: &[f64], dt: f64) -> Vec<S> {
-        self.model.f(&array::<S, N>(x), &array::<f64, P>(u), dt).to_vec()
+        self.model.f(&array::<S, N>(x, S::from_f64(0.0)), &array::<f64, P>(u, 0.0), dt).to_vec()
     }
     fn noise(&self, x: &[f64], u: &[f64], dt: f64) -> Mat<f64> {
-        vesta_linalg::small::to_faer(&self.model.noise(&array(x), &array(u), dt))
+        vesta_linalg::small::to_faer(&self.model.noise(&array(x, 0.0), &array(u, 0.0), dt))
     }
     fn jacobian(&self, x: &[f64], u: &[f64], dt: f64) -> Option<Mat<f64>> {
-        Some(vesta_linalg::small::to_faer(&self.model.jacobian(&array(x), &array(u), dt).1))
+        Some(vesta_linalg::small::to_faer(&self.model.jacobian(&array(x, 0.0), &array(u, 0.0), dt).1))
     }
 }
 
@@ -207,23 +224,25 @@ impl<T: MeasurementModel<N, M>, const N: usize, const M: usize> DynMeasurementMo
         M
     }
     fn h<S: Real>(&self, x: &[S]) -> Vec<S> {
-        self.model.h(&array::<S, N>(x)).to_vec()
+        self.model.h(&array::<S, N>(x, S::from_f64(0.0))).to_vec()
     }
     fn noise(&self, x: &[f64]) -> Mat<f64> {
-        vesta_linalg::small::to_faer(&self.model.noise(&array(x)))
+        vesta_linalg::small::to_faer(&self.model.noise(&array(x, 0.0)))
     }
     fn jacobian(&self, x: &[f64]) -> Option<Mat<f64>> {
-        Some(vesta_linalg::small::to_faer(&self.model.jacobian(&array(x)).1))
+        Some(vesta_linalg::small::to_faer(&self.model.jacobian(&array(x, 0.0)).1))
     }
     fn residual(&self, y: &[f64], predicted: &[f64]) -> Vec<f64> {
-        self.model.residual(&array(y), &array(predicted)).to_vec()
+        self.model.residual(&array(y, 0.0), &array(predicted, 0.0)).to_vec()
     }
     fn mean(&self, points: &[Vec<f64>], weights: &[f64]) -> Vec<f64> {
         // the fixed trait's weighted points: a centre and the others sharing one weight
-        let others: Vec<[f64; M]> = points[1..].iter().map(|p| array(p)).collect();
-        let center = array(&points[0]);
+        let Some(first) = points.first() else { return Vec::new() };
+        let others: Vec<[f64; M]> = points[1..].iter().map(|p| array(p, 0.0)).collect();
+        let center = array(first, 0.0);
         let w_other = weights.get(1).copied().unwrap_or(0.0);
-        let wp = super::WeightedPoints { center: &center, others: &others, w_center: weights[0], w_other };
+        let w_center = weights.first().copied().unwrap_or(1.0);
+        let wp = super::WeightedPoints::new(&center, &others, w_center, w_other);
         self.model.mean(&wp).to_vec()
     }
 }
@@ -327,6 +346,27 @@ fn measurement_step<H: DynMeasurementModel>(model: &H, x: &[f64], m: usize) -> R
     Ok((hx, jac))
 }
 
+/// A user's manifold, each output's length checked against the state's.
+struct Checked<'a, S>(&'a S, usize);
+
+impl<S: DynManifold> Checked<'_, S> {
+    fn difference(&self, a: &[f64], b: &[f64]) -> Result<Vec<f64>> {
+        let v = self.0.difference(a, b);
+        check_len("length of the manifold's difference a ⊖ b", self.1, v.len())?;
+        Ok(v)
+    }
+    fn add(&self, x: &[f64], dx: &[f64]) -> Result<Vec<f64>> {
+        let v = self.0.add(x, dx);
+        check_len("length of the manifold's sum x ⊕ dx", self.1, v.len())?;
+        Ok(v)
+    }
+    fn mean(&self, points: &[Vec<f64>], weights: &[f64]) -> Result<Vec<f64>> {
+        let v = self.0.mean(points, weights);
+        check_len("length of the manifold's mean", self.1, v.len())?;
+        Ok(v)
+    }
+}
+
 /// Sigma points (the centre first), the weights of the mean, those of the covariance.
 type SigmaSet = (Vec<Vec<f64>>, Vec<f64>, Vec<f64>);
 
@@ -341,14 +381,34 @@ fn present_of(y: &[Option<f64>]) -> Result<(Vec<bool>, Vec<f64>)> {
     Ok((y.iter().map(Option::is_some).collect(), values))
 }
 
-/// The Kalman name of `Σyy`, as the linear filter reports it.
+/// `μ ⊕ 0` on a manifold, checked.
+fn on_space<T: DynManifold>(space: &T, mean: ColRef<'_, f64>) -> Result<Col<f64>> {
+    let x: Vec<f64> = mean.iter().copied().collect();
+    let m = Checked(space, x.len()).add(&x, &vec![0.0; x.len()])?;
+    check_slice("mean on the manifold", &m)?;
+    Ok(Col::from_fn(m.len(), |i| m[i]))
+}
+
+/// The errors of the conditioning code in the fixed filters' words: `Σyy` is the
+/// innovation covariance `S`, and since every input was checked finite, anything
+/// non-finite inside is an overflow of the posterior or the innovation statistics (found
+/// in review: four names for one failure across the four filters).
 fn innovation_named(e: EstimateError) -> KalmanError {
     match e {
         EstimateError::Linalg(LinalgError::NotPositiveDefinite { index, .. }) => {
             LinalgError::NotPositiveDefinite { what: "innovation covariance S", index }.into()
         }
+        EstimateError::Linalg(LinalgError::Overflow { .. } | LinalgError::NonFinite { .. }) => {
+            overflow("posterior or innovation statistics")
+        }
         other => other.into(),
     }
+}
+
+/// A covariance the UKF returns must be positive definite (see
+/// [`super::FixedUkf`]'s docs): reported, never returned.
+fn positive_definite(what: &'static str, cov: MatRef<'_, f64>) -> Result<()> {
+    Cholesky::from_symmetric(cov).map(|_| ()).map_err(|e| e.named(what).into())
 }
 
 /// The extended Kalman filter on the general path: the equations of [`super::FixedEkf`]
@@ -380,11 +440,14 @@ impl Ekf<DynVector> {
 
 impl<S: DynManifold> Ekf<S> {
     /// The same filter on the manifold `space`; the mean is put on it (`μ ⊕ 0`).
-    pub fn with_space<T: DynManifold>(self, space: T) -> Ekf<T> {
-        let x: Vec<f64> = self.state.mean.iter().copied().collect();
-        let mean = space.add(&x, &vec![0.0; x.len()]);
-        let state = StateEstimate { mean: Col::from_fn(mean.len(), |i| mean[i]), cov: self.state.cov };
-        Ekf { state, form: self.form, space, iterations: self.iterations, tolerance: self.tolerance }
+    ///
+    /// # Errors
+    /// [`KalmanError::Linalg`]: `DimensionMismatch` when the manifold's `add` returns a
+    /// vector of another length, `NonFinite` when it returns a NaN.
+    pub fn with_space<T: DynManifold>(self, space: T) -> Result<Ekf<T>> {
+        let mean = on_space(&space, self.state.mean.as_ref())?;
+        let state = StateEstimate { mean, cov: self.state.cov };
+        Ok(Ekf { state, form: self.form, space, iterations: self.iterations, tolerance: self.tolerance })
     }
 
     /// The same filter with another covariance form.
@@ -449,7 +512,8 @@ impl<S: DynManifold> Ekf<S> {
         let x: Vec<f64> = self.state.mean.iter().copied().collect();
         let (fx, jac) = process_step(model, &x, &u, dt)?;
         let q = check_noise("process noise Q", "rows of Q", "columns of Q", n, model.noise(&x, &u, dt))?;
-        let mean = self.space.add(&fx, &vec![0.0; n]);
+        let sp = Checked(&self.space, n);
+        let mean = sp.add(&fx, &vec![0.0; n])?;
         check_slice("process model f(x, u, dt)", &mean)?;
         let mut cov = congruence(jac.as_ref(), self.state.cov.as_ref())
             .map_err(|_| overflow("predicted covariance"))?
@@ -516,7 +580,7 @@ impl<S: DynManifold> Ekf<S> {
             check_len("length of the measurement residual", m, e.len())?;
             check_slice("measurement residual", &e)?;
             if it > 0 {
-                let d = self.space.difference(&mu, &x);
+                let d = Checked(&self.space, n).difference(&mu, &x)?;
                 for (i, ei) in e.iter_mut().enumerate() {
                     *ei -= (0..n).map(|j| jac[(i, j)] * d[j]).sum::<f64>();
                 }
@@ -533,7 +597,7 @@ impl<S: DynManifold> Ekf<S> {
             )
             .map_err(innovation_named)?;
             let dx: Vec<f64> = u.mean.iter().copied().collect();
-            let next = self.space.add(&mu, &dx);
+            let next = Checked(&self.space, n).add(&mu, &dx)?;
             if first.is_none() {
                 let mut residual = Col::zeros(m);
                 for (a, &i) in idx.iter().enumerate() {
@@ -547,10 +611,10 @@ impl<S: DynManifold> Ekf<S> {
                     log_det: u.log_det,
                 });
             }
-            let step = self.space.difference(&next, &x);
+            let step = Checked(&self.space, n).difference(&next, &x)?;
             x = next;
             cov = u.cov;
-            let converged = (0..n).all(|j| step[j].abs() <= self.tolerance * self.state.cov[(j, j)].sqrt());
+            let converged = (0..n).all(|j| step[j].abs() <= self.tolerance * cov[(j, j)].sqrt());
             if converged {
                 break;
             }
@@ -595,11 +659,13 @@ impl Ukf<DynVector> {
 
 impl<S: DynManifold> Ukf<S> {
     /// The same filter on the manifold `space`; the mean is put on it (`μ ⊕ 0`).
-    pub fn with_space<T: DynManifold>(self, space: T) -> Ukf<T> {
-        let x: Vec<f64> = self.state.mean.iter().copied().collect();
-        let mean = space.add(&x, &vec![0.0; x.len()]);
-        let state = StateEstimate { mean: Col::from_fn(mean.len(), |i| mean[i]), cov: self.state.cov };
-        Ukf { state, space, points: self.points, w: self.w }
+    ///
+    /// # Errors
+    /// As [`Ekf::with_space`].
+    pub fn with_space<T: DynManifold>(self, space: T) -> Result<Ukf<T>> {
+        let mean = on_space(&space, self.state.mean.as_ref())?;
+        let state = StateEstimate { mean, cov: self.state.cov };
+        Ok(Ukf { state, space, points: self.points, w: self.w })
     }
 
     /// The current mean.
@@ -640,7 +706,13 @@ impl<S: DynManifold> Ukf<S> {
         for sign in [1.0, -1.0] {
             for j in 0..n {
                 let col: Vec<f64> = (0..n).map(|i| sign * self.w.scale * l[(i, j)]).collect();
-                pts.push(self.space.add(&mu, &col));
+                let sp = Checked(&self.space, n);
+                let p = sp.add(&mu, &col)?;
+                let back = sp.difference(&p, &mu)?;
+                if let Some(index) = (0..n).find(|&i| !super::ukf::round_trips(back[i], col[i], mu[i])) {
+                    return Err(KalmanError::SigmaPointsWrap { index, offset: col[index] });
+                }
+                pts.push(p);
             }
         }
         let mut wm = vec![self.w.other; 2 * n + 1];
@@ -675,9 +747,10 @@ impl<S: DynManifold> Ukf<S> {
             check_slice("process model f(x, u, dt)", &y)?;
             ys.push(y);
         }
-        let mean = self.space.mean(&ys, &wm);
+        let sp = Checked(&self.space, n);
+        let mean = sp.mean(&ys, &wm)?;
         check_slice("predicted mean", &mean)?;
-        let ds: Vec<Vec<f64>> = ys.iter().map(|y| self.space.difference(y, &mean)).collect();
+        let ds = ys.iter().map(|y| sp.difference(y, &mean)).collect::<Result<Vec<_>>>()?;
         let mut cov = Mat::from_fn(n, n, |i, j| {
             q[(i, j)] + ds.iter().zip(&wc).map(|(d, w)| w * d[i] * d[j]).sum::<f64>()
         });
@@ -685,6 +758,7 @@ impl<S: DynManifold> Ukf<S> {
         if vesta_linalg::check_finite(cov.as_ref()).is_err() {
             return Err(overflow("predicted covariance"));
         }
+        positive_definite("predicted covariance", cov.as_ref())?;
         self.state = StateEstimate { mean: Col::from_fn(n, |i| mean[i]), cov };
         Ok(())
     }
@@ -748,7 +822,8 @@ impl<S: DynManifold> Ukf<S> {
             check_slice("measurement residual", &d)?;
             dz.push(d);
         }
-        let dx: Vec<Vec<f64>> = chi.iter().map(|c| self.space.difference(c, mu)).collect();
+        let sp = Checked(&self.space, n);
+        let dx = chi.iter().map(|c| sp.difference(c, mu)).collect::<Result<Vec<_>>>()?;
         let yfull: Vec<f64> = (0..m).map(|i| if present[i] { y[i] } else { zhat[i] }).collect();
         let e = model.residual(&yfull, &zhat);
         check_len("length of the measurement residual", m, e.len())?;
@@ -767,14 +842,16 @@ impl<S: DynManifold> Ukf<S> {
             self.state.cov.as_ref(),
             pxz.as_ref(),
             s.as_ref(),
-        )?;
+        )
+        .map_err(innovation_named)?;
         let ek = Col::from_fn(k, |a| e[idx[a]]);
         let u = joint.condition_residual(ek.as_ref()).map_err(innovation_named)?;
         let step: Vec<f64> = u.mean.iter().copied().collect();
-        let mean = self.space.add(mu, &step);
+        let mean = sp.add(mu, &step)?;
         if !mean.iter().all(|v| v.is_finite()) {
             return Err(overflow("posterior or innovation statistics"));
         }
+        positive_definite("posterior covariance", u.cov.as_ref())?;
         let mut residual = Col::zeros(m);
         for (a, &i) in idx.iter().enumerate() {
             residual[i] = ek[a];

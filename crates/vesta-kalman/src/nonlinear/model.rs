@@ -41,6 +41,22 @@ pub struct WeightedPoints<'a, const D: usize> {
 }
 
 impl<'a, const D: usize> WeightedPoints<'a, D> {
+    /// A centre of weight `w_center` and other points of weight `w_other` each (to
+    /// call a [`Manifold::mean`] directly; the filters make their own).
+    pub fn new(center: &'a SVec<D>, others: &'a [SVec<D>], w_center: f64, w_other: f64) -> Self {
+        Self { center, others, w_center, w_other }
+    }
+
+    /// The weight of the centre, and that of each other point.
+    pub fn weights(&self) -> (f64, f64) {
+        (self.w_center, self.w_other)
+    }
+
+    /// The other points.
+    pub fn others(&self) -> &'a [SVec<D>] {
+        self.others
+    }
+
     /// The points with their weights `(w, p)`, the centre first.
     pub fn iter(&self) -> impl Iterator<Item = (f64, &'a SVec<D>)> + '_ {
         std::iter::once((self.w_center, self.center)).chain(self.others.iter().map(|p| (self.w_other, p)))
@@ -107,15 +123,20 @@ impl<const D: usize> Manifold<D> for Vector {
     fn add(&self, x: &SVec<D>, dx: &SVec<D>) -> SVec<D> {
         std::array::from_fn(|i| x[i] + dx[i])
     }
+    /// `Σ w_i p_i`, computed as `c + Σ_{i≠c} w_i (p_i − c)` (the same sum, as the weights
+    /// add to 1): a large negative centre weight (a small Merwe `α`) then does not cancel
+    /// the digits of a large mean away (found in review: `α = 1e-4` at `|μ| = 10⁶` lost
+    /// two hundredths).
     #[inline]
     fn mean(&self, points: &WeightedPoints<'_, D>) -> SVec<D> {
-        let mut m = [0.0; D];
-        for (w, p) in points.iter() {
+        let c = points.center;
+        let mut t = [0.0; D];
+        for p in points.others {
             for i in 0..D {
-                m[i] += w * p[i];
+                t[i] += p[i] - c[i];
             }
         }
-        m
+        std::array::from_fn(|i| c[i] + points.w_other * t[i])
     }
 }
 
@@ -152,20 +173,43 @@ impl<const D: usize> Manifold<D> for Angles<D> {
     fn add(&self, x: &SVec<D>, dx: &SVec<D>) -> SVec<D> {
         std::array::from_fn(|i| if self.angle[i] { wrap_angle(x[i] + dx[i]) } else { x[i] + dx[i] })
     }
+    /// The circular mean of the angles, taken about the centre `θ_c` (the same angle,
+    /// rotated: `θ_c + atan2(Σ w_i sin(θ_i − θ_c), Σ w_i cos(θ_i − θ_c))`), and the plain
+    /// components as [`Vector`] averages them. When the weighted points are spread so wide
+    /// that their resultant points away from the centre (`Σ w_i cos(θ_i − θ_c) ≤ 0`, which
+    /// a negative centre weight brings about from a spread of about 1.5 rad), the
+    /// circular mean would be the opposite angle; the mean in the chart at the centre,
+    /// `θ_c + Σ w_i wrap(θ_i − θ_c)`, is taken instead (found in review: a heading of
+    /// variance 3 came out π away).
     fn mean(&self, points: &WeightedPoints<'_, D>) -> SVec<D> {
-        let (mut m, mut s, mut c) = ([0.0; D], [0.0; D], [0.0; D]);
-        for (w, p) in points.iter() {
+        let c = points.center;
+        let (mut t, mut s, mut k, mut chart) = ([0.0; D], [0.0; D], [0.0; D], [0.0; D]);
+        for p in points.others {
             for i in 0..D {
                 if self.angle[i] {
-                    let (si, ci) = p[i].sin_cos();
-                    s[i] += w * si;
-                    c[i] += w * ci;
+                    let d = wrap_angle(p[i] - c[i]);
+                    let (si, ci) = d.sin_cos();
+                    s[i] += si;
+                    k[i] += ci;
+                    chart[i] += d;
                 } else {
-                    m[i] += w * p[i];
+                    t[i] += p[i] - c[i];
                 }
             }
         }
-        std::array::from_fn(|i| if self.angle[i] { s[i].atan2(c[i]) } else { m[i] })
+        let w = points.w_other;
+        std::array::from_fn(|i| {
+            if !self.angle[i] {
+                return c[i] + w * t[i];
+            }
+            // the centre contributes sin 0 = 0 and cos 0 = 1
+            let along = points.w_center + w * k[i];
+            if along > 0.0 {
+                wrap_angle(c[i] + (w * s[i]).atan2(along))
+            } else {
+                wrap_angle(c[i] + w * chart[i])
+            }
+        })
     }
 }
 

@@ -857,8 +857,8 @@ fn the_general_path_gives_the_fixed_paths_answers_on_the_robot() {
     let points = SigmaPoints::Merwe { alpha: 0.5, beta: 2.0, kappa: 0.0 };
     let mut fe = FixedEkf::new(start, p0).unwrap().with_space(POSE);
     let mut fu = FixedUkf::new(start, p0, points).unwrap().with_space(POSE);
-    let mut ge = Ekf::new(&prior).with_space(pose.clone()).with_iterations(1, 0.0).unwrap();
-    let mut gu = Ukf::new(&prior, points).unwrap().with_space(pose);
+    let mut ge = Ekf::new(&prior).with_space(pose.clone()).unwrap().with_iterations(1, 0.0).unwrap();
+    let mut gu = Ukf::new(&prior, points).unwrap().with_space(pose).unwrap();
     let mut rng = StdRng::seed_from_u64(4);
     let truth = simulate(
         &mut rng,
@@ -977,4 +977,238 @@ fn the_general_path_refuses_models_of_the_wrong_shape() {
             index: 1
         })
     ));
+}
+
+/// `y = x + v`, `v ~ N(0, r)`.
+struct Direct1(f64);
+
+impl MeasurementModel<1, 1> for Direct1 {
+    fn h<S: Real>(&self, x: &[S; 1]) -> [S; 1] {
+        *x
+    }
+    fn noise(&self, _x: &[f64; 1]) -> SMat<1, 1> {
+        [[self.0]]
+    }
+}
+
+/// Found in review: `Σ − K S Kᵀ` of a wide prior and a precise measurement came back as a
+/// negative variance, `Ok`; and Julier's `κ < 0` an indefinite predicted covariance. Now
+/// an error, the estimate kept (the EKF's Joseph form gets the first right).
+#[test]
+fn the_ukf_never_returns_a_covariance_that_is_not_positive_definite() {
+    let points = SigmaPoints::Merwe { alpha: 1.0, beta: 2.0, kappa: 2.0 };
+    let mut ukf = FixedUkf::new([0.0], [[7e9]], points).unwrap();
+    match ukf.update(&Direct1(1e-6), &[1.0]) {
+        Ok(_) => assert!(ukf.cov()[0][0] > 0.0, "Ok with variance {}", ukf.cov()[0][0]),
+        Err(e) => {
+            assert!(
+                matches!(
+                    e,
+                    KalmanError::Linalg(LinalgError::NotPositiveDefinite {
+                        what: "posterior covariance",
+                        ..
+                    })
+                ),
+                "{e}"
+            );
+            assert_eq!(ukf.cov(), &[[7e9]], "the estimate is kept");
+        }
+    }
+    let mut ekf = FixedEkf::new([0.0], [[7e9]]).unwrap();
+    ekf.update(&Direct1(1e-6), &[1.0]).unwrap();
+    assert!((ekf.cov()[0][0] - 1e-6).abs() < 1e-12, "Joseph: {}", ekf.cov()[0][0]);
+    // the general path too
+    let prior = vesta_estimate::Gaussian::new(
+        vesta_linalg::faer::col![0.0].as_ref(),
+        vesta_linalg::faer::mat![[7e9]].as_ref(),
+    )
+    .unwrap();
+    let mut g = Ukf::new(&prior, points).unwrap();
+    let sensor = AsDyn::<_, 1, 1>::new(Direct1(1e-6));
+    if g.update(&sensor, vesta_linalg::faer::col![1.0].as_ref()).is_ok() {
+        assert!(g.cov()[(0, 0)] > 0.0);
+    }
+    // κ = −0.9 (n + κ = 0.1 > 0 is allowed): x + 5x³ from N(0.5, 1) has a negative
+    // unscented variance
+    struct Cubic;
+    impl ProcessModel<1, 0> for Cubic {
+        fn f<S: Real>(&self, x: &[S; 1], _u: &[f64; 0], _dt: f64) -> [S; 1] {
+            [x[0] + x[0] * x[0] * x[0] * 5.0]
+        }
+        fn noise(&self, _x: &[f64; 1], _u: &[f64; 0], _dt: f64) -> SMat<1, 1> {
+            [[0.0]]
+        }
+    }
+    let mut j = FixedUkf::new([0.5], [[1.0]], SigmaPoints::Julier { kappa: -0.9 }).unwrap();
+    assert!(matches!(
+        j.predict(&Cubic, &[], 1.0),
+        Err(KalmanError::Linalg(LinalgError::NotPositiveDefinite { what: "predicted covariance", .. }))
+    ));
+    assert_eq!((j.mean(), j.cov()), (&[0.5], &[[1.0]]));
+}
+
+/// Found in review: with Merwe's α = 0.5 (W₀ = −3) and a heading of variance 3, the
+/// circular mean pointed the other way. About the centre, with the chart mean when the
+/// resultant turns away, the heading stays where it is.
+#[test]
+fn a_wide_heading_keeps_its_mean_under_a_negative_centre_weight() {
+    struct Still;
+    impl ProcessModel<1, 0> for Still {
+        fn f<S: Real>(&self, x: &[S; 1], _u: &[f64; 0], _dt: f64) -> [S; 1] {
+            *x
+        }
+        fn noise(&self, _x: &[f64; 1], _u: &[f64; 0], _dt: f64) -> SMat<1, 1> {
+            [[0.0]]
+        }
+    }
+    /// A compass: the heading, wrapped.
+    struct Compass;
+    const ONE_ANGLE: Angles<1> = Angles::new([true]);
+    impl MeasurementModel<1, 1> for Compass {
+        fn h<S: Real>(&self, x: &[S; 1]) -> [S; 1] {
+            *x
+        }
+        fn noise(&self, _x: &[f64; 1]) -> SMat<1, 1> {
+            [[0.01]]
+        }
+        fn residual(&self, y: &[f64; 1], p: &[f64; 1]) -> [f64; 1] {
+            ONE_ANGLE.difference(y, p)
+        }
+        fn mean(&self, p: &WeightedPoints<'_, 1>) -> [f64; 1] {
+            ONE_ANGLE.mean(p)
+        }
+    }
+    let points = SigmaPoints::Merwe { alpha: 0.5, beta: 2.0, kappa: 0.0 };
+    assert_eq!(points.weights(1).unwrap().mean_center, -3.0);
+    let mut ukf = FixedUkf::new([0.3], [[3.0]], points).unwrap().with_space(ONE_ANGLE);
+    ukf.predict(&Still, &[], 1.0).unwrap();
+    assert!((ukf.mean()[0] - 0.3).abs() < 1e-12, "mean {}", ukf.mean()[0]);
+    assert!((ukf.cov()[0][0] - 3.0).abs() < 1e-9, "variance {}", ukf.cov()[0][0]);
+    let inn = ukf.update(&Compass, &[0.3]).unwrap();
+    assert!(inn.residual[0].abs() < 1e-12 && (ukf.mean()[0] - 0.3).abs() < 1e-12, "{:?}", inn.residual);
+    // the same through a weighted-points call: W₀ = −3, four points at ±1.5 rad
+    let others = [[0.3 + 1.5], [0.3 + 1.5], [0.3 - 1.5], [0.3 - 1.5]];
+    let mean = ONE_ANGLE.mean(&WeightedPoints::new(&[0.3], &others, -3.0, 1.0));
+    assert!((mean[0] - 0.3).abs() < 1e-12, "{mean:?}");
+    // a spread past π wraps: refused
+    let mut wide = FixedUkf::new([0.0], [[20.0]], SigmaPoints::Merwe { alpha: 1.0, beta: 2.0, kappa: 2.0 })
+        .unwrap()
+        .with_space(ONE_ANGLE);
+    assert!(matches!(wide.predict(&Still, &[], 1.0), Err(KalmanError::SigmaPointsWrap { index: 0, .. })));
+}
+
+/// Found in review: a small α (a large negative W₀) cancelled the digits of a large mean.
+#[test]
+fn a_small_alpha_keeps_a_large_mean() {
+    let mean = [1e6, -2e6, 3e6];
+    let cov = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    struct Still3;
+    impl ProcessModel<3, 0> for Still3 {
+        fn f<S: Real>(&self, x: &[S; 3], _u: &[f64; 0], _dt: f64) -> [S; 3] {
+            *x
+        }
+        fn noise(&self, _x: &[f64; 3], _u: &[f64; 0], _dt: f64) -> SMat<3, 3> {
+            [[0.0; 3]; 3]
+        }
+    }
+    for alpha in [1e-3, 1e-4, 1e-6] {
+        let mut ukf = FixedUkf::new(mean, cov, SigmaPoints::Merwe { alpha, beta: 2.0, kappa: 0.0 }).unwrap();
+        ukf.predict(&Still3, &[], 1.0).unwrap();
+        for i in 0..3 {
+            assert!((ukf.mean()[i] - mean[i]).abs() < 1e-9 * 1e6, "α {alpha}: {:?}", ukf.mean());
+        }
+    }
+}
+
+/// Found in review: the iterated EKF stopped at a tolerance of prior deviations, 37
+/// posterior deviations from the mode when the measurement is precise.
+#[test]
+fn the_iterated_ekf_stops_in_posterior_deviations() {
+    struct Cube;
+    impl MeasurementModel<1, 1> for Cube {
+        fn h<S: Real>(&self, x: &[S; 1]) -> [S; 1] {
+            [x[0] * x[0] * x[0]]
+        }
+        fn noise(&self, _x: &[f64; 1]) -> SMat<1, 1> {
+            [[1e-6]]
+        }
+    }
+    let (mu, p, r, y) = (1.0, 1.0, 1e-6, 8.0);
+    let g = |x: f64| (x - mu) / p - 3.0 * x * x * (y - x * x * x) / r;
+    let (mut lo, mut hi) = (1.5, 2.5);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if g(mid) < 0.0 { lo = mid } else { hi = mid }
+    }
+    let mode = 0.5 * (lo + hi);
+    let mut ekf = FixedEkf::new([mu], [[p]]).unwrap().with_iterations(100, 0.1).unwrap();
+    ekf.update(&Cube, &[y]).unwrap();
+    let sd = ekf.cov()[0][0].sqrt();
+    assert!(
+        (ekf.mean()[0] - mode).abs() < sd,
+        "{} vs {mode}: {} sd",
+        ekf.mean()[0],
+        (ekf.mean()[0] - mode) / sd
+    );
+}
+
+/// Found in review: a constant at a singular point (√0, asin 1) gave NaN derivatives, 0 · ∞.
+#[test]
+fn constants_have_zero_derivatives_everywhere() {
+    type D = Dual<2>;
+    let x = D::variable(0.3, 0);
+    for (name, c) in [
+        ("sqrt 0", D::from_f64(0.0).sqrt()),
+        ("asin 1", D::from_f64(1.0).asin()),
+        ("acos 1", D::from_f64(1.0).acos()),
+        ("ln 0", D::from_f64(0.0).ln()),
+        ("powf 0^0.5", D::from_f64(0.0).powf(0.5)),
+        ("hypot 0 0", D::from_f64(0.0).hypot(D::from_f64(0.0))),
+        ("atan2 0 0", D::from_f64(0.0).atan2(D::from_f64(0.0))),
+    ] {
+        assert_eq!(c.du, [0.0, 0.0], "{name}");
+    }
+    // x + √k · y with k = 0: the Jacobian is [1, 0]
+    let (_, j) = jacobian(|v: &[D; 2]| [v[0] + D::from_f64(0.0).sqrt() * v[1]], &[0.3, 0.7]);
+    assert_eq!(j, [[1.0, 0.0]]);
+    assert_eq!(x.powi(i32::MIN).du[1], 0.0, "no overflow in n − 1");
+}
+
+/// Found in review: a user's manifold returning vectors of the wrong length panicked.
+#[test]
+fn a_manifold_of_the_wrong_length_is_an_error() {
+    struct Short;
+    impl DynManifold for Short {
+        fn difference(&self, a: &[f64], b: &[f64]) -> Vec<f64> {
+            DynVector.difference(&a[1..], &b[1..])
+        }
+        fn add(&self, x: &[f64], dx: &[f64]) -> Vec<f64> {
+            DynVector.add(x, dx)
+        }
+    }
+    #[derive(Debug)]
+    struct Long;
+    impl DynManifold for Long {
+        fn difference(&self, a: &[f64], b: &[f64]) -> Vec<f64> {
+            DynVector.difference(a, b)
+        }
+        fn add(&self, x: &[f64], dx: &[f64]) -> Vec<f64> {
+            let mut v = DynVector.add(x, dx);
+            v.push(0.0);
+            v
+        }
+    }
+    let prior = vesta_estimate::Gaussian::standard(2);
+    let model = DynLinear {
+        a: vesta_linalg::faer::Mat::identity(2, 2),
+        c: vesta_linalg::faer::Mat::identity(2, 2),
+        q: vesta_linalg::faer::Mat::identity(2, 2),
+        r: vesta_linalg::faer::Mat::identity(2, 2),
+    };
+    let dim = |e: KalmanError| matches!(e, KalmanError::Linalg(LinalgError::DimensionMismatch { .. }));
+    let mut u = Ukf::new(&prior, SigmaPoints::Julier { kappa: 1.0 }).unwrap().with_space(Short).unwrap();
+    assert!(dim(u.predict(&model, None, 1.0).unwrap_err()));
+    assert!(dim(u.update(&model, vesta_linalg::faer::col![0.0, 0.0].as_ref()).unwrap_err()));
+    assert!(dim(Ekf::new(&prior).with_space(Long).unwrap_err()));
+    assert!(DynVector.mean(&[], &[]).is_empty() && DynAngles::new(vec![true]).mean(&[], &[]).is_empty());
 }

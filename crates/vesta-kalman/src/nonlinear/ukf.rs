@@ -103,7 +103,11 @@ impl SigmaPoints {
         };
         let other = 0.5 / c;
         if !(mean_center.is_finite() && cov_center.is_finite() && other.is_finite()) {
-            return bad("alpha", f64::NAN);
+            // c is tiny: α² (n + κ) for Merwe's set, n + κ for Julier's
+            return match *self {
+                Self::Merwe { alpha, .. } => bad("alpha", alpha),
+                Self::Julier { kappa } => bad("kappa", kappa),
+            };
         }
         Ok(SigmaWeights { scale: c.sqrt(), mean_center, cov_center, other })
     }
@@ -133,7 +137,14 @@ impl SigmaPoints {
 /// filter gives the linear filter's estimates to rounding (a test checks it).
 ///
 /// The sigma points need `Σ` positive definite: a covariance that is not gives
-/// `NotPositiveDefinite` naming `"covariance Σ for the sigma points"`, never a NaN.
+/// `NotPositiveDefinite` naming `"covariance Σ for the sigma points"`, never a NaN. So the
+/// filter never returns one that is not: `Σ − K S Kᵀ` is a difference, which a very
+/// precise measurement of a wide prior can cancel to a zero or negative variance, and a
+/// negative centre weight (Julier's `κ < 0`, say) can make a predicted covariance
+/// indefinite; both are `NotPositiveDefinite` (`"posterior covariance"`, `"predicted
+/// covariance"`), the estimate left as it was. (For such measurements the EKF's Joseph
+/// form keeps the covariance valid.) A sigma point whose offset wraps on the state's
+/// manifold (an angle spread past ±π) is [`KalmanError::SigmaPointsWrap`].
 ///
 /// ```
 /// use vesta_kalman::nonlinear::{FixedUkf, MeasurementModel, Real, SigmaPoints};
@@ -219,6 +230,14 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
             let neg: SVec<N> = std::array::from_fn(|i| -col[i]);
             out[0][j] = self.space.add(&self.mean, &col);
             out[1][j] = self.space.add(&self.mean, &neg);
+            // each point must be where its offset says: an angle offset past ±π wraps,
+            // and the point would stand for a spread it does not have (found in review)
+            for (s, d) in [(0, &col), (1, &neg)] {
+                let back = self.space.difference(&out[s][j], &self.mean);
+                if let Some(index) = (0..N).find(|&i| !round_trips(back[i], d[i], self.mean[i])) {
+                    return Err(KalmanError::SigmaPointsWrap { index, offset: d[index] });
+                }
+            }
         }
         Ok(out)
     }
@@ -230,8 +249,9 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
     /// `"covariance Σ for the sigma points"`; `NonFinite` naming `"control input u"`,
     /// `"time step dt"`, `"process model f(x, u, dt)"` (at a sigma point), `"process noise
     /// Q"` or `"predicted mean"`; `NotSymmetric` or [`KalmanError::Estimate`] for `Q`;
-    /// `Overflow` for a predicted covariance that overflows. The estimate is then left as
-    /// it was.
+    /// `Overflow` for a predicted covariance that overflows, `NotPositiveDefinite` naming
+    /// `"predicted covariance"` for one that is not positive definite;
+    /// [`KalmanError::SigmaPointsWrap`]. The estimate is then left as it was.
     pub fn predict<const P: usize, F: ProcessModel<N, P>>(
         &mut self,
         model: &F,
@@ -278,6 +298,7 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
         }
         check_mat("predicted covariance", &cov)
             .map_err(|_| LinalgError::Overflow { what: "predicted covariance" })?;
+        positive_definite("predicted covariance", &cov)?;
         let dx: Outer<N, N> = map_outer(&chi, |c| self.space.difference(c, &self.mean));
         let cross = spread(&[0.0; N], &d0, dx.as_flattened(), ds.as_flattened(), &self.w);
         check_mat("cross-covariance", &cross)
@@ -294,7 +315,9 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
     /// naming `"measurement y"`, `"measurement model h(x)"` (at a sigma point),
     /// `"predicted measurement"`, `"measurement residual"` or `"measurement noise R"`;
     /// `NotSymmetric` or [`KalmanError::Estimate`] for `R`; `Overflow` for a posterior that
-    /// overflows. The estimate is then left as it was.
+    /// overflows, `NotPositiveDefinite` naming `"posterior covariance"` for one that is not
+    /// positive definite; [`KalmanError::SigmaPointsWrap`]. The estimate is then left as it
+    /// was.
     pub fn update<const M: usize, H: MeasurementModel<N, M>>(
         &mut self,
         model: &H,
@@ -396,9 +419,26 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
         if !finite {
             return Err(LinalgError::Overflow { what: "posterior or innovation statistics" }.into());
         }
+        positive_definite("posterior covariance", &cov)?;
         (self.mean, self.cov) = (mean, cov);
         Ok(FixedInnovation { present: *present, residual: g.scatter(&ek), nis, pivots })
     }
+}
+
+/// `true` when `back`, the offset recovered from a sigma point, is the offset `d` it was
+/// made from, to rounding at the scale of the mean `m`.
+#[inline(always)]
+pub(crate) fn round_trips(back: f64, d: f64, m: f64) -> bool {
+    (back - d).abs() <= 1e-9 * (d.abs() + m.abs()) + f64::MIN_POSITIVE
+}
+
+/// The UKF's covariances must be positive definite (the next sigma points need their
+/// factor): `Σ − K S Kᵀ` is a difference, which a very precise measurement of a wide prior
+/// can cancel to a negative variance, and a negative centre weight can make a predicted
+/// covariance indefinite (found in review). Reported, never returned.
+fn positive_definite<const N: usize>(what: &'static str, cov: &SMat<N, N>) -> Result<()> {
+    let mut l = *cov;
+    cholesky_in_place(&mut l, N).map_err(|e| KalmanError::from(e.named(what)))
 }
 
 /// `g` of every outer point (plain loops: `array::from_fn` over closures that call the
