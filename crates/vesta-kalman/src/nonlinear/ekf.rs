@@ -90,6 +90,19 @@ impl<const N: usize> FixedEkf<N, Vector> {
     }
 }
 
+impl<const N: usize> FixedEkf<N, Vector> {
+    /// The filter from a prior given as a [`Gaussian`](vesta_estimate::Gaussian), as
+    /// [`FixedKalman::from_gaussian`] takes it.
+    ///
+    /// # Errors
+    /// [`crate::KalmanError::Linalg`] with `DimensionMismatch` unless the prior has `N`
+    /// entries.
+    pub fn from_gaussian(prior: &vesta_estimate::Gaussian) -> Result<Self> {
+        let p = FixedKalman::<N, 0, 0>::from_gaussian(prior)?;
+        Self::new(*p.mean(), *p.cov())
+    }
+}
+
 impl<const N: usize, S: Manifold<N>> FixedEkf<N, S> {
     /// The same filter on the manifold `space` (an [`Angles`](super::Angles) for a state
     /// holding a heading). The mean is put on it (`μ ⊕ 0`: a heading is wrapped).

@@ -1212,3 +1212,20 @@ fn a_manifold_of_the_wrong_length_is_an_error() {
     assert!(dim(Ekf::new(&prior).with_space(Long).unwrap_err()));
     assert!(DynVector.mean(&[], &[]).is_empty() && DynAngles::new(vec![true]).mean(&[], &[]).is_empty());
 }
+
+#[test]
+fn filters_start_from_a_gaussian_as_fixed_kalman_does() {
+    let g = vesta_estimate::Gaussian::new(
+        vesta_linalg::faer::col![1.0, 2.0].as_ref(),
+        vesta_linalg::faer::mat![[2.0, 0.5], [0.5, 1.0]].as_ref(),
+    )
+    .unwrap();
+    let e = FixedEkf::<2>::from_gaussian(&g).unwrap();
+    let u = FixedUkf::<2>::from_gaussian(&g, SigmaPoints::Julier { kappa: 1.0 }).unwrap();
+    assert_eq!((e.mean(), e.cov()), (&[1.0, 2.0], &[[2.0, 0.5], [0.5, 1.0]]));
+    assert_eq!((u.mean(), u.cov()), (e.mean(), e.cov()));
+    assert!(matches!(
+        FixedEkf::<3>::from_gaussian(&g),
+        Err(KalmanError::Linalg(LinalgError::DimensionMismatch { expected: 3, got: 2, .. }))
+    ));
+}

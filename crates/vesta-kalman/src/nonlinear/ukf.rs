@@ -186,6 +186,19 @@ impl<const N: usize> FixedUkf<N, Vector> {
     }
 }
 
+impl<const N: usize> FixedUkf<N, Vector> {
+    /// The filter from a prior given as a [`Gaussian`](vesta_estimate::Gaussian), as
+    /// [`FixedKalman::from_gaussian`] takes it.
+    ///
+    /// # Errors
+    /// [`KalmanError::Linalg`] with `DimensionMismatch` unless the prior has `N` entries;
+    /// as [`SigmaPoints::weights`].
+    pub fn from_gaussian(prior: &vesta_estimate::Gaussian, points: SigmaPoints) -> Result<Self> {
+        let p = FixedKalman::<N, 0, 0>::from_gaussian(prior)?;
+        Self::new(*p.mean(), *p.cov(), points)
+    }
+}
+
 impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
     /// The same filter on the manifold `space`; the mean is put on it (`μ ⊕ 0`).
     pub fn with_space<T: Manifold<N>>(self, space: T) -> FixedUkf<N, T> {
