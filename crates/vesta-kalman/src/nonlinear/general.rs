@@ -505,6 +505,16 @@ impl<S: DynManifold> Ekf<S> {
         u: Option<ColRef<'_, f64>>,
         dt: f64,
     ) -> Result<()> {
+        self.predict_cross(model, u, dt).map(|_| ())
+    }
+
+    /// [`Ekf::predict`], returning `Cov(x_k, x_{k+1}) = Σ Fᵀ` (for the smoother).
+    pub(crate) fn predict_cross<F: DynProcessModel>(
+        &mut self,
+        model: &F,
+        u: Option<ColRef<'_, f64>>,
+        dt: f64,
+    ) -> Result<Mat<f64>> {
         let n = self.state.mean.nrows();
         check_len("state of the process model", n, model.state_dim())?;
         let u = input_of(model.input_dim(), u)?;
@@ -522,8 +532,12 @@ impl<S: DynManifold> Ekf<S> {
         if vesta_linalg::check_finite(cov.as_ref()).is_err() {
             return Err(overflow("predicted covariance"));
         }
+        let cross = &self.state.cov * jac.transpose();
+        if vesta_linalg::check_finite(cross.as_ref()).is_err() {
+            return Err(overflow("cross-covariance"));
+        }
         self.state = StateEstimate { mean: Col::from_fn(n, |i| mean[i]), cov };
-        Ok(())
+        Ok(cross)
     }
 
     /// Update with a whole measurement.
@@ -733,6 +747,17 @@ impl<S: DynManifold> Ukf<S> {
         u: Option<ColRef<'_, f64>>,
         dt: f64,
     ) -> Result<()> {
+        self.predict_cross(model, u, dt).map(|_| ())
+    }
+
+    /// [`Ukf::predict`], returning `Cov(x_k, x_{k+1}) = Σ_i W^c_i (χ_i ⊖ μ)(Y_i ⊖ μ⁻)ᵀ`
+    /// (for the smoother).
+    pub(crate) fn predict_cross<F: DynProcessModel>(
+        &mut self,
+        model: &F,
+        u: Option<ColRef<'_, f64>>,
+        dt: f64,
+    ) -> Result<Mat<f64>> {
         let n = self.state.mean.nrows();
         check_len("state of the process model", n, model.state_dim())?;
         let u = input_of(model.input_dim(), u)?;
@@ -759,8 +784,15 @@ impl<S: DynManifold> Ukf<S> {
             return Err(overflow("predicted covariance"));
         }
         positive_definite("predicted covariance", cov.as_ref())?;
+        let dx = chi.iter().map(|c| sp.difference(c, &mu)).collect::<Result<Vec<_>>>()?;
+        let cross = Mat::from_fn(n, n, |i, j| {
+            dx.iter().zip(&ds).zip(&wc).map(|((a, b), w)| w * a[i] * b[j]).sum::<f64>()
+        });
+        if vesta_linalg::check_finite(cross.as_ref()).is_err() {
+            return Err(overflow("cross-covariance"));
+        }
         self.state = StateEstimate { mean: Col::from_fn(n, |i| mean[i]), cov };
-        Ok(())
+        Ok(cross)
     }
 
     /// Update with a whole measurement.

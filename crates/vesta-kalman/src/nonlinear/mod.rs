@@ -74,6 +74,7 @@ mod check;
 mod dual;
 mod ekf;
 mod general;
+mod general_run;
 mod model;
 mod models;
 mod run;
@@ -84,6 +85,7 @@ pub use dual::{
 };
 pub use ekf::{FixedEkf, MAX_ITERATIONS};
 pub use general::{AsDyn, DynAngles, DynManifold, DynMeasurementModel, DynProcessModel, DynVector, Ekf, Ukf};
+pub use general_run::{DynNonlinearFilter, DynNonlinearRun, filter_dyn, rts_smooth_dyn};
 pub use model::{Angles, Manifold, MeasurementModel, ProcessModel, Vector, WeightedPoints, wrap_angle};
 pub use models::{RangeBearing, Unicycle};
 pub use run::{FixedEstimate, NonlinearFilter, NonlinearRun, filter, rts_smooth};

@@ -1229,3 +1229,121 @@ fn filters_start_from_a_gaussian_as_fixed_kalman_does() {
         Err(KalmanError::Linalg(LinalgError::DimensionMismatch { expected: 3, got: 2, .. }))
     ));
 }
+
+/// The general path's sequences and smoother: the linear filter and smoother on a linear
+/// model of 5 states, and the fixed path's on the robot.
+#[test]
+fn the_general_smoothers_are_the_linear_and_the_fixed_ones() {
+    use crate::{KalmanFilter, LinearSystem, Observation};
+    use vesta_linalg::faer::{Col, Mat};
+    let (n, m) = (5, 2);
+    let mut rng = StdRng::seed_from_u64(12);
+    let mut draw = || rng.random_range(-1.0..1.0);
+    let a: Mat<f64> = Mat::from_fn(n, n, |_, _| draw());
+    let a: Mat<f64> = &a * (0.9 / a.norm_l2());
+    let c: Mat<f64> = Mat::from_fn(m, n, |_, _| draw());
+    let q = Mat::from_fn(n, n, |i, j| if i == j { 0.05 } else { 0.0 });
+    let r = Mat::from_fn(m, m, |i, j| if i == j { 0.1 } else { 0.0 });
+    let sys = LinearSystem::new(a.as_ref(), None, c.as_ref(), q.as_ref(), r.as_ref()).unwrap();
+    let model = DynLinear { a, c, q, r };
+    let prior = vesta_estimate::Gaussian::standard(n);
+    let obs: Vec<Observation> = (0..40)
+        .map(|k| match k % 7 {
+            3 => Observation::Missing,
+            5 => Observation::Partial(vec![None, Some(draw())]),
+            _ => Observation::Full(Col::from_fn(m, |_| draw())),
+        })
+        .collect();
+    let lrun = crate::filter(KalmanFilter::new(&prior), |_| &sys, |_| None, &obs).unwrap();
+    let lsmooth = crate::rts_smooth(&lrun, |_| &sys).unwrap();
+    let e = filter_dyn(Ekf::new(&prior), &model, &model, |_| None, 0.1, &obs).unwrap();
+    let u = filter_dyn(
+        Ukf::new(&prior, SigmaPoints::Merwe { alpha: 1.0, beta: 2.0, kappa: 0.0 }).unwrap(),
+        &model,
+        &model,
+        |_| None,
+        0.1,
+        &obs,
+    )
+    .unwrap();
+    for (name, run, tol) in [("EKF", &e, 1e-12), ("UKF", &u, 1e-10)] {
+        assert!(
+            (run.run.log_likelihood - lrun.log_likelihood).abs() < tol * (1.0 + lrun.log_likelihood.abs())
+        );
+        let s = rts_smooth_dyn(run, &DynVector).unwrap();
+        for (k, (a, b)) in s.iter().zip(&lsmooth).enumerate() {
+            let d = (&a.mean - &b.mean).norm_max().max((&a.cov - &b.cov).norm_max());
+            assert!(d < tol, "{name} step {k}: {d:e}");
+        }
+    }
+    // the robot, through AsDyn, against the fixed path
+    let motion = super::Unicycle { noise_density: [2e-3, 2e-3, 2e-4] };
+    let sensor = super::RangeBearing::<2, 4>::new([[4.0, 3.0], [-2.0, 5.0]], 0.01, 1e-3).unwrap();
+    let start = [0.0, 0.0, 2.8];
+    let p0 = [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.005]];
+    let mut rng = StdRng::seed_from_u64(8);
+    let truth = simulate(
+        &mut rng,
+        start,
+        60,
+        &Unicycle { q: [2e-3, 2e-3, 2e-4] },
+        &TwoLandmarks { at: [[4.0, 3.0], [-2.0, 5.0]], var: [0.01, 1e-3], wrap: true },
+        [1.0, 0.5],
+        0.1,
+    );
+    let fobs: Vec<[Option<f64>; 4]> = truth.iter().map(|(_, y)| y.map(Some)).collect();
+    let gobs: Vec<Observation> =
+        truth.iter().map(|(_, y)| Observation::Full(Col::from_fn(4, |i| y[i]))).collect();
+    let points = SigmaPoints::Merwe { alpha: 0.5, beta: 2.0, kappa: 0.0 };
+    let fixed = filter(
+        FixedUkf::new(start, p0, points).unwrap().with_space(POSE),
+        &motion,
+        &sensor,
+        |_| [1.0, 0.5],
+        0.1,
+        &fobs,
+    )
+    .unwrap();
+    let fs = rts_smooth(&fixed, &POSE).unwrap();
+    let gprior = vesta_estimate::Gaussian::new(
+        Col::from_fn(3, |i| start[i]).as_ref(),
+        Mat::from_fn(3, 3, |i, j| p0[i][j]).as_ref(),
+    )
+    .unwrap();
+    let pose = DynAngles::new(vec![false, false, true]);
+    let g = filter_dyn(
+        Ukf::new(&gprior, points).unwrap().with_space(pose.clone()).unwrap(),
+        &AsDyn::<_, 3, 2>::new(motion),
+        &AsDyn::<_, 3, 4>::new(sensor),
+        |_| Some(Col::from_fn(2, |i| [1.0, 0.5][i])),
+        0.1,
+        &gobs,
+    )
+    .unwrap();
+    let gs = rts_smooth_dyn(&g, &pose).unwrap();
+    let mut worst = 0.0f64;
+    for (a, b) in fs.iter().zip(&gs) {
+        for i in 0..3 {
+            worst = worst.max(wrap_angle(a.mean[i] - b.mean[i]).abs());
+            for j in 0..3 {
+                worst = worst.max((a.cov[i][j] - b.cov[(i, j)]).abs());
+            }
+        }
+    }
+    assert!(worst < 1e-12, "general vs fixed smoother: {worst:e}");
+    // a broken run is refused
+    let mut bad = g.clone();
+    bad.cross.pop();
+    assert!(matches!(rts_smooth_dyn(&bad, &pose), Err(KalmanError::Sequence { .. })));
+    assert!(matches!(
+        filter_dyn(
+            Ekf::new(&gprior),
+            &AsDyn::<_, 3, 2>::new(motion),
+            &AsDyn::<_, 3, 4>::new(sensor),
+            |_| None,
+            0.1,
+            &[]
+        ),
+        Err(KalmanError::Sequence { .. })
+    ));
+}
