@@ -130,7 +130,7 @@ impl<const N: usize, S: Manifold<N>> FixedEkf<N, S> {
     /// `tolerance` posterior standard deviations.
     ///
     /// # Errors
-    /// [`KalmanError::InvalidParameter`] unless `1 ≤ max_iterations ≤ 100`
+    /// [`KalmanError::InvalidParameter`](crate::KalmanError::InvalidParameter) unless `1 ≤ max_iterations ≤ 100`
     /// ([`MAX_ITERATIONS`]) and `tolerance` is finite and non-negative.
     pub fn with_iterations(mut self, max_iterations: usize, tolerance: f64) -> Result<Self> {
         check_iterations(max_iterations, tolerance)?;
@@ -162,9 +162,9 @@ impl<const N: usize, S: Manifold<N>> FixedEkf<N, S> {
     /// docs for the equations).
     ///
     /// # Errors
-    /// [`KalmanError::Linalg`]: `NonFinite` naming `"control input u"`, `"time step dt"`,
+    /// [`KalmanError::Linalg`](crate::KalmanError::Linalg): `NonFinite` naming `"control input u"`, `"time step dt"`,
     /// `"process model f(x, u, dt)"`, `"Jacobian F of the process model"` or
-    /// `"process noise Q"`; `NotSymmetric` or [`KalmanError::Estimate`] (a negative
+    /// `"process noise Q"`; `NotSymmetric` or [`KalmanError::Estimate`](crate::KalmanError::Estimate) (a negative
     /// variance) for `Q`; `Overflow` for a predicted covariance that overflows. The
     /// estimate is then left as it was.
     pub fn predict<const P: usize, F: ProcessModel<N, P>>(
@@ -191,10 +191,10 @@ impl<const N: usize, S: Manifold<N>> FixedEkf<N, S> {
     /// Update with a whole measurement `y` of the model (see the type's docs).
     ///
     /// # Errors
-    /// [`KalmanError::Linalg`]: `NonFinite` naming `"measurement y"`,
+    /// [`KalmanError::Linalg`](crate::KalmanError::Linalg): `NonFinite` naming `"measurement y"`,
     /// `"measurement model h(x)"`, `"Jacobian H of the measurement model"`,
     /// `"measurement residual"` or `"measurement noise R"`; `NotSymmetric` or
-    /// [`KalmanError::Estimate`] for `R`; `NotPositiveDefinite` naming
+    /// [`KalmanError::Estimate`](crate::KalmanError::Estimate) for `R`; `NotPositiveDefinite` naming
     /// `"innovation covariance S"`; `Overflow` for a posterior that overflows. The
     /// estimate is then left as it was.
     pub fn update<const M: usize, H: MeasurementModel<N, M>>(

@@ -653,6 +653,7 @@ pub struct Ukf<S = DynVector> {
     space: S,
     points: SigmaPoints,
     w: SigmaWeights,
+    form: CovarianceForm,
 }
 
 impl Ukf<DynVector> {
@@ -667,6 +668,7 @@ impl Ukf<DynVector> {
             space: DynVector,
             points,
             w,
+            form: CovarianceForm::default(),
         })
     }
 }
@@ -679,7 +681,21 @@ impl<S: DynManifold> Ukf<S> {
     pub fn with_space<T: DynManifold>(self, space: T) -> Result<Ukf<T>> {
         let mean = on_space(&space, self.state.mean.as_ref())?;
         let state = StateEstimate { mean, cov: self.state.cov };
-        Ok(Ukf { state, space, points: self.points, w: self.w })
+        Ok(Ukf { state, space, points: self.points, w: self.w, form: self.form })
+    }
+
+    /// The same filter with another covariance form for the update, as
+    /// [`super::FixedUkf::with_form`] (the Joseph form through the sigma points'
+    /// statistical linearisation by default).
+    #[must_use]
+    pub fn with_form(mut self, form: CovarianceForm) -> Self {
+        self.form = form;
+        self
+    }
+
+    /// The covariance form in use.
+    pub fn form(&self) -> CovarianceForm {
+        self.form
     }
 
     /// The current mean.
@@ -883,12 +899,40 @@ impl<S: DynManifold> Ukf<S> {
         if !mean.iter().all(|v| v.is_finite()) {
             return Err(overflow("posterior or innovation statistics"));
         }
-        positive_definite("posterior covariance", u.cov.as_ref())?;
+        let cov = match self.form {
+            CovarianceForm::Conditioning => u.cov,
+            CovarianceForm::Joseph => {
+                // as FixedUkf's: H̃ = Σxzᵀ Σ⁻¹, R̃ = R + Λ, (I − K H̃) Σ (I − K H̃)ᵀ + K R̃ Kᵀ
+                let chol = Cholesky::from_symmetric(self.state.cov.as_ref())
+                    .map_err(|e| e.named("covariance Σ for the sigma points"))?;
+                let ht = chol.solve(pxz.as_ref())?.transpose().to_owned();
+                let rest: Vec<Col<f64>> = dz
+                    .iter()
+                    .zip(&dx)
+                    .map(|(z, x)| {
+                        let hx = &ht * Col::from_fn(n, |i| x[i]);
+                        Col::from_fn(k, |a| z[idx[a]] - hx[a])
+                    })
+                    .collect();
+                let rt = Mat::from_fn(k, k, |a, b| {
+                    r[(idx[a], idx[b])] + rest.iter().zip(&wc).map(|(d, w)| w * d[a] * d[b]).sum::<f64>()
+                });
+                let ikh = Mat::<f64>::identity(n, n) - &u.gain * &ht;
+                let mut p = congruence(ikh.as_ref(), self.state.cov.as_ref())?
+                    + congruence(u.gain.as_ref(), rt.as_ref())?;
+                symmetrize(p.as_mut())?;
+                if vesta_linalg::check_finite(p.as_ref()).is_err() {
+                    return Err(overflow("posterior or innovation statistics"));
+                }
+                p
+            }
+        };
+        positive_definite("posterior covariance", cov.as_ref())?;
         let mut residual = Col::zeros(m);
         for (a, &i) in idx.iter().enumerate() {
             residual[i] = ek[a];
         }
-        self.state = StateEstimate { mean: Col::from_fn(n, |i| mean[i]), cov: u.cov };
+        self.state = StateEstimate { mean: Col::from_fn(n, |i| mean[i]), cov };
         Ok(Innovation { present, residual, cov: u.innovation_cov, nis: u.nis, log_det: u.log_det })
     }
 }

@@ -992,14 +992,33 @@ impl MeasurementModel<1, 1> for Direct1 {
 }
 
 /// Found in review: `Σ − K S Kᵀ` of a wide prior and a precise measurement came back as a
-/// negative variance, `Ok`; and Julier's `κ < 0` an indefinite predicted covariance. Now
-/// an error, the estimate kept (the EKF's Joseph form gets the first right).
+/// negative variance, `Ok`; and Julier's `κ < 0` an indefinite predicted covariance. The
+/// Joseph form through the sigma points' linearisation (the default) gets the first right,
+/// as the EKF's does; the conditioning form reports it, the estimate kept.
 #[test]
 fn the_ukf_never_returns_a_covariance_that_is_not_positive_definite() {
+    use vesta_estimate::CovarianceForm;
     let points = SigmaPoints::Merwe { alpha: 1.0, beta: 2.0, kappa: 2.0 };
-    let mut ukf = FixedUkf::new([0.0], [[7e9]], points).unwrap();
-    match ukf.update(&Direct1(1e-6), &[1.0]) {
-        Ok(_) => assert!(ukf.cov()[0][0] > 0.0, "Ok with variance {}", ukf.cov()[0][0]),
+    let (p0, r) = (7e9, 1e-6);
+    // the exact posterior variance: 1 / (1/P + 1/R)
+    let exact = 1.0 / (1.0 / p0 + 1.0 / r);
+    let mut ukf = FixedUkf::new([0.0], [[p0]], points).unwrap();
+    ukf.update(&Direct1(r), &[1.0]).unwrap();
+    assert!((ukf.cov()[0][0] - exact).abs() < 1e-6 * exact, "Joseph: {} vs {exact}", ukf.cov()[0][0]);
+    let mut plain = FixedUkf::new([0.0], [[p0]], points).unwrap().with_form(CovarianceForm::Conditioning);
+    let outcome = plain.update(&Direct1(r), &[1.0]);
+    println!(
+        "P = {p0:e}, R = {r:e}: Joseph {:e}, conditioning form {:?}",
+        ukf.cov()[0][0],
+        outcome.as_ref().map(|_| plain.cov()[0][0])
+    );
+    // the difference loses the answer to cancellation: badly off, or refused
+    match outcome {
+        Ok(_) => assert!(
+            plain.cov()[0][0] > 0.0 && (plain.cov()[0][0] - exact).abs() > 0.1 * exact,
+            "the conditioning form was expected to lose this one: {}",
+            plain.cov()[0][0]
+        ),
         Err(e) => {
             assert!(
                 matches!(
@@ -1011,22 +1030,25 @@ fn the_ukf_never_returns_a_covariance_that_is_not_positive_definite() {
                 ),
                 "{e}"
             );
-            assert_eq!(ukf.cov(), &[[7e9]], "the estimate is kept");
+            assert_eq!(plain.cov(), &[[p0]], "the estimate is kept");
         }
     }
-    let mut ekf = FixedEkf::new([0.0], [[7e9]]).unwrap();
-    ekf.update(&Direct1(1e-6), &[1.0]).unwrap();
-    assert!((ekf.cov()[0][0] - 1e-6).abs() < 1e-12, "Joseph: {}", ekf.cov()[0][0]);
+    let mut ekf = FixedEkf::new([0.0], [[p0]]).unwrap();
+    ekf.update(&Direct1(r), &[1.0]).unwrap();
+    assert!((ekf.cov()[0][0] - exact).abs() < 1e-6 * exact, "EKF Joseph: {}", ekf.cov()[0][0]);
     // the general path too
     let prior = vesta_estimate::Gaussian::new(
         vesta_linalg::faer::col![0.0].as_ref(),
-        vesta_linalg::faer::mat![[7e9]].as_ref(),
+        vesta_linalg::faer::mat![[p0]].as_ref(),
     )
     .unwrap();
+    let sensor = AsDyn::<_, 1, 1>::new(Direct1(r));
     let mut g = Ukf::new(&prior, points).unwrap();
-    let sensor = AsDyn::<_, 1, 1>::new(Direct1(1e-6));
-    if g.update(&sensor, vesta_linalg::faer::col![1.0].as_ref()).is_ok() {
-        assert!(g.cov()[(0, 0)] > 0.0);
+    g.update(&sensor, vesta_linalg::faer::col![1.0].as_ref()).unwrap();
+    assert!((g.cov()[(0, 0)] - exact).abs() < 1e-6 * exact, "general Joseph: {}", g.cov()[(0, 0)]);
+    let mut gp = Ukf::new(&prior, points).unwrap().with_form(CovarianceForm::Conditioning);
+    if gp.update(&sensor, vesta_linalg::faer::col![1.0].as_ref()).is_ok() {
+        assert!(gp.cov()[(0, 0)] > 0.0);
     }
     // κ = −0.9 (n + κ = 0.1 > 0 is allowed): x + 5x³ from N(0.5, 1) has a negative
     // unscented variance

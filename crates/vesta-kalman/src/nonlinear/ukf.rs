@@ -3,9 +3,10 @@
 use super::check::{check_mat, check_noise, check_vec, gather, split_partial};
 use super::model::{Manifold, MeasurementModel, ProcessModel, Vector, WeightedPoints};
 use crate::{FixedInnovation, FixedKalman, KalmanError, Result};
+use vesta_estimate::CovarianceForm;
 use vesta_linalg::LinalgError;
 use vesta_linalg::small::{
-    SMat, SVec, cholesky_in_place, inverse_diagonal, mul_t_symmetric, solve_lower_in_place,
+    SMat, SVec, add, cholesky_in_place, inverse_diagonal, mul, mul_t_symmetric, solve_lower_in_place,
     solve_upper_t_in_place,
 };
 
@@ -127,24 +128,33 @@ impl SigmaPoints {
 ///
 /// $$ S = \sum_i W^c_i (Z_i \ominus \hat z)(Z_i \ominus \hat z)^\top + R, \quad \Sigma_{xz} = \sum_i W^c_i (\chi_i \ominus \mu)(Z_i \ominus \hat z)^\top, \quad K = \Sigma_{xz} S^{-1}, $$
 ///
-/// $$ \mu^+ = \mu \oplus K (y \ominus \hat z), \qquad \Sigma^+ = \Sigma - K S K^\top = \Sigma - B B^\top, \quad B = \Sigma_{xz} L_S^{-\top}, $$
+/// $$ \mu^+ = \mu \oplus K (y \ominus \hat z), \qquad \Sigma^+ = \Sigma - K S K^\top, $$
 ///
-/// through the Cholesky factor `S = L_S L_Sᵀ`, with `BBᵀ` computed as a symmetric
-/// product (no explicit inverse, exactly symmetric). Sums over states use the state's
-/// [`Manifold`] (a heading averaged by the circular mean, its differences wrapped), sums
-/// over measurements the model's [`MeasurementModel::residual`] and
-/// [`MeasurementModel::mean`]. On a linear model the unscented transform is exact and the
-/// filter gives the linear filter's estimates to rounding (a test checks it).
+/// through the Cholesky factor `S = L_S L_Sᵀ` (no explicit inverse). `Σ − K S Kᵀ` is a
+/// difference, which a very precise measurement of a wide prior cancels (a variance of
+/// `7·10⁹` measured with one of `10⁻⁶` came out 90 % off, or negative); so by default the
+/// posterior is formed, as everywhere in vesta, in the Joseph form, here through the
+/// sigma points' statistical linearisation `H̃ = Σxzᵀ Σ⁻¹`:
+///
+/// $$ \Sigma^+ = (I - K \tilde H) \Sigma (I - K \tilde H)^\top + K \tilde R K^\top, \qquad \tilde R = R + \sum_i W^c_i \big(Z_i \ominus \hat z - \tilde H (\chi_i \ominus \mu)\big)\big(\cdot\big)^\top, $$
+///
+/// equal to `Σ − K S Kᵀ` in exact arithmetic (`H̃ Σ H̃ᵀ + R̃ = S`), but a sum of two
+/// positive terms (`R̃ = R` for a linear `h`); [`FixedUkf::with_form`] with
+/// [`CovarianceForm::Conditioning`] gives the difference, as filterpy computes it. Sums
+/// over states use the state's [`Manifold`] (a heading averaged by the circular mean, its
+/// differences wrapped), sums over measurements the model's
+/// [`MeasurementModel::residual`] and [`MeasurementModel::mean`]. On a linear model the
+/// unscented transform is exact and the filter gives the linear filter's estimates to
+/// rounding (a test checks it).
 ///
 /// The sigma points need `Σ` positive definite: a covariance that is not gives
 /// `NotPositiveDefinite` naming `"covariance Σ for the sigma points"`, never a NaN. So the
-/// filter never returns one that is not: `Σ − K S Kᵀ` is a difference, which a very
-/// precise measurement of a wide prior can cancel to a zero or negative variance, and a
-/// negative centre weight (Julier's `κ < 0`, say) can make a predicted covariance
-/// indefinite; both are `NotPositiveDefinite` (`"posterior covariance"`, `"predicted
-/// covariance"`), the estimate left as it was. (For such measurements the EKF's Joseph
-/// form keeps the covariance valid.) A sigma point whose offset wraps on the state's
-/// manifold (an angle spread past ±π) is [`KalmanError::SigmaPointsWrap`].
+/// filter never returns one that is not: a posterior that is not (a strongly nonlinear
+/// `h`, the conditioning form) or a predicted covariance made indefinite by a negative
+/// centre weight (Julier's `κ < 0`, say) is `NotPositiveDefinite` (`"posterior
+/// covariance"`, `"predicted covariance"`), the estimate left as it was. A sigma point
+/// whose offset wraps on the state's manifold (an angle spread past ±π) is
+/// [`KalmanError::SigmaPointsWrap`].
 ///
 /// ```
 /// use vesta_kalman::nonlinear::{FixedUkf, MeasurementModel, Real, SigmaPoints};
@@ -168,6 +178,7 @@ pub struct FixedUkf<const N: usize, S = Vector> {
     space: S,
     points: SigmaPoints,
     w: SigmaWeights,
+    form: CovarianceForm,
 }
 
 /// The `2N` outer sigma points: `[plus, minus]`.
@@ -182,7 +193,14 @@ impl<const N: usize> FixedUkf<N, Vector> {
     pub fn new(mean: SVec<N>, cov: SMat<N, N>, points: SigmaPoints) -> Result<Self> {
         let prior = FixedKalman::<N, 0, 0>::new(mean, cov)?;
         let w = points.weights(N)?;
-        Ok(Self { mean: *prior.mean(), cov: *prior.cov(), space: Vector, points, w })
+        Ok(Self {
+            mean: *prior.mean(),
+            cov: *prior.cov(),
+            space: Vector,
+            points,
+            w,
+            form: CovarianceForm::default(),
+        })
     }
 }
 
@@ -203,7 +221,21 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
     /// The same filter on the manifold `space`; the mean is put on it (`μ ⊕ 0`).
     pub fn with_space<T: Manifold<N>>(self, space: T) -> FixedUkf<N, T> {
         let mean = space.add(&self.mean, &[0.0; N]);
-        FixedUkf { mean, cov: self.cov, space, points: self.points, w: self.w }
+        FixedUkf { mean, cov: self.cov, space, points: self.points, w: self.w, form: self.form }
+    }
+
+    /// The same filter with another covariance form for the update: the Joseph form
+    /// through the sigma points' statistical linearisation (the default, see the type's
+    /// docs), or [`CovarianceForm::Conditioning`], `Σ − K S Kᵀ` (filterpy's).
+    #[must_use]
+    pub fn with_form(mut self, form: CovarianceForm) -> Self {
+        self.form = form;
+        self
+    }
+
+    /// The covariance form in use.
+    pub fn form(&self) -> CovarianceForm {
+        self.form
     }
 
     /// The current mean.
@@ -422,8 +454,17 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
             dx[i] = (0..k).map(|a| b[i][a] * alpha[a]).sum();
             solve_lower_in_place(&l, &inv, k, &mut b[i]);
         }
-        let bbt = mul_t_symmetric(&b, &b);
-        let cov: SMat<N, N> = std::array::from_fn(|i| std::array::from_fn(|j| self.cov[i][j] - bbt[i][j]));
+        let cov = match self.form {
+            CovarianceForm::Conditioning => {
+                let bbt = mul_t_symmetric(&b, &b);
+                std::array::from_fn(|i| std::array::from_fn(|j| self.cov[i][j] - bbt[i][j]))
+            }
+            CovarianceForm::Joseph => {
+                let dz: Outer<M, N> = map_outer(&dzs, |d| g.vec(d));
+                let rk = g.block(&r);
+                self.joseph(&g.vec(&dz0), &dz, dxs.as_flattened(), &pxz_full, &rk, &g, &l, &inv)?
+            }
+        };
         let mean = self.space.add(&self.mean, &dx);
         let finite = nis.is_finite()
             && pivots[..k].iter().all(|l| l.is_finite())
@@ -435,6 +476,63 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
         positive_definite("posterior covariance", &cov)?;
         (self.mean, self.cov) = (mean, cov);
         Ok(FixedInnovation { present: *present, residual: g.scatter(&ek), nis, pivots })
+    }
+}
+
+impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
+    /// The posterior covariance in the Joseph form through the statistical linearisation
+    /// `H̃ = Σxzᵀ Σ⁻¹` of the sigma points: `(I − K H̃) Σ (I − K H̃)ᵀ + K R̃ Kᵀ`, with
+    /// `R̃ = R + Λ` and `Λ = Σ_i W^c_i (Z_i ⊖ ẑ − H̃ (χ_i ⊖ μ))(…)ᵀ` the spread the
+    /// linearisation leaves (0 for a linear `h`). `H̃ Σ H̃ᵀ + R̃ = S`, so this is
+    /// `Σ − K S Kᵀ` in exact arithmetic; but a sum of two positive terms (for a linear
+    /// `h`, or a mildly nonlinear one), where `Σ − K S Kᵀ` is a difference that a very
+    /// precise measurement of a wide prior cancels (found in review: a negative variance).
+    #[allow(clippy::too_many_arguments)]
+    fn joseph<const M: usize>(
+        &self,
+        dz0: &SVec<M>,
+        dz: &Outer<M, N>,
+        dx: &[SVec<N>],
+        pxz: &SMat<N, M>,
+        r: &SMat<M, M>,
+        g: &super::check::Gather<M>,
+        ls: &SMat<M, M>,
+        inv_s: &SVec<M>,
+    ) -> Result<SMat<N, N>> {
+        let k = g.k;
+        // K = Σxz S⁻¹: row i of K solves S kᵢᵀ = (row i of Σxz)ᵀ
+        let mut gain: SMat<N, M> = std::array::from_fn(|i| g.vec(&pxz[i]));
+        for row in &mut gain {
+            solve_lower_in_place(ls, inv_s, k, row);
+            solve_upper_t_in_place(ls, inv_s, k, row);
+        }
+        // H̃ = Σxzᵀ Σ⁻¹: row a solves Σ h̃ₐᵀ = column a of Σxz (Σ factored by sigma())
+        let mut lp = self.cov;
+        cholesky_in_place(&mut lp, N)
+            .map_err(|e| KalmanError::from(e.named("covariance Σ for the sigma points")))?;
+        let inv_p = inverse_diagonal(&lp, N);
+        let mut ht = [[0.0; N]; M];
+        for (a, row) in ht.iter_mut().enumerate().take(k) {
+            *row = std::array::from_fn(|i| pxz[i][g.at(a)]);
+            solve_lower_in_place(&lp, &inv_p, N, row);
+            solve_upper_t_in_place(&lp, &inv_p, N, row);
+        }
+        // what the linearisation leaves at each sigma point (the centre's dx is 0)
+        let fit = |dz: &SVec<M>, dx: &SVec<N>| -> SVec<M> {
+            std::array::from_fn(|a| dz[a] - (0..N).map(|i| ht[a][i] * dx[i]).sum::<f64>())
+        };
+        let mut rest = [[[0.0; M]; N]; 2];
+        for (j, d) in dx.iter().enumerate() {
+            rest[j / N][j % N] = fit(&dz[j / N][j % N], d);
+        }
+        let lambda = spread_symmetric(dz0, rest.as_flattened(), &self.w);
+        let rt: SMat<M, M> = std::array::from_fn(|a| std::array::from_fn(|b| r[a][b] + lambda[a][b]));
+        let kh = mul(&gain, &ht);
+        let ikh: SMat<N, N> =
+            std::array::from_fn(|i| std::array::from_fn(|j| f64::from(u8::from(i == j)) - kh[i][j]));
+        let p1 = mul_t_symmetric(&mul(&ikh, &self.cov), &ikh);
+        let p2 = mul_t_symmetric(&mul(&gain, &rt), &gain);
+        Ok(add(&p1, &p2))
     }
 }
 
