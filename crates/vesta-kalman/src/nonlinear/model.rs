@@ -167,9 +167,11 @@ impl<const D: usize> Angles<D> {
 }
 
 impl<const D: usize> Manifold<D> for Angles<D> {
+    #[inline]
     fn difference(&self, a: &SVec<D>, b: &SVec<D>) -> SVec<D> {
         std::array::from_fn(|i| if self.angle[i] { wrap_angle(a[i] - b[i]) } else { a[i] - b[i] })
     }
+    #[inline]
     fn add(&self, x: &SVec<D>, dx: &SVec<D>) -> SVec<D> {
         std::array::from_fn(|i| if self.angle[i] { wrap_angle(x[i] + dx[i]) } else { x[i] + dx[i] })
     }
@@ -181,6 +183,7 @@ impl<const D: usize> Manifold<D> for Angles<D> {
     /// circular mean would be the opposite angle; the mean in the chart at the centre,
     /// `θ_c + Σ w_i wrap(θ_i − θ_c)`, is taken instead (found in review: a heading of
     /// variance 3 came out π away).
+    #[inline]
     fn mean(&self, points: &WeightedPoints<'_, D>) -> SVec<D> {
         let c = points.center;
         let (mut t, mut s, mut k, mut chart) = ([0.0; D], [0.0; D], [0.0; D], [0.0; D]);

@@ -25,6 +25,7 @@ impl Unicycle {
 }
 
 impl ProcessModel<3, 2> for Unicycle {
+    #[inline]
     fn f<S: Real>(&self, x: &[S; 3], u: &[f64; 2], dt: f64) -> [S; 3] {
         let step = u[0] * dt;
         [x[0] + x[2].cos() * step, x[1] + x[2].sin() * step, x[2] + u[1] * dt]
@@ -89,12 +90,14 @@ impl<const L: usize, const M: usize> RangeBearing<L, M> {
     }
 
     /// The measurement's manifold: every second component a bearing.
+    #[inline]
     pub fn space() -> Angles<M> {
         Angles::new(std::array::from_fn(|i| i % 2 == 1))
     }
 }
 
 impl<const L: usize, const M: usize> MeasurementModel<3, M> for RangeBearing<L, M> {
+    #[inline]
     fn h<S: Real>(&self, x: &[S; 3]) -> [S; M] {
         let mut out = [S::from_f64(0.0); M];
         for (l, p) in self.landmarks.iter().enumerate().take(M / 2) {
@@ -117,10 +120,12 @@ impl<const L: usize, const M: usize> MeasurementModel<3, M> for RangeBearing<L, 
         })
     }
 
+    #[inline]
     fn residual(&self, y: &SVec<M>, predicted: &SVec<M>) -> SVec<M> {
         Self::space().difference(y, predicted)
     }
 
+    #[inline]
     fn mean(&self, points: &WeightedPoints<'_, M>) -> SVec<M> {
         Self::space().mean(points)
     }

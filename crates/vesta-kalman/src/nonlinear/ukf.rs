@@ -181,6 +181,14 @@ pub struct FixedUkf<const N: usize, S = Vector> {
     form: CovarianceForm,
 }
 
+/// Sigma points of an estimate: the outer points, their offsets `χ ⊖ μ` (as the
+/// manifold recovers them), and the Cholesky factor of `Σ` (lower triangle).
+struct Sigma<const N: usize> {
+    points: Outer<N, N>,
+    offsets: Outer<N, N>,
+    factor: SMat<N, N>,
+}
+
 /// The `2N` outer sigma points: `[plus, minus]`.
 type Outer<const D: usize, const N: usize> = [[SVec<D>; N]; 2];
 
@@ -264,11 +272,12 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
     }
 
     /// The outer sigma points of `N(μ, Σ)` (the centre is `μ`).
-    fn sigma(&self) -> Result<Outer<N, N>> {
+    fn sigma(&self) -> Result<Sigma<N>> {
         let mut l = self.cov;
         cholesky_in_place(&mut l, N)
             .map_err(|e| KalmanError::from(e.named("covariance Σ for the sigma points")))?;
         let mut out = [[[0.0; N]; N]; 2];
+        let mut offsets = [[[0.0; N]; N]; 2];
         for j in 0..N {
             // column j of L (its lower triangle; the rest of `l` is the old Σ)
             let col: SVec<N> = std::array::from_fn(|i| if i >= j { self.w.scale * l[i][j] } else { 0.0 });
@@ -282,9 +291,10 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
                 if let Some(index) = (0..N).find(|&i| !round_trips(back[i], d[i], self.mean[i])) {
                     return Err(KalmanError::SigmaPointsWrap { index, offset: d[index] });
                 }
+                offsets[s][j] = back;
             }
         }
-        Ok(out)
+        Ok(Sigma { points: out, offsets, factor: l })
     }
 
     /// Prediction through the process model (see the type's docs).
@@ -316,7 +326,8 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
     ) -> Result<SMat<N, N>> {
         check_vec("control input u", u)?;
         check_vec("time step dt", &[dt])?;
-        let chi = self.sigma()?;
+        let sig = self.sigma()?;
+        let chi = &sig.points;
         let q = check_noise("process noise Q", model.noise(&self.mean, u, dt))?;
         let f = |x: &SVec<N>| -> Result<SVec<N>> {
             let y = model.f(x, u, dt);
@@ -344,7 +355,7 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
         check_mat("predicted covariance", &cov)
             .map_err(|_| LinalgError::Overflow { what: "predicted covariance" })?;
         positive_definite("predicted covariance", &cov)?;
-        let dx: Outer<N, N> = map_outer(&chi, |c| self.space.difference(c, &self.mean));
+        let dx = &sig.offsets;
         let cross = spread(&[0.0; N], &d0, dx.as_flattened(), ds.as_flattened(), &self.w);
         check_mat("cross-covariance", &cross)
             .map_err(|_| LinalgError::Overflow { what: "cross-covariance" })?;
@@ -403,7 +414,8 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
         y: &SVec<M>,
         present: &[bool; M],
     ) -> Result<FixedInnovation<M>> {
-        let chi = self.sigma()?;
+        let sig = self.sigma()?;
+        let chi = &sig.points;
         let r = check_noise("measurement noise R", model.noise(&self.mean))?;
         let h = |x: &SVec<N>| -> Result<SVec<M>> {
             let z = model.h(x);
@@ -422,7 +434,7 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
         let dz0 = model.residual(&z0, &zhat);
         let dzs: Outer<M, N> = map_outer(&zs, |z| model.residual(z, &zhat));
         let dx0 = [0.0; N];
-        let dxs: Outer<N, N> = map_outer(&chi, |c| self.space.difference(c, &self.mean));
+        let dxs = &sig.offsets;
         let yfull: SVec<M> = std::array::from_fn(|i| if present[i] { y[i] } else { zhat[i] });
         let e = model.residual(&yfull, &zhat);
         check_vec("measurement residual", &e)?;
@@ -460,9 +472,21 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
                 std::array::from_fn(|i| std::array::from_fn(|j| self.cov[i][j] - bbt[i][j]))
             }
             CovarianceForm::Joseph => {
-                let dz: Outer<M, N> = map_outer(&dzs, |d| g.vec(d));
-                let rk = g.block(&r);
-                self.joseph(&g.vec(&dz0), &dz, dxs.as_flattened(), &pxz_full, &rk, &g, &l, &inv)?
+                // gathered (a whole measurement is already: no copies)
+                let whole = g.k == M;
+                let dz: Outer<M, N> = if whole { dzs } else { map_outer(&dzs, |d| g.vec(d)) };
+                let rk = if whole { r } else { g.block(&r) };
+                self.joseph(
+                    &if whole { dz0 } else { g.vec(&dz0) },
+                    &dz,
+                    dxs.as_flattened(),
+                    &pxz_full,
+                    &rk,
+                    &g,
+                    (&l, &inv),
+                    &b,
+                    &sig.factor,
+                )
             }
         };
         let mean = self.space.add(&self.mean, &dx);
@@ -496,26 +520,23 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
         pxz: &SMat<N, M>,
         r: &SMat<M, M>,
         g: &super::check::Gather<M>,
-        ls: &SMat<M, M>,
-        inv_s: &SVec<M>,
-    ) -> Result<SMat<N, N>> {
+        (ls, inv_s): (&SMat<M, M>, &SVec<M>),
+        b: &SMat<N, M>,
+        lp: &SMat<N, N>,
+    ) -> SMat<N, N> {
         let k = g.k;
-        // K = Σxz S⁻¹: row i of K solves S kᵢᵀ = (row i of Σxz)ᵀ
-        let mut gain: SMat<N, M> = std::array::from_fn(|i| g.vec(&pxz[i]));
+        // K = Σxz S⁻¹ = B L_S⁻¹: row i of K solves L_Sᵀ kᵢᵀ = bᵢᵀ
+        let mut gain = *b;
         for row in &mut gain {
-            solve_lower_in_place(ls, inv_s, k, row);
             solve_upper_t_in_place(ls, inv_s, k, row);
         }
-        // H̃ = Σxzᵀ Σ⁻¹: row a solves Σ h̃ₐᵀ = column a of Σxz (Σ factored by sigma())
-        let mut lp = self.cov;
-        cholesky_in_place(&mut lp, N)
-            .map_err(|e| KalmanError::from(e.named("covariance Σ for the sigma points")))?;
-        let inv_p = inverse_diagonal(&lp, N);
+        // H̃ = Σxzᵀ Σ⁻¹: row a solves Σ h̃ₐᵀ = column a of Σxz, with sigma()'s factor of Σ
+        let inv_p = inverse_diagonal(lp, N);
         let mut ht = [[0.0; N]; M];
         for (a, row) in ht.iter_mut().enumerate().take(k) {
             *row = std::array::from_fn(|i| pxz[i][g.at(a)]);
-            solve_lower_in_place(&lp, &inv_p, N, row);
-            solve_upper_t_in_place(&lp, &inv_p, N, row);
+            solve_lower_in_place(lp, &inv_p, N, row);
+            solve_upper_t_in_place(lp, &inv_p, N, row);
         }
         // what the linearisation leaves at each sigma point (the centre's dx is 0)
         let fit = |dz: &SVec<M>, dx: &SVec<N>| -> SVec<M> {
@@ -532,7 +553,7 @@ impl<const N: usize, S: Manifold<N>> FixedUkf<N, S> {
             std::array::from_fn(|i| std::array::from_fn(|j| f64::from(u8::from(i == j)) - kh[i][j]));
         let p1 = mul_t_symmetric(&mul(&ikh, &self.cov), &ikh);
         let p2 = mul_t_symmetric(&mul(&gain, &rt), &gain);
-        Ok(add(&p1, &p2))
+        add(&p1, &p2)
     }
 }
 
