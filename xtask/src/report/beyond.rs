@@ -323,7 +323,9 @@ pub(crate) fn run(ctx: &mut Ctx) -> Result<Vec<Block>> {
     ));
     b.push(figure(
         &traj,
-        format!("The true path and both filters' estimates; the true heading crossed ±π {crossings} times"),
+        format!(
+            "The true path, both filters' estimates and, in orange, the same EKF without angle handling; the true heading crossed ±π {crossings} times"
+        ),
     ));
     b.push(figure(
         &head,
