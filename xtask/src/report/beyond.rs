@@ -324,7 +324,8 @@ pub(crate) fn run(ctx: &mut Ctx) -> Result<Vec<Block>> {
     b.push(figure(
         &traj,
         format!(
-            "The true path, both filters' estimates and, in orange, the same EKF without angle handling; the true heading crossed ±π {crossings} times"
+            "The true path, both filters' estimates{}; the true heading crossed ±π {crossings} times",
+            if naive.is_ok() { " and, in orange, the same EKF without angle handling" } else { "" }
         ),
     ));
     b.push(figure(
