@@ -4,6 +4,8 @@
 //! - `corners`: the strongest corners of the sample photographs, pinned.
 //! - `kalman_kit`: the Kalman filter on the first 2,000 steps of the peer kit's data
 //!   (`fixtures/`), against filterpy's estimates.
+//! - `pyramid`: Gaussian pyramids against OpenCV's `pyrDown` (`fixtures/`) and the
+//!   definition, bilinear sampling.
 //! - `ransac_kit`: RANSAC on the peer kit's 10,000 points (`fixtures/`).
 //! - `nonlinear_filterpy`: the extended and unscented filters against filterpy's on a robot
 //!   crossing ±π and a radar (`fixtures/`).
@@ -16,5 +18,6 @@ mod corners;
 mod kalman_kit;
 mod nonlinear_filterpy;
 mod par;
+mod pyramid;
 mod ransac_kit;
 mod simd_levels;

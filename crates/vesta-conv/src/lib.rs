@@ -76,6 +76,7 @@ mod kernel;
 pub mod kernels;
 #[cfg(feature = "rayon")]
 pub mod par;
+mod pyramid;
 mod ring;
 mod rows;
 
@@ -91,6 +92,7 @@ pub use filter::{Filter, convolve, convolve_into, correlate, correlate_into};
 pub use images::{Gray16Image, Gray32FImage, Image, ImageView, ImageViewMut};
 pub use images::{MAX_KERNEL_SIDE, check_kernel_fits};
 pub use kernel::{Kernel, SEPARABLE_TOL, SeparableKernel};
+pub use pyramid::{MAX_PYRAMID_LEVELS, Pyramid, pyr_down, pyr_down_size, sample_bilinear};
 pub use ring::{MAX_RING_VALUES, ROW_CHUNK, RowRing, RowsView};
 pub use rows::{BorderedRows, combine_rows, filter_row};
 
