@@ -5,7 +5,9 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use std::hint::black_box;
 use vesta_benches::{SIZES, camera, resize_bilinear};
-use vesta_conv::{Border, Image, Kernel, SeparableKernel, convolve, convolve_into, kernels, par};
+use vesta_conv::{
+    Border, Image, Kernel, Pyramid, SeparableKernel, convolve, convolve_into, kernels, par, pyr_down,
+};
 
 /// `arange(1, 10).reshape(3, 3) / 45`: no symmetry, so a missing flip would show.
 fn asym3() -> Kernel {
@@ -99,9 +101,32 @@ fn conv(c: &mut Criterion) {
     }
 }
 
+/// Gaussian pyramids (`pyr_down`, `Pyramid::build` with 3 levels above the image, as
+/// `cv2.buildOpticalFlowPyramid(maxLevel = 3)` builds its images), Reflect101 as OpenCV's
+/// default; throughput in input pixels. `benches/peers/pyramid_peers.py` times
+/// `cv2.pyrDown` and `cv2.buildOpticalFlowPyramid` on the kit's same images.
+fn pyramid(c: &mut Criterion) {
+    let cam = camera();
+    for (label, rows, cols) in SIZES {
+        let img = resize_bilinear(&cam, rows, cols);
+        let mut g = c.benchmark_group("pyr_down");
+        g.throughput(Throughput::Elements((rows * cols) as u64));
+        g.bench_function(BenchmarkId::from_parameter(label), |b| {
+            b.iter(|| pyr_down(black_box(img.view()), Border::Reflect101).expect("valid"));
+        });
+        g.finish();
+        let mut g = c.benchmark_group("pyramid_3_levels");
+        g.throughput(Throughput::Elements((rows * cols) as u64));
+        g.bench_function(BenchmarkId::from_parameter(label), |b| {
+            b.iter(|| Pyramid::build(black_box(img.view()), 3, Border::Reflect101).expect("valid"));
+        });
+        g.finish();
+    }
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).warm_up_time(std::time::Duration::from_millis(500))
         .measurement_time(std::time::Duration::from_secs(2));
-    targets = conv
+    targets = conv, pyramid
 }

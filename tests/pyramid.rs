@@ -107,12 +107,21 @@ fn pyr_down_keeps_constants_and_linear_ramps() {
 
 #[test]
 fn pyramids_have_opencvs_level_sizes_and_refuse_bad_input() {
-    let p = Pyramid::build(Image::zeros(1080, 1920).view(), 3, Border::Reflect101).unwrap();
-    let sizes: Vec<(usize, usize)> = p.levels().iter().map(|l| (l.rows(), l.cols())).collect();
-    assert_eq!(sizes, [(1080, 1920), (540, 960), (270, 480), (135, 240)]);
-    let odd = Pyramid::build(Image::zeros(513, 7).view(), 4, Border::Reflect101).unwrap();
-    let sizes: Vec<(usize, usize)> = odd.levels().iter().map(|l| (l.rows(), l.cols())).collect();
-    assert_eq!(sizes, [(513, 7), (257, 4), (129, 2), (65, 1), (33, 1)]);
+    let sizes = |p: &Pyramid<'_>| -> Vec<(usize, usize)> {
+        (0..p.len()).map(|k| p.level(k).map(|l| (l.rows(), l.cols())).unwrap()).collect()
+    };
+    let big = Image::zeros(1080, 1920);
+    let p = Pyramid::build(big.view(), 3, Border::Reflect101).unwrap();
+    assert_eq!(sizes(&p), [(1080, 1920), (540, 960), (270, 480), (135, 240)]);
+    let odd_img = Image::zeros(513, 7);
+    let odd = Pyramid::build(odd_img.view(), 4, Border::Reflect101).unwrap();
+    assert_eq!(sizes(&odd), [(513, 7), (257, 4), (129, 2), (65, 1), (33, 1)]);
+    // the levels are pyr_down of each other
+    let photo = vesta_tests::load("camera.png");
+    let pp = Pyramid::build(photo.view(), 2, Border::Reflect).unwrap();
+    let one = pyr_down(photo.view(), Border::Reflect).unwrap();
+    assert_eq!(pp.level(1).unwrap().data(), one.data());
+    assert_eq!(pp.level(2).unwrap().data(), pyr_down(one.view(), Border::Reflect).unwrap().data());
     assert_eq!(Pyramid::build(Image::zeros(4, 4).view(), 0, Border::Zero).unwrap().len(), 1);
     assert!(matches!(
         Pyramid::build(Image::zeros(4, 4).view(), 65, Border::Zero),

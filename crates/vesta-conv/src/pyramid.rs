@@ -47,34 +47,57 @@ pub fn pyr_down(image: ImageView<'_>, border: Border) -> Result<Image> {
         return Err(ConvError::EmptyImage { rows, cols });
     }
     let (out_rows, out_cols) = pyr_down_size(rows, cols);
-    // each source row filtered along the row at the kept columns, unscaled (×16)
-    let mut ext = vec![0.0f32; 2 * out_cols + 4];
-    let row_pass = |r: usize, ext: &mut [f32], out: &mut [f32]| {
-        border.extend(image.row(r), -2, ext);
-        for (j, o) in out.iter_mut().enumerate() {
-            let e = &ext[2 * j..2 * j + 5];
-            *o = e[2] * 6.0 + (e[1] + e[3]) * 4.0 + (e[0] + e[4]);
-        }
-    };
-    let mut h = vec![0.0f32; rows * out_cols];
-    for (r, out) in h.chunks_exact_mut(out_cols).enumerate() {
-        row_pass(r, &mut ext, out);
-    }
-    // a row outside the image under a constant rule: the constant, ×16 by the row pass
-    let outside = vec![border_constant(border) * 16.0; out_cols];
-    let at = |i: isize| -> &[f32] {
-        match border.map_index(i, rows) {
-            Some(p) => &h[p * out_cols..(p + 1) * out_cols],
-            None => &outside,
-        }
-    };
+    // A ring of five rows filtered along the row at the kept columns (unscaled, ×16),
+    // keyed by their position (−2 ..= rows + 1): output row i reads positions 2i − 2 ..
+    // 2i + 2, so consecutive rows share three and compute two, and five consecutive
+    // positions never share a slot. The input is read once and nothing of its size is
+    // stored.
+    let mut ring = vec![0.0f32; 5 * out_cols];
+    let mut tags = [isize::MIN; 5];
+    let (mut ext, mut even, mut odd) = ([0.0f32; 4], vec![0.0f32; out_cols + 2], vec![0.0f32; out_cols + 2]);
+    let outside = border_constant(border) * 16.0;
     let mut data = Vec::with_capacity(out_rows * out_cols);
     for i in 0..out_rows {
         let c = 2 * i as isize;
-        let (r0, r1, r2, r3, r4) = (at(c - 2), at(c - 1), at(c), at(c + 1), at(c + 2));
-        data.extend(
-            (0..out_cols).map(|j| (r2[j] * 6.0 + (r1[j] + r3[j]) * 4.0 + (r0[j] + r4[j])) * (1.0 / 256.0)),
-        );
+        for q in c - 2..=c + 2 {
+            let slot = q.rem_euclid(5) as usize;
+            if tags[slot] == q {
+                continue;
+            }
+            tags[slot] = q;
+            let out = &mut ring[slot * out_cols..(slot + 1) * out_cols];
+            match border.map_index(q, rows) {
+                None => out.fill(outside),
+                Some(p) => {
+                    // positions 2k − 2 and 2k − 1 of the row, k = 0 ..= out_cols + 1: the
+                    // in-image pairs straight from the row, the two ends through the border
+                    let src = image.row(p);
+                    let pairs = src.len() / 2;
+                    for ((pair, e), o) in src.chunks_exact(2).zip(&mut even[1..]).zip(&mut odd[1..]) {
+                        (*e, *o) = (pair[0], pair[1]);
+                    }
+                    border.extend(src, -2, &mut ext[..2]);
+                    (even[0], odd[0]) = (ext[0], ext[1]);
+                    let n = 2 * (out_cols + 1 - pairs);
+                    border.extend(src, 2 * pairs as isize, &mut ext[..n]);
+                    for (k, pair) in ext[..n].chunks_exact(2).enumerate() {
+                        (even[pairs + 1 + k], odd[pairs + 1 + k]) = (pair[0], pair[1]);
+                    }
+                    // 6 c + 4 (l + r) + (ll + rr), OpenCV's order
+                    let taps = even.iter().zip(&even[1..]).zip(&even[2..]).zip(odd.iter().zip(&odd[1..]));
+                    for (o, (((e0, e1), e2), (o0, o1))) in out.iter_mut().zip(taps) {
+                        *o = e1 * 6.0 + (o0 + o1) * 4.0 + (e0 + e2);
+                    }
+                }
+            }
+        }
+        let row = |q: isize| {
+            let slot = q.rem_euclid(5) as usize;
+            &ring[slot * out_cols..(slot + 1) * out_cols]
+        };
+        let (r0, r1, r2, r3, r4) = (row(c - 2), row(c - 1), row(c), row(c + 1), row(c + 2));
+        let rows5 = r0.iter().zip(r1).zip(r2).zip(r3).zip(r4);
+        data.extend(rows5.map(|((((a, b), m), d), e)| (m * 6.0 + (b + d) * 4.0 + (a + e)) * (1.0 / 256.0)));
     }
     Image::new(out_rows, out_cols, data)
 }
@@ -88,26 +111,30 @@ fn border_constant(border: Border) -> f32 {
 }
 
 /// A Gaussian pyramid: the image, then [`pyr_down`] of each level, `max_level + 1`
-/// images in all (OpenCV's `maxLevel`: 0 is the image alone), finest first.
+/// images in all (OpenCV's `maxLevel`: 0 is the image alone), finest first. The image
+/// itself is borrowed, not copied; the levels above it are owned.
 ///
 /// ```
 /// use vesta_conv::{Border, Image, Pyramid};
-/// let p = Pyramid::build(Image::zeros(100, 60).view(), 3, Border::Reflect101).unwrap();
-/// let sizes: Vec<_> = p.levels().iter().map(|l| (l.rows(), l.cols())).collect();
-/// assert_eq!(sizes, [(100, 60), (50, 30), (25, 15), (13, 8)]);
+/// let img = Image::zeros(100, 60);
+/// let p = Pyramid::build(img.view(), 3, Border::Reflect101).unwrap();
+/// let sizes: Vec<_> = (0..p.len()).map(|k| p.level(k).map(|l| (l.rows(), l.cols()))).collect();
+/// assert_eq!(sizes, [Some((100, 60)), Some((50, 30)), Some((25, 15)), Some((13, 8))]);
+/// assert!(p.level(4).is_none());
 /// ```
 #[derive(Clone, Debug)]
-pub struct Pyramid {
-    levels: Vec<Image>,
+pub struct Pyramid<'a> {
+    base: ImageView<'a>,
+    above: Vec<Image>,
 }
 
-impl Pyramid {
+impl<'a> Pyramid<'a> {
     /// The pyramid of `image` with `max_level` levels above it.
     ///
     /// # Errors
     /// [`ConvError::TooLarge`] for `max_level` above [`MAX_PYRAMID_LEVELS`]; as
     /// [`pyr_down`].
-    pub fn build(image: ImageView<'_>, max_level: usize, border: Border) -> Result<Self> {
+    pub fn build(image: ImageView<'a>, max_level: usize, border: Border) -> Result<Self> {
         if max_level > MAX_PYRAMID_LEVELS {
             return Err(ConvError::TooLarge {
                 what: "pyramid levels",
@@ -119,28 +146,25 @@ impl Pyramid {
         if image.is_empty() {
             return Err(ConvError::EmptyImage { rows: image.rows(), cols: image.cols() });
         }
-        let mut levels = Vec::with_capacity(max_level + 1);
-        levels.push(image.to_image());
+        let mut above: Vec<Image> = Vec::with_capacity(max_level);
         for _ in 0..max_level {
-            let next = pyr_down(levels.last().expect("the base").view(), border)?;
-            levels.push(next);
+            let next = pyr_down(above.last().map_or(image, Image::view), border)?;
+            above.push(next);
         }
-        Ok(Self { levels })
-    }
-
-    /// The levels, finest (the image itself) first.
-    pub fn levels(&self) -> &[Image] {
-        &self.levels
+        Ok(Self { base: image, above })
     }
 
     /// Level `k` (0 is the image), if there is one.
-    pub fn level(&self, k: usize) -> Option<&Image> {
-        self.levels.get(k)
+    pub fn level(&self, k: usize) -> Option<ImageView<'_>> {
+        match k {
+            0 => Some(self.base),
+            _ => self.above.get(k - 1).map(Image::view),
+        }
     }
 
     /// `max_level + 1`.
     pub fn len(&self) -> usize {
-        self.levels.len()
+        1 + self.above.len()
     }
 
     /// Never empty (there is always the image).
