@@ -253,6 +253,37 @@ fn conv() {
     t.holds("BorderedRows::window(isize::MAX)", rows.window(isize::MAX).row(2).len() == rows.width());
     let mut ring = RowRing::new(3, 4).unwrap();
     t.holds("RowRing::advance(isize::MAX)", ring.advance(isize::MAX, |_, b| b.fill(1.0)).row(2) == [1.0; 4]);
+    // pyramids and sub-pixel reads
+    let empty = vesta_conv::ImageView::new(0, 3, &[]).unwrap();
+    t.err("pyr_down, empty image", vesta_conv::pyr_down(empty, Border::Reflect101), |e| {
+        matches!(e, ConvError::EmptyImage { .. })
+    });
+    t.err(
+        "pyr_down, NaN border constant",
+        vesta_conv::pyr_down(Image::zeros(2, 2).view(), Border::Constant(f32::NAN)),
+        |e| matches!(e, ConvError::NonFiniteBorder { .. }),
+    );
+    t.err(
+        "Pyramid::build, usize::MAX levels",
+        vesta_conv::Pyramid::build(Image::zeros(2, 2).view(), usize::MAX, Border::Zero),
+        |e| matches!(e, ConvError::TooLarge { .. }),
+    );
+    t.holds(
+        "pyr_down of a 1 x 1 image is 1 x 1",
+        vesta_conv::pyr_down(Image::filled(1, 1, 3.0).view(), Border::Wrap).is_ok_and(|o| o.data() == [3.0]),
+    );
+    t.holds(
+        "sample_bilinear outside is None",
+        vesta_conv::sample_bilinear(Image::zeros(3, 3).view(), 2.5, 0.0).is_none(),
+    );
+    t.holds(
+        "sample_bilinear at NaN is None",
+        vesta_conv::sample_bilinear(Image::zeros(3, 3).view(), f64::NAN, f64::NAN).is_none(),
+    );
+    t.holds(
+        "sample_bilinear of an empty image is None",
+        vesta_conv::sample_bilinear(empty, 0.0, 0.0).is_none(),
+    );
     t.finish("vesta-conv");
 }
 
