@@ -10,6 +10,7 @@
 //! - `nonlinear_filterpy`: the extended and unscented filters against filterpy's on a robot
 //!   crossing ±π and a radar (`fixtures/`).
 //! - `par`: the threaded filters give the single-threaded bits.
+//! - `track`: pyramidal Lucas–Kanade on known motions.
 //! - `simd_levels`: every SIMD level gives the baseline's bits.
 mod assets;
 mod bad_input;
@@ -21,3 +22,4 @@ mod par;
 mod pyramid;
 mod ransac_kit;
 mod simd_levels;
+mod track;

@@ -64,6 +64,7 @@ pub mod par {
 mod harris;
 mod points;
 mod smooth;
+mod track;
 
 pub use corners::{
     Corner, CornerParams, Refinement, Selection, detect_corners, refine_corners, select_corners,
@@ -75,11 +76,12 @@ pub use harris::{
 };
 pub use points::{EdgeThreshold, edge_points};
 pub use smooth::{Smoothing, smooth, smooth_into};
+pub use track::{Track, TrackParams, TrackStatus, track_features};
 
 // What the public signatures use, so that this crate is the only dependency a user needs.
 pub use glam;
 pub use vesta_conv;
-pub use vesta_conv::{Border, ConvError, Image, ImageView, ImageViewMut, image, simd};
+pub use vesta_conv::{Border, ConvError, Image, ImageView, ImageViewMut, Pyramid, image, simd};
 
 #[cfg(test)]
 mod tests;

@@ -1,0 +1,147 @@
+//! Pyramidal Lucas–Kanade: known motions by construction (a smooth texture moved by
+//! sub-pixel translations up to 20 px, and the camera photograph resampled), a uniform
+//! patch, the border, initial guesses, bad input.
+
+use vesta_conv::{Border, Image, Pyramid, sample_bilinear};
+use vesta_features::{
+    Corner, CornerParams, FeaturesError, TrackParams, TrackStatus, detect_corners, track_features,
+};
+
+/// A smooth texture: a sum of sinusoids, defined everywhere, so a moved copy is exact.
+fn texture(r: f64, c: f64) -> f32 {
+    let v = (0.11 * r + 0.07 * c).sin()
+        + 0.8 * (0.05 * r - 0.13 * c + 1.0).cos()
+        + 0.6 * (0.17 * r * 0.5 + 0.09 * c).sin()
+        + 0.5 * (0.021 * r * c / 40.0 + 0.3).sin();
+    (0.5 + 0.12 * v) as f32
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+#[test]
+fn known_translations_are_recovered() {
+    let (rows, cols) = (240, 320);
+    let prev = Image::from_fn(rows, cols, |r, c| texture(r as f64, c as f64));
+    let pp = Pyramid::build(prev.view(), 3, Border::Reflect101).unwrap();
+    let points: Vec<Corner> = (0..8)
+        .flat_map(|i| {
+            (0..10).map(move |j| Corner {
+                row: 40.0 + 20.0 * i as f32,
+                col: 50.0 + 22.0 * j as f32,
+                response: 0.0,
+            })
+        })
+        .collect();
+    for (dr, dc) in [(0.25, -0.4), (3.3, 1.7), (-7.5, 12.25), (14.0, -14.0), (-20.0, 0.5)] {
+        let next = Image::from_fn(rows, cols, |r, c| texture(r as f64 - dr, c as f64 - dc));
+        let np = Pyramid::build(next.view(), 3, Border::Reflect101).unwrap();
+        let tracks = track_features(&pp, &np, &points, None, &TrackParams::default()).unwrap();
+        let errs: Vec<f64> = tracks
+            .iter()
+            .zip(&points)
+            .filter(|(t, _)| t.status == TrackStatus::Tracked)
+            .map(|(t, p)| (f64::from(t.row - p.row) - dr).hypot(f64::from(t.col - p.col) - dc))
+            .collect();
+        let m = median(errs.clone());
+        println!("shift ({dr}, {dc}): {} of {} tracked, median error {m:.4} px", errs.len(), points.len());
+        assert!(errs.len() >= points.len() * 9 / 10, "most points track");
+        assert!(m <= 0.02, "median error {m}");
+    }
+}
+
+#[test]
+fn the_camera_photograph_resampled_is_followed() {
+    let photo = vesta_tests::load("camera.png");
+    let (dr, dc) = (2.6, -5.3);
+    let next = Image::from_fn(photo.rows(), photo.cols(), |r, c| {
+        sample_bilinear(photo.view(), r as f64 - dr, c as f64 - dc)
+            .unwrap_or_else(|| photo[(r.min(photo.rows() - 1), c.min(photo.cols() - 1))])
+    });
+    let corners = detect_corners(&photo, &CornerParams::default(), Border::Reflect101).unwrap();
+    let (pp, np) = (
+        Pyramid::build(photo.view(), 3, Border::Reflect101).unwrap(),
+        Pyramid::build(next.view(), 3, Border::Reflect101).unwrap(),
+    );
+    let tracks = track_features(&pp, &np, &corners, None, &TrackParams::default()).unwrap();
+    let errs: Vec<f64> = tracks
+        .iter()
+        .zip(&corners)
+        .filter(|(t, p)| t.status == TrackStatus::Tracked && p.row > 20.0 && p.col > 20.0)
+        .map(|(t, p)| (f64::from(t.row - p.row) - dr).hypot(f64::from(t.col - p.col) - dc))
+        .collect();
+    let m = median(errs.clone());
+    println!(
+        "camera, {} corners, {} tracked away from the border: median error {m:.4} px",
+        corners.len(),
+        errs.len()
+    );
+    assert!(errs.len() > corners.len() / 2);
+    assert!(m <= 0.05, "median error {m}");
+}
+
+#[test]
+fn uniform_patches_borders_and_guesses() {
+    // a uniform left half, a texture on the right
+    let img = Image::from_fn(120, 160, |r, c| if c < 60 { 0.5 } else { texture(r as f64, c as f64) });
+    let p = Pyramid::build(img.view(), 2, Border::Reflect101).unwrap();
+    let params = TrackParams { max_level: 2, ..TrackParams::default() };
+    let pts = [
+        Corner { row: 60.0, col: 25.0, response: 0.0 },  // uniform
+        Corner { row: 60.0, col: 120.0, response: 0.0 }, // textured
+        Corner { row: 0.0, col: 159.0, response: 0.0 },  // on the corner of the image
+        Corner { row: -3.0, col: 10.0, response: 0.0 },  // outside
+    ];
+    let t = track_features(&p, &p, &pts, None, &params).unwrap();
+    assert_eq!(t[0].status, TrackStatus::IllConditioned);
+    assert_eq!(t[1].status, TrackStatus::Tracked);
+    assert!((t[1].row - 60.0).abs() < 1e-3 && (t[1].col - 120.0).abs() < 1e-3 && t[1].error < 1e-4);
+    assert_ne!(
+        t[2].status,
+        TrackStatus::IllConditioned,
+        "a corner pixel's window hangs over the border: a status, no panic"
+    );
+    assert_eq!(t[3].status, TrackStatus::OutOfImage);
+    // a 30-pixel jump without a pyramid: lost or wrong; with the right guess, found
+    let big = Image::from_fn(200, 200, |r, c| texture(r as f64, c as f64));
+    let moved = Image::from_fn(200, 200, |r, c| texture(r as f64, c as f64 - 30.0));
+    let (bp, mp) = (
+        Pyramid::build(big.view(), 0, Border::Reflect101).unwrap(),
+        Pyramid::build(moved.view(), 0, Border::Reflect101).unwrap(),
+    );
+    let flat = TrackParams { max_level: 0, ..TrackParams::default() };
+    let pt = [Corner { row: 100.0, col: 80.0, response: 0.0 }];
+    let guess = [Corner { row: 100.0, col: 108.0, response: 0.0 }];
+    let with = track_features(&bp, &mp, &pt, Some(&guess), &flat).unwrap()[0];
+    assert_eq!(with.status, TrackStatus::Tracked);
+    assert!((with.col - 110.0).abs() < 0.02 && (with.row - 100.0).abs() < 0.02, "{with:?}");
+}
+
+#[test]
+fn bad_input_is_refused() {
+    let img = Image::from_fn(50, 50, |r, c| texture(r as f64, c as f64));
+    let p = Pyramid::build(img.view(), 1, Border::Reflect101).unwrap();
+    let other = Image::zeros(50, 40);
+    let q = Pyramid::build(other.view(), 1, Border::Reflect101).unwrap();
+    let pt = [Corner { row: 20.0, col: 20.0, response: 0.0 }];
+    let ok = TrackParams { max_level: 1, ..TrackParams::default() };
+    let invalid = |name: &'static str| move |e: FeaturesError| matches!(e, FeaturesError::InvalidParameter { name: n, .. } if n == name);
+    assert!(matches!(
+        track_features(&p, &p, &pt, None, &TrackParams { window: 20, ..ok }),
+        Err(FeaturesError::InvalidWindow { side: 20 })
+    ));
+    assert!(invalid("max_level")(track_features(&p, &p, &pt, None, &TrackParams::default()).unwrap_err()));
+    assert!(invalid("max_iterations")(
+        track_features(&p, &p, &pt, None, &TrackParams { max_iterations: 0, ..ok }).unwrap_err()
+    ));
+    assert!(invalid("epsilon")(
+        track_features(&p, &p, &pt, None, &TrackParams { epsilon: f64::NAN, ..ok }).unwrap_err()
+    ));
+    assert!(invalid("guesses")(track_features(&p, &p, &pt, Some(&[]), &ok).unwrap_err()));
+    let nan = [Corner { row: f32::NAN, col: 1.0, response: 0.0 }];
+    assert!(invalid("points")(track_features(&p, &p, &nan, None, &ok).unwrap_err()));
+    assert!(matches!(track_features(&p, &q, &pt, None, &ok), Err(FeaturesError::ShapeMismatch { .. })));
+    assert!(track_features(&p, &p, &[], None, &ok).unwrap().is_empty());
+}
