@@ -7,10 +7,10 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group};
 use std::hint::black_box;
 use vesta_benches::{SIZES, camera, resize_bilinear};
-use vesta_conv::{Border, Image, ImageView};
+use vesta_conv::{Border, Image, ImageView, Pyramid};
 use vesta_features::{
-    Corner, CornerParams, HarrisParams, Refinement, Smoothing, Window, detect_corners, gradient_magnitude,
-    gradient_magnitude_into, harris_response, smooth_into,
+    Corner, CornerParams, HarrisParams, Refinement, Smoothing, TrackParams, Window, detect_corners,
+    gradient_magnitude, gradient_magnitude_into, harris_response, smooth_into, track_features,
 };
 
 fn features(c: &mut Criterion) {
@@ -90,9 +90,46 @@ fn features(c: &mut Criterion) {
     }
 }
 
+/// Pyramidal Lucas–Kanade (issue #17's scenario): the 1,000 strongest corners of the
+/// 1080p photograph tracked into a copy moved by (1.3, −2.7) px (bilinear resampling),
+/// 21 × 21 windows, 3 levels, OpenCV's other defaults; throughput in points. The
+/// pyramids are built outside the loop (`track_1000_corners`) and inside it
+/// (`_with_pyramids`, as `cv2.calcOpticalFlowPyrLK` given two images).
+/// `benches/peers/track_peers.py` times OpenCV on the same scenario.
+fn track(c: &mut Criterion) {
+    let prev = resize_bilinear(&camera(), 1080, 1920);
+    let next = Image::from_fn(1080, 1920, |r, col| {
+        vesta_conv::sample_bilinear(prev.view(), (r as f64 - 1.3).max(0.0), (col as f64 + 2.7).min(1919.0))
+            .unwrap_or(0.0)
+    });
+    let params = CornerParams::default().with_max_corners(1000).with_min_distance(10.0);
+    let corners = detect_corners(&prev, &params, Border::Reflect101).expect("valid");
+    let (pp, np) = (
+        Pyramid::build(prev.view(), 3, Border::Reflect101).expect("valid"),
+        Pyramid::build(next.view(), 3, Border::Reflect101).expect("valid"),
+    );
+    let lk = TrackParams::default();
+    let mut g = c.benchmark_group("track_1000_corners");
+    g.throughput(Throughput::Elements(corners.len() as u64));
+    g.bench_function(BenchmarkId::from_parameter("1080p"), |b| {
+        b.iter(|| track_features(&pp, &np, black_box(&corners), None, &lk).expect("valid"));
+    });
+    g.finish();
+    let mut g = c.benchmark_group("track_1000_corners_with_pyramids");
+    g.throughput(Throughput::Elements(corners.len() as u64));
+    g.bench_function(BenchmarkId::from_parameter("1080p"), |b| {
+        b.iter(|| {
+            let pp = Pyramid::build(prev.view(), 3, Border::Reflect101).expect("valid");
+            let np = Pyramid::build(next.view(), 3, Border::Reflect101).expect("valid");
+            track_features(&pp, &np, black_box(&corners), None, &lk).expect("valid")
+        });
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).warm_up_time(std::time::Duration::from_millis(500))
         .measurement_time(std::time::Duration::from_secs(2));
-    targets = features
+    targets = features, track
 }

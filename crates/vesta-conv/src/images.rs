@@ -361,6 +361,7 @@ impl<'a> ImageView<'a> {
     ///
     /// # Panics
     /// If `row >= rows`.
+    #[inline]
     pub fn row(&self, row: usize) -> &'a [f32] {
         &self.data[row * self.cols..(row + 1) * self.cols]
     }

@@ -81,18 +81,63 @@ pub struct Track {
     pub error: f32,
 }
 
-/// The window of an image around a sub-pixel centre, read bilinearly, the image's edge
-/// pixels repeated past it (a window may hang over the border; its centre may not).
-fn sample_clamped(img: ImageView<'_>, row: f64, col: f64) -> f64 {
-    let (rows, cols) = (img.rows(), img.cols());
-    let r = row.clamp(0.0, (rows - 1) as f64);
-    let c = col.clamp(0.0, (cols - 1) as f64);
-    let r0 = (r.floor() as usize).min(rows.saturating_sub(2));
-    let c0 = (c.floor() as usize).min(cols.saturating_sub(2));
-    let (a, b) = (r - r0 as f64, c - c0 as f64);
-    let (r1, c1) = ((r0 + 1).min(rows - 1), (c0 + 1).min(cols - 1));
-    let px = |r: usize, c: usize| f64::from(img.row(r)[c]);
-    (1.0 - a) * ((1.0 - b) * px(r0, c0) + b * px(r0, c1)) + a * ((1.0 - b) * px(r1, c0) + b * px(r1, c1))
+/// The `n × n` grid of bilinear reads at `(row + i − m, col + j − m)`, `m = (n − 1)/2`,
+/// into `out`: the fractional part is the same at every point, so its four weights are
+/// computed once and a window inside the image reads rows straight (OpenCV's way); a
+/// window over the border reads the edge pixels past it (its indices clamped: a window may
+/// hang over the border, its centre may not).
+fn patch(img: ImageView<'_>, row: f64, col: f64, n: usize, out: &mut [f32]) {
+    let m = (n / 2) as f64;
+    let (fr, fc) = (row.floor(), col.floor());
+    let (a, b) = (row - fr, col - fc);
+    let (r0, c0) = (fr - m, fc - m);
+    let fits = r0 >= 0.0
+        && c0 >= 0.0
+        && r0 + n as f64 + 1.0 <= img.rows() as f64
+        && c0 + n as f64 + 1.0 <= img.cols() as f64;
+    if !fits {
+        // over the border: the same weights, the indices clamped (a read past the edge is
+        // the edge pixel, as OpenCV's replicated border gives it)
+        let (a, b) = (a as f32, b as f32);
+        let (w00, w01, w10, w11) = ((1.0 - a) * (1.0 - b), (1.0 - a) * b, a * (1.0 - b), a * b);
+        let (rmax, cmax) = (img.rows() as isize - 1, img.cols() as isize - 1);
+        let (r0, c0) = (r0 as isize, c0 as isize);
+        let ci = |j: usize| (c0 + j as isize).clamp(0, cmax) as usize;
+        for i in 0..n {
+            let top = img.row((r0 + i as isize).clamp(0, rmax) as usize);
+            let bottom = img.row((r0 + i as isize + 1).clamp(0, rmax) as usize);
+            for j in 0..n {
+                let (c, c1) = (ci(j), ci(j + 1));
+                out[i * n + j] = w00 * top[c] + w01 * top[c1] + w10 * bottom[c] + w11 * bottom[c1];
+            }
+        }
+        return;
+    }
+    let (r0, c0) = (r0 as usize, c0 as usize);
+    let (a, b) = (a as f32, b as f32);
+    let (w00, w01, w10, w11) = ((1.0 - a) * (1.0 - b), (1.0 - a) * b, a * (1.0 - b), a * b);
+    for i in 0..n {
+        let (top, bottom) = (&img.row(r0 + i)[c0..c0 + n + 1], &img.row(r0 + i + 1)[c0..c0 + n + 1]);
+        let dst = &mut out[i * n..(i + 1) * n];
+        let pairs = top.iter().zip(&top[1..]).zip(bottom.iter().zip(&bottom[1..]));
+        for (d, ((t0, t1), (b0, b1))) in dst.iter_mut().zip(pairs) {
+            *d = w00 * t0 + w01 * t1 + w10 * b0 + w11 * b1;
+        }
+    }
+}
+
+/// `Σ x_k y_k` in eight lanes (a fixed order, so that it vectorises), summed in `f64`.
+fn dot(x: &[f32], y: &[f32]) -> f64 {
+    let mut lanes = [0.0f32; 8];
+    let (xc, yc) = (x.chunks_exact(8), y.chunks_exact(8));
+    let (xr, yr) = (xc.remainder(), yc.remainder());
+    for (a, b) in xc.zip(yc) {
+        for l in 0..8 {
+            lanes[l] += a[l] * b[l];
+        }
+    }
+    let tail: f64 = xr.iter().zip(yr).map(|(a, b)| f64::from(a * b)).sum();
+    lanes.iter().map(|&v| f64::from(v)).sum::<f64>() + tail
 }
 
 fn inside(img: ImageView<'_>, row: f64, col: f64) -> bool {
@@ -189,26 +234,28 @@ fn track_one(
     let area = (side * side) as f64;
     let scale0 = f64::from(1u32 << params.max_level.min(31));
     let mut g = guess.map_or((0.0, 0.0), |(dr, dc)| (dr / scale0, dc / scale0));
-    let (mut ip, mut gr, mut gc) = (vec![0.0; side * side], vec![0.0; side * side], vec![0.0; side * side]);
+    let n2 = side * side;
+    let (mut ip, mut gr, mut gc) = (vec![0.0f32; n2], vec![0.0f32; n2], vec![0.0f32; n2]);
+    // the previous window with a one-pixel rim for the central differences, the next one,
+    // and their difference
+    let wide = side + 2;
+    let (mut grid, mut jw, mut diff) = (vec![0.0f32; wide * wide], vec![0.0f32; n2], vec![0.0f32; n2]);
     for level in (0..=params.max_level).rev() {
         let (pi, nj) = (prev.level(level).expect("checked"), next.level(level).expect("checked"));
         let s = f64::from(1u32 << level.min(31));
         let (ur, uc) = (u.0 / s, u.1 / s);
         // the previous window, its gradients by central differences, and G
-        let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
+        patch(pi, ur, uc, wide, &mut grid);
         for i in 0..side {
+            let (up, mid, down) = (&grid[i * wide..], &grid[(i + 1) * wide..], &grid[(i + 2) * wide..]);
             for j in 0..side {
-                let (r, cc) = (ur + (i as isize - half) as f64, uc + (j as isize - half) as f64);
-                let v = sample_clamped(pi, r, cc);
-                let dr = 0.5 * (sample_clamped(pi, r + 1.0, cc) - sample_clamped(pi, r - 1.0, cc));
-                let dc = 0.5 * (sample_clamped(pi, r, cc + 1.0) - sample_clamped(pi, r, cc - 1.0));
                 let k = i * side + j;
-                (ip[k], gr[k], gc[k]) = (v, dr, dc);
-                a += dr * dr;
-                b += dr * dc;
-                c += dc * dc;
+                ip[k] = mid[j + 1];
+                gr[k] = 0.5 * (down[j + 1] - up[j + 1]);
+                gc[k] = 0.5 * (mid[j + 2] - mid[j]);
             }
         }
+        let (a, b, c) = (dot(&gr, &gr), dot(&gr, &gc), dot(&gc, &gc));
         let det = a * c - b * b;
         let min_eig = 0.5 * ((a + c) - ((a - c) * (a - c) + 4.0 * b * b).sqrt());
         // NaN (a NaN pixel in the window) fails too
@@ -216,29 +263,31 @@ fn track_one(
         if !textured || det <= 0.0 {
             return lost(TrackStatus::IllConditioned);
         }
-        let mut nu = (0.0f64, 0.0f64);
-        for _ in 0..params.max_iterations {
+        let (mut nu, mut last) = ((0.0f64, 0.0f64), (0.0f64, 0.0f64));
+        for it in 0..params.max_iterations {
             let (vr, vc) = (ur + g.0 + nu.0, uc + g.1 + nu.1);
             if !inside(nj, vr, vc) {
                 return lost(TrackStatus::OutOfImage);
             }
-            let (mut er, mut ec) = (0.0, 0.0);
-            for i in 0..side {
-                for j in 0..side {
-                    let k = i * side + j;
-                    let jv =
-                        sample_clamped(nj, vr + (i as isize - half) as f64, vc + (j as isize - half) as f64);
-                    let diff = ip[k] - jv;
-                    er += diff * gr[k];
-                    ec += diff * gc[k];
-                }
+            patch(nj, vr, vc, side, &mut jw);
+            for ((d, i), j) in diff.iter_mut().zip(&ip).zip(&jw) {
+                *d = i - j;
             }
+            let (er, ec) = (dot(&diff, &gr), dot(&diff, &gc));
             // η = G⁻¹ (er, ec), G = [[a, b], [b, c]] over (row, col)
             let eta = ((c * er - b * ec) / det, (a * ec - b * er) / det);
-            nu = (nu.0 + eta.0, nu.1 + eta.1);
             if eta.0 * eta.0 + eta.1 * eta.1 < params.epsilon * params.epsilon {
+                nu = (nu.0 + eta.0, nu.1 + eta.1);
                 break;
             }
+            // a step that undoes the last one: the point oscillates about the optimum,
+            // which is half-way (OpenCV's test)
+            if it > 0 && (eta.0 + last.0).abs() < params.epsilon && (eta.1 + last.1).abs() < params.epsilon {
+                nu = (nu.0 + 0.5 * eta.0, nu.1 + 0.5 * eta.1);
+                break;
+            }
+            nu = (nu.0 + eta.0, nu.1 + eta.1);
+            last = eta;
         }
         if level > 0 {
             g = (2.0 * (g.0 + nu.0), 2.0 * (g.1 + nu.1));
@@ -252,12 +301,8 @@ fn track_one(
         return lost(TrackStatus::OutOfImage);
     }
     // OpenCV's error: the mean absolute difference of the windows at the end
-    let mut err = 0.0;
-    for i in 0..side {
-        for j in 0..side {
-            let (di, dj) = ((i as isize - half) as f64, (j as isize - half) as f64);
-            err += (sample_clamped(p0, u.0 + di, u.1 + dj) - sample_clamped(n0, fr + di, fc + dj)).abs();
-        }
-    }
+    patch(p0, u.0, u.1, side, &mut ip);
+    patch(n0, fr, fc, side, &mut jw);
+    let err: f64 = ip.iter().zip(&jw).map(|(a, b)| f64::from((a - b).abs())).sum();
     Track { row: fr as f32, col: fc as f32, status: TrackStatus::Tracked, error: (err / area) as f32 }
 }
