@@ -207,14 +207,41 @@ pub fn track_features(
         });
     }
     let half = (params.window / 2) as isize;
+    let mut w = Windows::new(params.window);
     Ok(points
         .iter()
         .enumerate()
         .map(|(k, p)| {
             let guess = guesses.map(|g| (f64::from(g[k].row - p.row), f64::from(g[k].col - p.col)));
-            track_one(prev, next, (f64::from(p.row), f64::from(p.col)), guess, half, params)
+            track_one(prev, next, (f64::from(p.row), f64::from(p.col)), guess, half, params, &mut w)
         })
         .collect())
+}
+
+/// The buffers of one point's windows, made once per call: the previous window and its
+/// gradients, the previous window with a one-pixel rim (for the central differences), the
+/// next window, and the difference of the two.
+struct Windows {
+    ip: Vec<f32>,
+    gr: Vec<f32>,
+    gc: Vec<f32>,
+    grid: Vec<f32>,
+    jw: Vec<f32>,
+    diff: Vec<f32>,
+}
+
+impl Windows {
+    fn new(side: usize) -> Self {
+        let (n2, wide) = (side * side, (side + 2) * (side + 2));
+        Self {
+            ip: vec![0.0; n2],
+            gr: vec![0.0; n2],
+            gc: vec![0.0; n2],
+            grid: vec![0.0; wide],
+            jw: vec![0.0; n2],
+            diff: vec![0.0; n2],
+        }
+    }
 }
 
 fn track_one(
@@ -224,6 +251,7 @@ fn track_one(
     guess: Option<(f64, f64)>,
     half: isize,
     params: &TrackParams,
+    w: &mut Windows,
 ) -> Track {
     let lost = |status| Track { row: u.0 as f32, col: u.1 as f32, status, error: f32::NAN };
     let p0 = prev.level(0).expect("a base");
@@ -234,18 +262,14 @@ fn track_one(
     let area = (side * side) as f64;
     let scale0 = f64::from(1u32 << params.max_level.min(31));
     let mut g = guess.map_or((0.0, 0.0), |(dr, dc)| (dr / scale0, dc / scale0));
-    let n2 = side * side;
-    let (mut ip, mut gr, mut gc) = (vec![0.0f32; n2], vec![0.0f32; n2], vec![0.0f32; n2]);
-    // the previous window with a one-pixel rim for the central differences, the next one,
-    // and their difference
     let wide = side + 2;
-    let (mut grid, mut jw, mut diff) = (vec![0.0f32; wide * wide], vec![0.0f32; n2], vec![0.0f32; n2]);
+    let Windows { ip, gr, gc, grid, jw, diff } = w;
     for level in (0..=params.max_level).rev() {
         let (pi, nj) = (prev.level(level).expect("checked"), next.level(level).expect("checked"));
         let s = f64::from(1u32 << level.min(31));
         let (ur, uc) = (u.0 / s, u.1 / s);
         // the previous window, its gradients by central differences, and G
-        patch(pi, ur, uc, wide, &mut grid);
+        patch(pi, ur, uc, wide, grid);
         for i in 0..side {
             let (up, mid, down) = (&grid[i * wide..], &grid[(i + 1) * wide..], &grid[(i + 2) * wide..]);
             for j in 0..side {
@@ -255,7 +279,7 @@ fn track_one(
                 gc[k] = 0.5 * (mid[j + 2] - mid[j]);
             }
         }
-        let (a, b, c) = (dot(&gr, &gr), dot(&gr, &gc), dot(&gc, &gc));
+        let (a, b, c) = (dot(gr, gr), dot(gr, gc), dot(gc, gc));
         let det = a * c - b * b;
         let min_eig = 0.5 * ((a + c) - ((a - c) * (a - c) + 4.0 * b * b).sqrt());
         // NaN (a NaN pixel in the window) fails too
@@ -269,11 +293,11 @@ fn track_one(
             if !inside(nj, vr, vc) {
                 return lost(TrackStatus::OutOfImage);
             }
-            patch(nj, vr, vc, side, &mut jw);
-            for ((d, i), j) in diff.iter_mut().zip(&ip).zip(&jw) {
+            patch(nj, vr, vc, side, jw);
+            for ((d, i), j) in diff.iter_mut().zip(ip.iter()).zip(jw.iter()) {
                 *d = i - j;
             }
-            let (er, ec) = (dot(&diff, &gr), dot(&diff, &gc));
+            let (er, ec) = (dot(diff, gr), dot(diff, gc));
             // η = G⁻¹ (er, ec), G = [[a, b], [b, c]] over (row, col)
             let eta = ((c * er - b * ec) / det, (a * ec - b * er) / det);
             if eta.0 * eta.0 + eta.1 * eta.1 < params.epsilon * params.epsilon {
@@ -301,8 +325,8 @@ fn track_one(
         return lost(TrackStatus::OutOfImage);
     }
     // OpenCV's error: the mean absolute difference of the windows at the end
-    patch(p0, u.0, u.1, side, &mut ip);
-    patch(n0, fr, fc, side, &mut jw);
-    let err: f64 = ip.iter().zip(&jw).map(|(a, b)| f64::from((a - b).abs())).sum();
+    patch(p0, u.0, u.1, side, ip);
+    patch(n0, fr, fc, side, jw);
+    let err: f64 = ip.iter().zip(jw.iter()).map(|(a, b)| f64::from((a - b).abs())).sum();
     Track { row: fr as f32, col: fc as f32, status: TrackStatus::Tracked, error: (err / area) as f32 }
 }
