@@ -10,6 +10,9 @@
 //!   (non-maximum suppression, quality level, minimum distance, maximum count) with
 //!   sub-pixel refinement ([`refine_corners`]).
 //! - [`edge_points`] and [`Corner::to_point`]: image results as points for `vesta-ransac`.
+//! - Beyond the homework, [`track_features`]: pyramidal Lucas–Kanade (Bouguet's
+//!   algorithm, as OpenCV's `calcOpticalFlowPyrLK`) over [`Pyramid`]s, the corners of
+//!   [`detect_corners`] tracked into the next image, each with a [`TrackStatus`].
 //! - `par` (feature `rayon`): gradients, responses and corner detection on all of
 //!   rayon's threads, bit for bit the single-threaded results.
 //!
