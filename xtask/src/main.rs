@@ -168,6 +168,7 @@ const FUZZ_TARGETS: &[&str] = &[
     "kalman",
     "kalman_bank",
     "kalman_nonlinear",
+    "track",
 ];
 
 /// `cargo xtask fuzz [--time SECONDS] [TARGET…]`: each target in turn under libFuzzer for
