@@ -145,3 +145,50 @@ fn bad_input_is_refused() {
     assert!(matches!(track_features(&p, &q, &pt, None, &ok), Err(FeaturesError::ShapeMismatch { .. })));
     assert!(track_features(&p, &p, &[], None, &ok).unwrap().is_empty());
 }
+
+/// The same inputs as OpenCV (`fixtures/track_next.png`, `fixtures/track_opencv.csv`,
+/// written by `fixtures/make_track_fixtures.py` from OpenCV, never from vesta): the camera
+/// photograph moved by (1.3, −2.7) px, 300 corners from `cv2.goodFeaturesToTrack`, and what
+/// `cv2.calcOpticalFlowPyrLK` made of them. vesta's statuses agree on at least 99 % of the
+/// points, and its median error against the true motion is no worse than OpenCV's.
+#[test]
+fn opencv_on_the_same_inputs() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures");
+    let next8 =
+        image::open(dir.join("track_next.png")).unwrap_or_else(|e| panic!("track_next.png: {e}")).to_luma8();
+    let (prev, next) = (vesta_tests::load("camera.png"), Image::from_luma8(&next8));
+    let rows = vesta_tests::read_csv(&dir.join("track_opencv.csv"), 0);
+    assert_eq!(rows.len(), 300, "the fixture holds 300 points");
+    // OpenCV's (x, y) is our (col, row)
+    let points: Vec<Corner> =
+        rows.iter().map(|r| Corner { row: r[1] as f32, col: r[0] as f32, response: 0.0 }).collect();
+    let (pp, np) = (
+        Pyramid::build(prev.view(), 3, Border::Reflect101).unwrap(),
+        Pyramid::build(next.view(), 3, Border::Reflect101).unwrap(),
+    );
+    let tracks = track_features(&pp, &np, &points, None, &TrackParams::default()).unwrap();
+    let (dr, dc) = (1.3, -2.7);
+    let agree =
+        tracks.iter().zip(&rows).filter(|(t, r)| (t.status == TrackStatus::Tracked) == (r[2] == 1.0)).count();
+    let both: Vec<(f64, f64)> = tracks
+        .iter()
+        .zip(&rows)
+        .filter(|(t, r)| t.status == TrackStatus::Tracked && r[2] == 1.0)
+        .map(|(t, r)| {
+            let ours = (f64::from(t.row) - r[1] - dr).hypot(f64::from(t.col) - r[0] - dc);
+            let theirs = (r[4] - r[1] - dr).hypot(r[3] - r[0] - dc);
+            (ours, theirs)
+        })
+        .collect();
+    let ours = median(both.iter().map(|b| b.0).collect());
+    let theirs = median(both.iter().map(|b| b.1).collect());
+    println!(
+        "vs cv2.calcOpticalFlowPyrLK: statuses agree on {agree} of 300; median error vesta {ours:.4} px, OpenCV {theirs:.4} px over {} points both track",
+        both.len()
+    );
+    for (t, p) in tracks.iter().zip(&points).filter(|(t, _)| t.status != TrackStatus::Tracked) {
+        println!("  vesta did not track ({:.1}, {:.1}): {:?}", p.row, p.col, t.status);
+    }
+    assert!(agree * 100 >= 99 * 300, "statuses agree on {agree} of 300");
+    assert!(ours <= theirs, "vesta {ours} vs OpenCV {theirs}");
+}

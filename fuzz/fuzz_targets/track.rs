@@ -1,6 +1,7 @@
 //! Pyramids and pyramidal Lucas–Kanade with arbitrary images (some pixels NaN or huge),
 //! borders, levels, windows, iteration limits, points and guesses (inside, on the edge,
-//! far outside, non-finite): never a panic or a hang; a tracked point lies in the image
+//! far outside, non-finite): never a panic or a hang; a tracked point lies in the image's
+//! pixel area
 //! with a finite error; the pyramid's levels have OpenCV's sizes.
 #![no_main]
 
@@ -55,7 +56,8 @@ fn run(u: &mut Unstructured<'_>) -> Result<()> {
         assert_eq!(tracks.len(), pts.len());
         for t in &tracks {
             if t.status == TrackStatus::Tracked {
-                assert!(t.row >= 0.0 && t.col >= 0.0 && t.row <= (rows - 1) as f32 && t.col <= (cols - 1) as f32, "{t:?}");
+                // within the image's pixel area (pixel centres at integers)
+                assert!(t.row >= -0.5 && t.col >= -0.5 && t.row <= rows as f32 - 0.5 && t.col <= cols as f32 - 0.5, "{t:?}");
                 assert!(t.error.is_finite() || a.data().iter().chain(b.data()).any(|v| !v.is_finite()), "{t:?}");
             }
         }

@@ -59,7 +59,9 @@ impl TrackParams {
 pub enum TrackStatus {
     /// Found in the next image.
     Tracked,
-    /// The point, or its estimate, left the image.
+    /// The point started outside the image's pixel area, ended outside it, or its
+    /// estimate went more than half a window past the edge at the finest level (at a
+    /// coarser level that only stops the level, as OpenCV does).
     OutOfImage,
     /// Its window has too little texture to track (the gradient matrix's smallest
     /// eigenvalue below [`TrackParams::min_eigenvalue`]): a uniform patch, an edge.
@@ -69,8 +71,8 @@ pub enum TrackStatus {
 /// A point tracked into the next image.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Track {
-    /// Row in the next image (the workspace's convention; the point as it was when not
-    /// [`TrackStatus::Tracked`]).
+    /// Row in the next image (the workspace's convention; within the image's pixel area
+    /// `[−½, rows − ½]`; the point as it was when not [`TrackStatus::Tracked`]).
     pub row: f32,
     /// Column in the next image.
     pub col: f32,
@@ -140,8 +142,14 @@ fn dot(x: &[f32], y: &[f32]) -> f64 {
     lanes.iter().map(|&v| f64::from(v)).sum::<f64>() + tail
 }
 
-fn inside(img: ImageView<'_>, row: f64, col: f64) -> bool {
-    row >= 0.0 && col >= 0.0 && row <= (img.rows() - 1) as f64 && col <= (img.cols() - 1) as f64
+/// `true` for a position within `margin` of the image's pixel area
+/// `[−½, rows − ½] × [−½, cols − ½]` (pixel centres at integers).
+fn inside(img: ImageView<'_>, row: f64, col: f64, margin: f64) -> bool {
+    let lo = -0.5 - margin;
+    row >= lo
+        && col >= lo
+        && row <= img.rows() as f64 - 0.5 + margin
+        && col <= img.cols() as f64 - 0.5 + margin
 }
 
 /// Tracks `points` of the image under `prev` into the image under `next` by pyramidal
@@ -255,7 +263,7 @@ fn track_one(
 ) -> Track {
     let lost = |status| Track { row: u.0 as f32, col: u.1 as f32, status, error: f32::NAN };
     let p0 = prev.level(0).expect("a base");
-    if !inside(p0, u.0, u.1) {
+    if !inside(p0, u.0, u.1, 0.0) {
         return lost(TrackStatus::OutOfImage);
     }
     let side = (2 * half + 1) as usize;
@@ -290,8 +298,14 @@ fn track_one(
         let (mut nu, mut last) = ((0.0f64, 0.0f64), (0.0f64, 0.0f64));
         for it in 0..params.max_iterations {
             let (vr, vc) = (ur + g.0 + nu.0, uc + g.1 + nu.1);
-            if !inside(nj, vr, vc) {
-                return lost(TrackStatus::OutOfImage);
+            // up to half a window past the edge the window still overlaps the image, as
+            // OpenCV allows; beyond, a coarse level stops here and the finer ones go on
+            // (found against OpenCV: points near the edge were lost at the coarsest level)
+            if !inside(nj, vr, vc, half as f64) {
+                if level == 0 {
+                    return lost(TrackStatus::OutOfImage);
+                }
+                break;
             }
             patch(nj, vr, vc, side, jw);
             for ((d, i), j) in diff.iter_mut().zip(ip.iter()).zip(jw.iter()) {
@@ -321,7 +335,7 @@ fn track_one(
     }
     let (fr, fc) = (u.0 + g.0, u.1 + g.1);
     let n0 = next.level(0).expect("a base");
-    if !(fr.is_finite() && fc.is_finite() && inside(n0, fr, fc)) {
+    if !(fr.is_finite() && fc.is_finite() && inside(n0, fr, fc, 0.0)) {
         return lost(TrackStatus::OutOfImage);
     }
     // OpenCV's error: the mean absolute difference of the windows at the end
