@@ -192,3 +192,107 @@ fn opencv_on_the_same_inputs() {
     assert!(agree * 100 >= 99 * 300, "statuses agree on {agree} of 300");
     assert!(ours <= theirs, "vesta {ours} vs OpenCV {theirs}");
 }
+
+/// A small affine warp (a quarter of a degree of rotation, 0.3 % of scale, and a shift):
+/// the translation model of each window still finds the points' centres. (Its error grows
+/// with the deformation across a window: a window's best translation is the motion of its
+/// gradients' centroid, not of its centre; 1° and 1 % give about 0.14 px.)
+#[test]
+fn a_small_affine_warp_is_followed() {
+    let (rows, cols) = (240, 320);
+    let prev = Image::from_fn(rows, cols, |r, c| texture(r as f64, c as f64));
+    let (th, s, t) = (0.25f64.to_radians(), 1.003, (2.5, -3.25));
+    let (a, b) = (s * th.cos(), s * th.sin());
+    // a point x of prev appears at y = A (x − centre) + centre + t in next
+    let centre = (120.0, 160.0);
+    let forward = |r: f64, c: f64| {
+        (
+            a * (r - centre.0) - b * (c - centre.1) + centre.0 + t.0,
+            b * (r - centre.0) + a * (c - centre.1) + centre.1 + t.1,
+        )
+    };
+    let det = a * a + b * b;
+    let next = Image::from_fn(rows, cols, |r, c| {
+        let (dr, dc) = (r as f64 - centre.0 - t.0, c as f64 - centre.1 - t.1);
+        texture((a * dr + b * dc) / det + centre.0, (-b * dr + a * dc) / det + centre.1)
+    });
+    let (pp, np) = (
+        Pyramid::build(prev.view(), 3, Border::Reflect101).unwrap(),
+        Pyramid::build(next.view(), 3, Border::Reflect101).unwrap(),
+    );
+    let points: Vec<Corner> = (0..6)
+        .flat_map(|i| {
+            (0..8).map(move |j| Corner {
+                row: 50.0 + 28.0 * i as f32,
+                col: 60.0 + 28.0 * j as f32,
+                response: 0.0,
+            })
+        })
+        .collect();
+    let tracks = track_features(&pp, &np, &points, None, &TrackParams::default()).unwrap();
+    let errs: Vec<f64> = tracks
+        .iter()
+        .zip(&points)
+        .filter(|(t, _)| t.status == TrackStatus::Tracked)
+        .map(|(t, p)| {
+            let (er, ec) = forward(f64::from(p.row), f64::from(p.col));
+            (f64::from(t.row) - er).hypot(f64::from(t.col) - ec)
+        })
+        .collect();
+    let m = median(errs.clone());
+    println!("affine warp: {} of {} tracked, median error {m:.4} px", errs.len(), points.len());
+    assert!(errs.len() >= points.len() * 9 / 10 && m <= 0.05, "{m}");
+}
+
+/// The forward–backward check keeps consistent tracks and flags a patch that was replaced
+/// (an occluder in the next image).
+#[test]
+fn the_forward_backward_check_flags_occlusions() {
+    let (rows, cols) = (200, 260);
+    let prev = Image::from_fn(rows, cols, |r, c| texture(r as f64, c as f64));
+    let next = Image::from_fn(rows, cols, |r, c| {
+        if (70..130).contains(&r) && (90..150).contains(&c) {
+            texture(r as f64 * 1.7 + 400.0, c as f64 * 0.6 - 300.0) // something else entirely
+        } else {
+            texture(r as f64 - 1.5, c as f64 - 2.0)
+        }
+    });
+    let (pp, np) = (
+        Pyramid::build(prev.view(), 3, Border::Reflect101).unwrap(),
+        Pyramid::build(next.view(), 3, Border::Reflect101).unwrap(),
+    );
+    let occluded: Vec<Corner> = (0..4)
+        .flat_map(|i| {
+            (0..4).map(move |j| Corner {
+                row: 85.0 + 10.0 * i as f32,
+                col: 105.0 + 10.0 * j as f32,
+                response: 0.0,
+            })
+        })
+        .collect();
+    let clear: Vec<Corner> =
+        (0..4).map(|i| Corner { row: 30.0 + 10.0 * i as f32, col: 40.0, response: 0.0 }).collect();
+    let params = TrackParams { forward_backward: Some(0.5), ..TrackParams::default() };
+    let t_clear = track_features(&pp, &np, &clear, None, &params).unwrap();
+    assert!(t_clear.iter().all(|t| t.status == TrackStatus::Tracked), "{t_clear:?}");
+    let plain = track_features(&pp, &np, &occluded, None, &TrackParams::default()).unwrap();
+    let checked = track_features(&pp, &np, &occluded, None, &params).unwrap();
+    let tracked = |v: &[vesta_features::Track]| v.iter().filter(|t| t.status == TrackStatus::Tracked).count();
+    println!(
+        "occluded points: {} of 16 tracked without the check, {} with it",
+        tracked(&plain),
+        tracked(&checked)
+    );
+    assert!(tracked(&checked) * 2 <= occluded.len(), "most occluded points are flagged");
+    assert!(checked.iter().any(|t| t.status == TrackStatus::Inconsistent));
+    assert!(matches!(
+        track_features(
+            &pp,
+            &np,
+            &clear,
+            None,
+            &TrackParams { forward_backward: Some(f64::NAN), ..TrackParams::default() }
+        ),
+        Err(FeaturesError::InvalidParameter { name: "forward_backward", .. })
+    ));
+}

@@ -41,6 +41,7 @@ fn run(u: &mut Unstructured<'_>) -> Result<()> {
         max_iterations: u.int_in_range(0..=40usize)?,
         epsilon: f64::from(u.int_in_range(-1i32..=100)?) / 1000.0,
         min_eigenvalue: f64::from(u.int_in_range(-1i32..=100)?) / 1e6,
+        forward_backward: if bool::arbitrary(u)? { Some(f64::from(u.int_in_range(-1i32..=100)?) / 10.0) } else { None },
     };
     let n = u.int_in_range(0..=6usize)?;
     let mut pts = Vec::with_capacity(n);

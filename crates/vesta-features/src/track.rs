@@ -21,11 +21,23 @@ pub struct TrackParams {
     /// window's area, is below this at any level is [`TrackStatus::IllConditioned`] (for
     /// images in `[0, 1]`; OpenCV's `minEigThreshold` is 1e-4 for its 8-bit scale).
     pub min_eigenvalue: f64,
+    /// The forward–backward check: when set, each tracked point is tracked back into the
+    /// previous image, and one that comes back farther than this many pixels from where it
+    /// started is [`TrackStatus::Inconsistent`] (`None`, the default, skips it; it doubles
+    /// the cost).
+    pub forward_backward: Option<f64>,
 }
 
 impl Default for TrackParams {
     fn default() -> Self {
-        Self { window: 21, max_level: 3, max_iterations: 30, epsilon: 0.01, min_eigenvalue: 1e-6 }
+        Self {
+            window: 21,
+            max_level: 3,
+            max_iterations: 30,
+            epsilon: 0.01,
+            min_eigenvalue: 1e-6,
+            forward_backward: None,
+        }
     }
 }
 
@@ -50,6 +62,11 @@ impl TrackParams {
         if !(self.min_eigenvalue.is_finite() && self.min_eigenvalue >= 0.0) {
             return bad("min_eigenvalue", "finite and non-negative", self.min_eigenvalue);
         }
+        if let Some(t) = self.forward_backward
+            && !(t.is_finite() && t >= 0.0)
+        {
+            return bad("forward_backward", "finite and non-negative", t);
+        }
         Ok(())
     }
 }
@@ -66,13 +83,17 @@ pub enum TrackStatus {
     /// Its window has too little texture to track (the gradient matrix's smallest
     /// eigenvalue below [`TrackParams::min_eigenvalue`]): a uniform patch, an edge.
     IllConditioned,
+    /// Tracked, but tracked back it did not return to where it started (the
+    /// [`TrackParams::forward_backward`] check): an occlusion, a repeated texture.
+    Inconsistent,
 }
 
 /// A point tracked into the next image.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Track {
     /// Row in the next image (the workspace's convention; within the image's pixel area
-    /// `[−½, rows − ½]`; the point as it was when not [`TrackStatus::Tracked`]).
+    /// `[−½, rows − ½]`; where it was found for [`TrackStatus::Inconsistent`], the point as
+    /// it was for the other statuses that are not [`TrackStatus::Tracked`]).
     pub row: f32,
     /// Column in the next image.
     pub col: f32,
@@ -164,7 +185,8 @@ fn inside(img: ImageView<'_>, row: f64, col: f64, margin: f64) -> bool {
 /// length as `points`) start `g` from a predicted position, as OpenCV's
 /// `OPTFLOW_USE_INITIAL_FLOW`. Positions are `(row, col)`, the workspace's convention, so
 /// `detect_corners`' output goes straight in. Bilinear reads throughout, the windows' edge
-/// pixels repeated past the image.
+/// pixels repeated past the image. With [`TrackParams::forward_backward`], each point found
+/// is tracked back and marked [`TrackStatus::Inconsistent`] when it does not return.
 ///
 /// # Errors
 /// As [`TrackParams::validate`]; [`FeaturesError::InvalidParameter`] naming `max_level`
@@ -221,7 +243,19 @@ pub fn track_features(
         .enumerate()
         .map(|(k, p)| {
             let guess = guesses.map(|g| (f64::from(g[k].row - p.row), f64::from(g[k].col - p.col)));
-            track_one(prev, next, (f64::from(p.row), f64::from(p.col)), guess, half, params, &mut w)
+            let u = (f64::from(p.row), f64::from(p.col));
+            let mut t = track_one(prev, next, u, guess, half, params, &mut w);
+            if let (Some(limit), TrackStatus::Tracked) = (params.forward_backward, t.status) {
+                // back from where it was found, starting from where it came from
+                let found = (f64::from(t.row), f64::from(t.col));
+                let back =
+                    track_one(next, prev, found, Some((u.0 - found.0, u.1 - found.1)), half, params, &mut w);
+                let gap = (f64::from(back.row) - u.0).hypot(f64::from(back.col) - u.1);
+                if back.status != TrackStatus::Tracked || !(gap <= limit) {
+                    t.status = TrackStatus::Inconsistent;
+                }
+            }
+            t
         })
         .collect())
 }
