@@ -251,7 +251,9 @@ pub fn track_features(
                 let back =
                     track_one(next, prev, found, Some((u.0 - found.0, u.1 - found.1)), half, params, &mut w);
                 let gap = (f64::from(back.row) - u.0).hypot(f64::from(back.col) - u.1);
-                if back.status != TrackStatus::Tracked || !(gap <= limit) {
+                // a NaN gap fails the check too
+                let returned = gap <= limit;
+                if back.status != TrackStatus::Tracked || !returned {
                     t.status = TrackStatus::Inconsistent;
                 }
             }
