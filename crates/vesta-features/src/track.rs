@@ -126,12 +126,24 @@ fn patch(img: ImageView<'_>, row: f64, col: f64, n: usize, out: &mut [f32]) {
         let (rmax, cmax) = (img.rows() as isize - 1, img.cols() as isize - 1);
         let (r0, c0) = (r0 as isize, c0 as isize);
         let ci = |j: usize| (c0 + j as isize).clamp(0, cmax) as usize;
+        // columns j with both reads inside: jl ≤ j < jr; the few others clamped
+        let jl = (-c0).clamp(0, n as isize) as usize;
+        let jr = (cmax - c0).clamp(jl as isize, n as isize) as usize;
         for i in 0..n {
             let top = img.row((r0 + i as isize).clamp(0, rmax) as usize);
             let bottom = img.row((r0 + i as isize + 1).clamp(0, rmax) as usize);
-            for j in 0..n {
+            let dst = &mut out[i * n..(i + 1) * n];
+            for j in (0..jl).chain(jr..n) {
                 let (c, c1) = (ci(j), ci(j + 1));
-                out[i * n + j] = w00 * top[c] + w01 * top[c1] + w10 * bottom[c] + w11 * bottom[c1];
+                dst[j] = w00 * top[c] + w01 * top[c1] + w10 * bottom[c] + w11 * bottom[c1];
+            }
+            if jl < jr {
+                let (s0, s1) = ((c0 + jl as isize) as usize, (c0 + jr as isize) as usize + 1);
+                let (t, b) = (&top[s0..s1], &bottom[s0..s1]);
+                let pairs = t.iter().zip(&t[1..]).zip(b.iter().zip(&b[1..]));
+                for (d, ((t0, t1), (b0, b1))) in dst[jl..jr].iter_mut().zip(pairs) {
+                    *d = w00 * t0 + w01 * t1 + w10 * b0 + w11 * b1;
+                }
             }
         }
         return;
