@@ -55,7 +55,7 @@ pub fn pyr_down(image: ImageView<'_>, border: Border) -> Result<Image> {
     let mut ring = vec![0.0f32; 5 * out_cols];
     let mut tags = [isize::MIN; 5];
     let (mut ext, mut even, mut odd) = ([0.0f32; 4], vec![0.0f32; out_cols + 2], vec![0.0f32; out_cols + 2]);
-    let outside = border_constant(border) * 16.0;
+    let outside = border.constant() * 16.0;
     let mut data = Vec::with_capacity(out_rows * out_cols);
     for i in 0..out_rows {
         let c = 2 * i as isize;
@@ -100,14 +100,6 @@ pub fn pyr_down(image: ImageView<'_>, border: Border) -> Result<Image> {
         data.extend(rows5.map(|((((a, b), m), d), e)| (m * 6.0 + (b + d) * 4.0 + (a + e)) * (1.0 / 256.0)));
     }
     Image::new(out_rows, out_cols, data)
-}
-
-/// The value of a constant rule (0 for the others, which never read it).
-fn border_constant(border: Border) -> f32 {
-    match border {
-        Border::Constant(v) => v,
-        _ => 0.0,
-    }
 }
 
 /// A Gaussian pyramid: the image, then [`pyr_down`] of each level, `max_level + 1`

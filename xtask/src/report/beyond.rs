@@ -181,7 +181,7 @@ pub(crate) fn run(ctx: &mut Ctx) -> Result<Vec<Block>> {
     let inside_nees = |v: &[f64]| v.iter().filter(|x| (lo..=hi).contains(*x)).count() as f64 / STEPS as f64;
     let mean_of = |v: &[f64]| v.iter().sum::<f64>() / STEPS as f64;
     let (mean_e, mean_u) = (mean_of(&nees_e), mean_of(&nees_u));
-    let naive_text = match &naive {
+    let (naive_text, naive_worst) = match &naive {
         Ok(run) => {
             let worst = run
                 .filtered
@@ -189,18 +189,9 @@ pub(crate) fn run(ctx: &mut Ctx) -> Result<Vec<Block>> {
                 .zip(&states)
                 .map(|(e, x)| wrap_angle(e.mean[2] - x[2]).abs())
                 .fold(0.0f64, f64::max);
-            format!("ran, largest heading error {worst:.2} rad")
+            (format!("ran, largest heading error {worst:.2} rad"), worst)
         }
-        Err(e) => format!("stopped: {e}"),
-    };
-    let naive_worst = match &naive {
-        Ok(run) => run
-            .filtered
-            .iter()
-            .zip(&states)
-            .map(|(e, x)| wrap_angle(e.mean[2] - x[2]).abs())
-            .fold(0.0, f64::max),
-        Err(_) => f64::INFINITY,
+        Err(e) => (format!("stopped: {e}"), f64::INFINITY),
     };
 
     // the paths with 2σ ellipses

@@ -6,7 +6,7 @@ use crate::fixed::update_core;
 use crate::{FixedInnovation, FixedKalman, Result};
 use vesta_estimate::CovarianceForm;
 use vesta_linalg::LinalgError;
-use vesta_linalg::small::{SMat, SVec, add, mul, mul_t_symmetric};
+use vesta_linalg::small::{SMat, SVec, add, mul, mul_t, mul_t_symmetric};
 
 /// The most iterations [`FixedEkf::with_iterations`] accepts.
 pub const MAX_ITERATIONS: usize = 100;
@@ -173,6 +173,17 @@ impl<const N: usize, S: Manifold<N>> FixedEkf<N, S> {
         u: &SVec<P>,
         dt: f64,
     ) -> Result<()> {
+        self.predict_cross(model, u, dt).map(|_| ())
+    }
+
+    /// [`FixedEkf::predict`], returning `Cov(x_k, x_{k+1}) = Σ Fᵀ` (for the smoother) from
+    /// the same Jacobian.
+    pub(crate) fn predict_cross<const P: usize, F: ProcessModel<N, P>>(
+        &mut self,
+        model: &F,
+        u: &SVec<P>,
+        dt: f64,
+    ) -> Result<SMat<N, N>> {
         check_vec("control input u", u)?;
         check_vec("time step dt", &[dt])?;
         let (fx, jac) = model.jacobian(&self.mean, u, dt);
@@ -184,8 +195,11 @@ impl<const N: usize, S: Manifold<N>> FixedEkf<N, S> {
         let cov = add(&mul_t_symmetric(&mul(&jac, &self.cov), &jac), &q);
         check_mat("predicted covariance", &cov)
             .map_err(|_| LinalgError::Overflow { what: "predicted covariance" })?;
+        let cross = mul_t(&self.cov, &jac);
+        check_mat("cross-covariance", &cross)
+            .map_err(|_| LinalgError::Overflow { what: "cross-covariance" })?;
         (self.mean, self.cov) = (mean, cov);
-        Ok(())
+        Ok(cross)
     }
 
     /// Update with a whole measurement `y` of the model (see the type's docs).

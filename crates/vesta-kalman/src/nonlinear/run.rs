@@ -7,7 +7,7 @@ use super::{FixedEkf, FixedUkf};
 use crate::{FixedInnovation, KalmanError, Result};
 use vesta_linalg::LinalgError;
 use vesta_linalg::small::{
-    SMat, SVec, cholesky_in_place, inverse_diagonal, mul, mul_t, mul_t_symmetric, solve_lower_in_place,
+    SMat, SVec, cholesky_in_place, inverse_diagonal, mul, mul_t_symmetric, solve_lower_in_place,
     solve_upper_t_in_place,
 };
 
@@ -66,11 +66,7 @@ impl<const N: usize, S: Manifold<N>> NonlinearFilter<N> for FixedEkf<N, S> {
         u: &SVec<P>,
         dt: f64,
     ) -> Result<SMat<N, N>> {
-        let before = *self.cov();
-        let (_, jac) = model.jacobian(self.mean(), u, dt);
-        self.predict(model, u, dt)?;
-        // the Jacobian was checked finite by predict
-        Ok(mul_t(&before, &jac))
+        self.predict_cross(model, u, dt)
     }
     fn update_partial_with<const M: usize, H: MeasurementModel<N, M>>(
         &mut self,
