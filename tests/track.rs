@@ -1,6 +1,7 @@
-//! Pyramidal Lucas–Kanade: known motions by construction (a smooth texture moved by
-//! sub-pixel translations up to 20 px, and the camera photograph resampled), a uniform
-//! patch, the border, initial guesses, bad input.
+//! Pyramidal Lucas–Kanade: known motions by construction (a smooth texture and the 1080p
+//! photograph moved by exact sub-pixel translations up to 20 px, the native photograph
+//! resampled, a small affine warp), OpenCV on the same inputs, a uniform patch, the border,
+//! initial guesses, the forward–backward check, bad input.
 
 use vesta_conv::{Border, Image, Pyramid, sample_bilinear};
 use vesta_features::{
@@ -80,6 +81,135 @@ fn the_camera_photograph_resampled_is_followed() {
     );
     assert!(errs.len() > corners.len() / 2);
     assert!(m <= 0.05, "median error {m}");
+}
+
+/// Cubic B-spline coefficients of a line (mirror boundary; Unser's recursive filter with
+/// the pole z = √3 − 2): the continuous signal Σ c_k β³(x − k) passes through every sample.
+fn bspline_coefficients(line: &mut [f64]) {
+    let z = 3f64.sqrt() - 2.0;
+    let n = line.len();
+    for v in line.iter_mut() {
+        *v *= 6.0; // (1 − z)(1 − 1/z)
+    }
+    // causal initial value, the sum truncated where z^k falls below 1e-17
+    let horizon = ((1e-17f64).ln() / z.abs().ln()).ceil() as usize;
+    let mut c0 = 0.0;
+    let mut zk = 1.0;
+    for v in line.iter().take(horizon.min(n)) {
+        c0 += zk * v;
+        zk *= z;
+    }
+    line[0] = c0;
+    for k in 1..n {
+        line[k] += z * line[k - 1];
+    }
+    line[n - 1] = z / (z * z - 1.0) * (line[n - 1] + z * line[n - 2]);
+    for k in (0..n - 1).rev() {
+        line[k] = z * (line[k + 1] - line[k]);
+    }
+}
+
+/// The weights of β³ at the four knots around a fractional offset `t` in [0, 1).
+fn bspline_weights(t: f64) -> [f64; 4] {
+    let s = 1.0 - t;
+    [
+        s * s * s / 6.0,
+        (4.0 - 6.0 * t * t + 3.0 * t * t * t) / 6.0,
+        (4.0 - 6.0 * s * s + 3.0 * s * s * s) / 6.0,
+        t * t * t / 6.0,
+    ]
+}
+
+/// The photograph's cubic-spline surface moved by (dr, dc): an exact translation of a
+/// smooth (C²) image whose samples at the integers are the photograph itself. Points of
+/// the moved image whose source lies outside the photograph read the mirrored surface;
+/// the test stays away from them.
+fn spline_shift(photo: &Image, dr: f64, dc: f64) -> Image {
+    let (rows, cols) = (photo.rows(), photo.cols());
+    let mut coef: Vec<f64> = (0..rows * cols).map(|i| f64::from(photo[(i / cols, i % cols)])).collect();
+    for r in 0..rows {
+        bspline_coefficients(&mut coef[r * cols..(r + 1) * cols]);
+    }
+    let mut column = vec![0.0; rows];
+    for c in 0..cols {
+        for r in 0..rows {
+            column[r] = coef[r * cols + c];
+        }
+        bspline_coefficients(&mut column);
+        for r in 0..rows {
+            coef[r * cols + c] = column[r];
+        }
+    }
+    let mirror = |k: i64, n: usize| {
+        let period = 2 * (n as i64 - 1);
+        let m = k.rem_euclid(period);
+        (if m >= n as i64 { period - m } else { m }) as usize
+    };
+    // every pixel reads the surface at (r − dr, c − dc): the same fractional offsets
+    let (fr, fc) = ((-dr).floor(), (-dc).floor());
+    let (wr, wc) = (bspline_weights(-dr - fr), bspline_weights(-dc - fc));
+    Image::from_fn(rows, cols, |r, c| {
+        let mut v = 0.0;
+        for (i, w_r) in wr.iter().enumerate() {
+            let rr = mirror(r as i64 + fr as i64 - 1 + i as i64, rows);
+            for (j, w_c) in wc.iter().enumerate() {
+                let cc = mirror(c as i64 + fc as i64 - 1 + j as i64, cols);
+                v += w_r * w_c * coef[rr * cols + cc];
+            }
+        }
+        v as f32
+    })
+}
+
+/// The textured photograph at 1080p (the benchmarks' and the peer kit's image), moved by
+/// exact sub-pixel translations up to 20 px: its cubic-spline surface shifted, so nothing
+/// but the motion differs. With 3 levels the median error of the tracked corners is at most
+/// 0.02 px at every shift (measured 0.013–0.016). At the photograph's native 512 × 512,
+/// whose grass is aliased (detail at the pixel scale, where any interpolation, bilinear as
+/// OpenCV's or Keys' bicubic, misreads it), the same construction gives 0.028–0.031 px,
+/// and OpenCV 0.023 px on its own inputs (`opencv_on_the_same_inputs`).
+#[test]
+fn the_1080p_photograph_translated_exactly() {
+    let photo = vesta_benches::resize_bilinear(&vesta_benches::camera(), 1080, 1920);
+    let (rows, cols) = (photo.rows(), photo.cols());
+    // the spline passes through the samples: a zero shift gives the photograph back
+    let same = spline_shift(&photo, 0.0, 0.0);
+    let worst = (0..rows * cols)
+        .map(|i| (same[(i / cols, i % cols)] - photo[(i / cols, i % cols)]).abs())
+        .fold(0.0f32, f32::max);
+    assert!(worst < 1e-6, "the spline interpolates: {worst}");
+    let params = CornerParams {
+        selection: vesta_features::Selection { max_corners: Some(1000), ..Default::default() },
+        ..CornerParams::default()
+    };
+    let corners = detect_corners(&photo, &params, Border::Reflect101).unwrap();
+    assert_eq!(corners.len(), 1000);
+    let pp = Pyramid::build(photo.view(), 3, Border::Reflect101).unwrap();
+    for (dr, dc) in [(0.3, -0.45), (2.6, -5.3), (-7.75, 9.2), (13.4, 12.1), (-19.6, 4.3), (6.1, -20.0)] {
+        let next = spline_shift(&photo, dr, dc);
+        let np = Pyramid::build(next.view(), 3, Border::Reflect101).unwrap();
+        let tracks = track_features(&pp, &np, &corners, None, &TrackParams::default()).unwrap();
+        // away from the border, where the moved image reads the mirrored surface
+        let m = 25.0 + 20.0;
+        let considered: Vec<(&vesta_features::Track, &Corner)> = tracks
+            .iter()
+            .zip(&corners)
+            .filter(|(_, p)| p.row > m && p.col > m && p.row < rows as f32 - m && p.col < cols as f32 - m)
+            .collect();
+        let errs: Vec<f64> = considered
+            .iter()
+            .filter(|(t, _)| t.status == TrackStatus::Tracked)
+            .map(|(t, p)| (f64::from(t.row - p.row) - dr).hypot(f64::from(t.col - p.col) - dc))
+            .collect();
+        let med = median(errs.clone());
+        println!(
+            "1080p photograph moved by ({dr}, {dc}): {} of {} corners inside tracked, median error {med:.4} px",
+            errs.len(),
+            considered.len()
+        );
+        assert!(errs.len() * 100 >= considered.len() * 98, "nearly all corners track");
+        assert!(med <= 0.02, "median error {med} px at ({dr}, {dc})");
+    }
 }
 
 #[test]
