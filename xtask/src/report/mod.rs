@@ -13,6 +13,7 @@ mod p2;
 mod p3;
 mod p4;
 mod plot;
+mod tracking;
 
 use anyhow::{Context, Result, anyhow, bail};
 use std::path::{Path, PathBuf};
@@ -216,6 +217,12 @@ pub(crate) fn run(opts: &Options) -> Result<Summary> {
         }
     };
     let second = load_photo(&assets.join("text.png"), "text photograph (assets/text.png)", "text", true)?;
+    // the tracking appendix follows the repository's photograph, whatever --image is
+    let camera = if main.own {
+        main.image.clone()
+    } else {
+        load_photo(&assets.join("camera.png"), "camera photograph (assets/camera.png)", "camera", true)?.image
+    };
     let out = &opts.out;
     // refuse a destination that holds anything but an earlier report, before writing a byte
     check_destination(out)?;
@@ -242,7 +249,7 @@ pub(crate) fn run(opts: &Options) -> Result<Summary> {
         artifacts: Vec::new(),
         checks: Vec::new(),
     };
-    let finished = build(&mut ctx, &main, &second, opts)
+    let finished = build(&mut ctx, &main, &second, &camera, opts)
         .and_then(|()| {
             std::fs::write(partial.join(MARKER), MARKER_TEXT).context("writing the report's marker file")
         })
@@ -269,7 +276,7 @@ pub(crate) fn run(opts: &Options) -> Result<Summary> {
     })
 }
 
-fn build(ctx: &mut Ctx, main: &p1::Photo, second: &p1::Photo, opts: &Options) -> Result<()> {
+fn build(ctx: &mut Ctx, main: &p1::Photo, second: &p1::Photo, camera: &Image, opts: &Options) -> Result<()> {
     let mut blocks = vec![
         doc::heading(1, "vesta: the vision and estimation homework, computed"),
         doc::para(format!(
@@ -284,6 +291,7 @@ fn build(ctx: &mut Ctx, main: &p1::Photo, second: &p1::Photo, opts: &Options) ->
     blocks.extend(p3::run(ctx)?);
     blocks.extend(p4::run(ctx)?);
     blocks.extend(beyond::run(ctx)?);
+    blocks.extend(tracking::run(ctx, camera)?);
     blocks.push(doc::heading(2, "Checks"));
     blocks.push(doc::para(
         "Each number the answers rely on, recomputed in this run, with the bound it must meet.",
