@@ -5,7 +5,8 @@
 //! criterion's "elem/s" is filter-steps per second and its time per iteration divided by
 //! the count is the time per filter-step. Beside each: `FixedKalman` looped over the
 //! filters on the same data, and the bank on rayon's threads (the `_2threads` names; the
-//! machine has two cores). `benches/peers/bank_peers.py` times simdkalman and a
+//! machine has two cores), and the bank's dense kernel on the same kinematic model
+//! (`bank_run_dense_kernel`). `benches/peers/bank_peers.py` times simdkalman and a
 //! vectorised numpy filter on the same scenario.
 //!
 //! The measurements are made here with a seeded generator: each target moves at a
@@ -95,6 +96,15 @@ fn bank(c: &mut Criterion) {
         g.bench_function("bank_run", |b| {
             b.iter_batched_ref(
                 || fresh.clone(),
+                |bank| bank.run(black_box(&ys), None, None).expect("finite"),
+                BatchSize::LargeInput,
+            );
+        });
+        // the same, with the dense kernel (the model is kinematic: `BankStructure`)
+        let dense = fresh.clone().with_dense_kernel();
+        g.bench_function("bank_run_dense_kernel", |b| {
+            b.iter_batched_ref(
+                || dense.clone(),
                 |bank| bank.run(black_box(&ys), None, None).expect("finite"),
                 BatchSize::LargeInput,
             );

@@ -584,3 +584,103 @@ fn an_ill_conditioned_prior_keeps_the_joseph_forms_robustness() {
         }
     }
 }
+
+/// A kinematic system (`A` nonzero only on its diagonal and at `(i, i + M)`, `C = [D 0]`):
+/// the bank's kernel skips the products with the zeros, and gives the dense kernel's values
+/// (the same numbers, a zero's sign aside) and `FixedKalman`'s to rounding, with masks and
+/// both forms; the structure is found on the values, and a shared system only.
+#[test]
+fn a_kinematic_system_skips_its_zeros_and_changes_no_value() {
+    use vesta_kalman::{BankStructure, ConstantVelocity, LinearSystem};
+    let mut rng = StdRng::seed_from_u64(31);
+    let kinematic = |rng: &mut StdRng| -> Sys {
+        let a: SMat<N, N> = std::array::from_fn(|i| {
+            std::array::from_fn(|k| {
+                if k == i {
+                    0.95 + rng.random_range(-0.05..0.05)
+                } else if k == i + M {
+                    rng.random_range(-0.5..0.5)
+                } else {
+                    0.0
+                }
+            })
+        });
+        let b: SMat<N, P> = std::array::from_fn(|_| [rng.random_range(-1.0..1.0)]);
+        let c: SMat<M, N> = std::array::from_fn(|a| {
+            std::array::from_fn(|k| if k == a { rng.random_range(0.5..2.0) } else { 0.0 })
+        });
+        Sys::new(a, b, c, spd(rng, 0.01), spd(rng, 0.05)).unwrap()
+    };
+    // the structure, found on the values
+    let cv = FixedSystem::<4, 2, 0>::try_from(
+        &LinearSystem::constant_velocity(&ConstantVelocity::default()).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(KalmanBank::shared(&cv).structure(), BankStructure::Kinematic, "the constant-velocity model");
+    let sys = kinematic(&mut rng);
+    assert_eq!(Bank::shared(&sys).structure(), BankStructure::Kinematic);
+    assert_eq!(Bank::shared(&sys).with_dense_kernel().structure(), BankStructure::Dense);
+    assert_eq!(Bank::shared(&random_system(&mut rng)).structure(), BankStructure::Dense);
+    assert_eq!(Bank::per_filter().structure(), BankStructure::Dense, "per-filter systems are dense");
+    let mut off = *sys.a();
+    off[2][0] = 1e-300; // one nonzero off the pattern
+    let off = Sys::new(off, *sys.b(), *sys.c(), *sys.process_cov(), *sys.measurement_cov()).unwrap();
+    assert_eq!(Bank::shared(&off).structure(), BankStructure::Dense);
+    let mut cz = *sys.c();
+    cz[1][0] = -0.25;
+    let cz = Sys::new(*sys.a(), *sys.b(), cz, *sys.process_cov(), *sys.measurement_cov()).unwrap();
+    assert_eq!(Bank::shared(&cz).structure(), BankStructure::Dense);
+    let mut zero_on = *sys.a();
+    zero_on[1][1 + M] = 0.0; // a zero on the pattern: still kinematic
+    let zero_on = Sys::new(zero_on, *sys.b(), *sys.c(), *sys.process_cov(), *sys.measurement_cov()).unwrap();
+    assert_eq!(Bank::shared(&zero_on).structure(), BankStructure::Kinematic);
+    let mut set = Bank::shared(&sys);
+    set.set_shared_system(&off).unwrap();
+    assert_eq!(set.structure(), BankStructure::Dense, "checked again when the system changes");
+
+    let mut worst: f64 = 0.0;
+    for form in [CovarianceForm::Joseph, CovarianceForm::Conditioning] {
+        let count = 3 * BANK_LANES + 5;
+        let mut fast = Bank::shared(&sys).with_form(form);
+        let mut dense = Bank::shared(&sys).with_form(form).with_dense_kernel();
+        let mut alone: Vec<Kf> = (0..count).map(|_| random_filter(&mut rng, form)).collect();
+        for kf in &alone {
+            fast.push(kf).unwrap();
+            dense.push(kf).unwrap();
+        }
+        for step in 0..60 {
+            let ys: Vec<SVec<M>> =
+                (0..count).map(|_| [rng.random_range(-9.0..9.0), rng.random_range(-9.0..9.0)]).collect();
+            let masks: Option<Vec<[bool; M]>> =
+                (step % 3 != 0).then(|| (0..count).map(|_| random_mask(&mut rng)).collect());
+            let us: Vec<SVec<P>> = (0..count).map(|_| [rng.random_range(-1.0..1.0)]).collect();
+            match step % 4 {
+                // every entry point: a step, or an update then a prediction
+                0 | 1 => {
+                    fast.step(&ys, masks.as_deref(), Some(&us)).unwrap();
+                    dense.step(&ys, masks.as_deref(), Some(&us)).unwrap();
+                }
+                _ => {
+                    fast.update(&ys, masks.as_deref()).unwrap();
+                    fast.predict(Some(&us)).unwrap();
+                    dense.update(&ys, masks.as_deref()).unwrap();
+                    dense.predict(Some(&us)).unwrap();
+                }
+            }
+            for i in 0..count {
+                let tag = format!("{form:?}, step {step}, filter {i}");
+                let (f, d) = (fast.filter(i).unwrap(), dense.filter(i).unwrap());
+                // `==`, not the bits: a skipped `+ 0·y` can turn a −0 into the +0 it is equal to
+                assert_eq!(f.mean(), d.mean(), "{tag}: mean, kinematic vs dense kernel");
+                assert_eq!(f.cov(), d.cov(), "{tag}: covariance, kinematic vs dense kernel");
+                let mask = masks.as_ref().map_or([true; M], |m| m[i]);
+                let inn = fixed_step(&mut alone[i], &sys, &ys[i], &mask, &us[i]);
+                worst = worst.max(assert_close_filter(&fast, i, &alone[i], &tag));
+                assert_close_innovation(fast.innovation(i).unwrap(), inn, &tag);
+                let (fi, di) = (fast.innovation(i).unwrap(), dense.innovation(i).unwrap());
+                assert_eq!(fi.map(|x| x.nis), di.map(|x| x.nis), "{tag}: NIS");
+            }
+        }
+    }
+    println!("kinematic bank vs FixedKalman: largest difference {worst:.2e} of the scale");
+}

@@ -114,6 +114,23 @@ impl<const N: usize, const M: usize, const P: usize> SysLanes<N, M, P> {
     }
 }
 
+/// How a [`KalmanBank`]'s kernel treats its system's matrices ([`KalmanBank::structure`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BankStructure {
+    /// Every product of `A` and `C` is computed.
+    Dense,
+    /// A shared kinematic system, whose first `M` states are measured and whose next ones
+    /// are their rates: `A`'s only nonzero entries are on its diagonal and at
+    /// `(i, i + M)`, and `C`'s only nonzero entries are `C_aa` (`C = [D 0]`, `D`
+    /// diagonal). The kernel skips the products with the other entries, which are exactly
+    /// 0: about half the arithmetic of a step of the constant-velocity model. The
+    /// constant-velocity model of any number of axes
+    /// ([`LinearSystem::constant_velocity`](crate::LinearSystem::constant_velocity)) and
+    /// SORT's 7-state box model are kinematic. Each value is the one the dense kernel gives
+    /// (`x + 0·y = x` for finite `y`), up to the sign of a zero.
+    Kinematic,
+}
+
 /// A bank of `len` independent Kalman filters with `N` states, `M` measurement components
 /// and `P` inputs, stepped together across SIMD lanes: each filter is what [`FixedKalman`]
 /// gives for it alone, to rounding (the sections below give the layout and what
@@ -164,6 +181,12 @@ impl<const N: usize, const M: usize, const P: usize> SysLanes<N, M, P> {
 /// [`set_max_simd_level`](vesta_linalg::simd::set_max_simd_level) and `VESTA_SIMD` cap):
 /// from [`SimdLevel::X86V3`] up, AVX2 vectors of four `f64` (x86-64-v4 machines run them
 /// too); below, one `f64` at a time, with the same bits.
+///
+/// A shared system of the kinematic structure ([`BankStructure::Kinematic`]: the first
+/// `M` states measured, the next ones their rates, as in the constant-velocity model) is
+/// stepped by a kernel that skips the products with the entries of `A` and `C` that are
+/// exactly 0, compiled apart with that structure as a constant so that no term costs a
+/// branch ([`KalmanBank::structure`] says which kernel a bank uses).
 ///
 /// A call for many steps ([`KalmanBank::run`]) takes the blocks in groups that fit in L1
 /// and runs the steps one after the other over each group: the blocks of a group are
@@ -226,6 +249,8 @@ pub struct KalmanBank<const N: usize, const M: usize, const P: usize> {
     len: usize,
     form: CovarianceForm,
     shared: bool,
+    /// The dense kernel even for a kinematic system ([`KalmanBank::with_dense_kernel`]).
+    dense: bool,
     /// One entry when shared, else one per block.
     systems: Vec<SysLanes<N, M, P>>,
     /// `state_rows(N)` rows per block.
@@ -260,6 +285,7 @@ struct Job<'a, const M: usize, const P: usize> {
     op: Op,
     form: CovarianceForm,
     shared: bool,
+    kinematic: bool,
     len: usize,
     steps: usize,
     ys: &'a [SVec<M>],
@@ -276,6 +302,30 @@ struct Chunk<'a, const M: usize> {
 }
 
 impl<const N: usize, const M: usize, const P: usize> KalmanBank<N, M, P> {
+    /// How the kernel treats the system's matrices: [`BankStructure::Kinematic`] for a
+    /// shared system of that structure, [`BankStructure::Dense`] otherwise (checked on
+    /// the values, every time the shared system is set).
+    pub fn structure(&self) -> BankStructure {
+        let kinematic = self.shared
+            && !self.dense
+            && self.systems.first().is_some_and(|s| {
+                let a_ok = (0..N)
+                    .all(|i| (0..N).all(|k| k == i || k == i + M || s.a[i][k].iter().all(|&v| v == 0.0)));
+                let c_ok = (0..M).all(|a| (0..N).all(|k| k == a || s.c[a][k].iter().all(|&v| v == 0.0)));
+                a_ok && c_ok
+            });
+        if kinematic { BankStructure::Kinematic } else { BankStructure::Dense }
+    }
+
+    /// The same bank, stepped by the dense kernel whatever its system's structure (to
+    /// compare the two, or to time them; the values are the same up to the sign of a
+    /// zero).
+    #[must_use]
+    pub fn with_dense_kernel(mut self) -> Self {
+        self.dense = true;
+        self
+    }
+
     /// An empty bank whose filters all share `system`, with the Joseph form.
     pub fn shared(system: &FixedSystem<N, M, P>) -> Self {
         Self::empty(true, vec![SysLanes::broadcast(system)])
@@ -292,6 +342,7 @@ impl<const N: usize, const M: usize, const P: usize> KalmanBank<N, M, P> {
             len: 0,
             form: CovarianceForm::default(),
             shared,
+            dense: false,
             systems,
             state: Vec::new(),
             innov: Vec::new(),
@@ -712,7 +763,8 @@ impl<const N: usize, const M: usize, const P: usize> KalmanBank<N, M, P> {
                 }
             }
         }
-        Ok(Job { op, form: self.form, shared: self.shared, len, steps, ys, present, u })
+        let kinematic = self.structure() == BankStructure::Kinematic;
+        Ok(Job { op, form: self.form, shared: self.shared, kinematic, len, steps, ys, present, u })
     }
 
     /// Splits the bank into chunks of whole blocks.
@@ -883,19 +935,32 @@ impl<const N: usize, const M: usize, const P: usize> WithSimd for Kernel<'_, '_,
         let joseph = job.form == CovarianceForm::Joseph;
         // called, not taken as function pointers: each is inlined here, where the level's
         // features are enabled
-        match (job.op, joseph) {
-            (Op::Predict, _) => {
-                run_with::<S, N, M, P, false, true, true>(simd, job, chunk, systems, failures)
+        match (job.op, joseph, job.kinematic) {
+            (Op::Predict, _, false) => {
+                run_with::<S, N, M, P, false, true, true, false>(simd, job, chunk, systems, failures)
             }
-            (Op::Update, true) => {
-                run_with::<S, N, M, P, true, false, true>(simd, job, chunk, systems, failures)
+            (Op::Predict, _, true) => {
+                run_with::<S, N, M, P, false, true, true, true>(simd, job, chunk, systems, failures)
             }
-            (Op::Update, false) => {
-                run_with::<S, N, M, P, true, false, false>(simd, job, chunk, systems, failures)
+            (Op::Update, true, false) => {
+                run_with::<S, N, M, P, true, false, true, false>(simd, job, chunk, systems, failures)
             }
-            (Op::Step, true) => run_with::<S, N, M, P, true, true, true>(simd, job, chunk, systems, failures),
-            (Op::Step, false) => {
-                run_with::<S, N, M, P, true, true, false>(simd, job, chunk, systems, failures)
+            (Op::Update, true, true) => {
+                run_with::<S, N, M, P, true, false, true, true>(simd, job, chunk, systems, failures)
+            }
+            (Op::Update, false, kin) => {
+                // the plain form's update is rarely asked for: dense only
+                let _ = kin;
+                run_with::<S, N, M, P, true, false, false, false>(simd, job, chunk, systems, failures)
+            }
+            (Op::Step, true, false) => {
+                run_with::<S, N, M, P, true, true, true, false>(simd, job, chunk, systems, failures)
+            }
+            (Op::Step, true, true) => {
+                run_with::<S, N, M, P, true, true, true, true>(simd, job, chunk, systems, failures)
+            }
+            (Op::Step, false, _) => {
+                run_with::<S, N, M, P, true, true, false, false>(simd, job, chunk, systems, failures)
             }
         };
     }
@@ -969,6 +1034,7 @@ fn run_with<
     const UPDATE: bool,
     const PREDICT: bool,
     const JOSEPH: bool,
+    const KIN: bool,
 >(
     simd: S,
     job: &Job<'_, M, P>,
@@ -1047,7 +1113,7 @@ fn run_with<
                     }
                     let kf: V = std::array::from_fn(|l| k[l] as f64);
                     for c in 0..L / width {
-                        chunk_step::<S, N, M, P, UPDATE, PREDICT, JOSEPH, true>(
+                        chunk_step::<S, N, M, P, UPDATE, PREDICT, JOSEPH, true, KIN>(
                             simd,
                             c,
                             state,
@@ -1075,7 +1141,7 @@ fn run_with<
                 } else {
                     let kf = [M as f64; L];
                     for c in 0..L / width {
-                        chunk_step::<S, N, M, P, UPDATE, PREDICT, JOSEPH, false>(
+                        chunk_step::<S, N, M, P, UPDATE, PREDICT, JOSEPH, false, KIN>(
                             simd,
                             c,
                             state,
@@ -1170,6 +1236,7 @@ fn chunk_step<
     const PREDICT: bool,
     const JOSEPH: bool,
     const MASKED: bool,
+    const KIN: bool,
 >(
     simd: S,
     c: usize,
@@ -1187,6 +1254,10 @@ fn chunk_step<
 ) {
     let width = S::F64_LANES;
     let zero = simd.splat_f64s(0.0);
+    // the entries of A and C a kinematic system may have (BankStructure::Kinematic); C's rows
+    // are gathered per lane when MASKED, so its structure holds only unmasked
+    let a_nz = |i: usize, k: usize| !KIN || k == i || k == i + M;
+    let c_nz = |a: usize, k: usize| !KIN || MASKED || k == a;
     let state = &mut state[..state_rows(N)];
     let innov = &mut innov[..innov_rows(M)];
     // no `array::from_fn` here: its closures are not compiled with the level's features,
@@ -1221,13 +1292,13 @@ fn chunk_step<
             }
         }
         // Σxy = Σ Cᵀ and S = C Σ Cᵀ + Σv
-        let pct = mul_t(simd, &cov, &cv);
-        let cx = mul_vec(simd, &cv, &mean);
+        let pct = mul_t(simd, &cov, &cv, c_nz);
+        let cx = mul_vec(simd, &cv, &mean, c_nz);
         let mut e = [zero; M];
         for a in 0..M {
             e[a] = pick(on(a), simd.sub_f64s(ld::<S>(&ym[a], c), cx[a]), zero);
         }
-        let s = mul_add(simd, &rv, &cv, &pct);
+        let s = mul_add(simd, &rv, &cv, &pct, c_nz);
         // S = L D Lᵀ, L unit lower triangular: no square root on the way to the gain (the
         // Cholesky pivots l_aa = √d_a are taken when an innovation is read); r = 1/d,
         // 0 for the components a lane does not have, which then drop out of every solve
@@ -1263,7 +1334,7 @@ fn chunk_step<
                     }
                 }
             }
-            let lct = mul_t(simd, &left, &cv);
+            let lct = mul_t(simd, &left, &cv, c_nz);
             let mut w = [[zero; M]; N];
             for i in 0..N {
                 for a in 0..M {
@@ -1357,14 +1428,14 @@ fn chunk_step<
             u[j] = ld::<S>(&um[j], c);
         }
         // A μ + B u, B u accumulated onto A μ
-        let mut next = mul_vec(simd, &a, &mean);
+        let mut next = mul_vec(simd, &a, &mean, a_nz);
         for i in 0..N {
             for j in 0..P {
                 next[i] = simd.mul_add_f64s(b[i][j], u[j], next[i]);
             }
         }
         mean = next;
-        cov = mul_t_symmetric_add(simd, &sw, &mul(simd, &a, &cov), &a);
+        cov = mul_t_symmetric_add(simd, &sw, &mul(simd, &a, &cov, a_nz), &a, a_nz);
         for i in 0..N {
             probe_predict = probe(simd, probe_predict, mean[i]);
             for j in i..N {
@@ -1419,80 +1490,101 @@ fn chunk_step<
 // every level: FMA instructions from x86-64-v3, the correctly rounded `fma` below), each
 // sum in a fixed order (`k` ascending), so that every level gives the same bits.
 
-/// `A B`.
+//
+// Each takes `nz(i, k)`, false for an entry of a system matrix that is exactly 0 in every
+// lane (a [`BankStructure::Kinematic`] system; always true for a dense one): its term is
+// skipped. `x + 0 · y` is `x` for finite `y`, so a skipped term changes no value (at most
+// the sign of a zero sum); the callers pass closures of the loop indices only, which fold
+// to constants once the loops are unrolled, so a skipped term costs nothing.
+
+/// `Σ_k a_k b_k` over the terms `nz` keeps, started from the first product kept (0 when
+/// none is).
+#[inline(always)]
+fn dot_kept<S: Simd, const K: usize>(
+    simd: S,
+    init: Option<F<S>>,
+    nz: impl Fn(usize) -> bool,
+    a: impl Fn(usize) -> F<S>,
+    b: impl Fn(usize) -> F<S>,
+) -> F<S> {
+    let mut acc = init;
+    for k in 0..K {
+        if nz(k) {
+            acc = Some(match acc {
+                None => simd.mul_f64s(a(k), b(k)),
+                Some(s) => simd.mul_add_f64s(a(k), b(k), s),
+            });
+        }
+    }
+    acc.unwrap_or(simd.splat_f64s(0.0))
+}
+
+/// `A B`, `nz` over `A`.
 #[inline(always)]
 fn mul<S: Simd, const R: usize, const K: usize, const C: usize>(
     simd: S,
     a: &[[F<S>; K]; R],
     b: &[[F<S>; C]; K],
+    nz: impl Fn(usize, usize) -> bool + Copy,
 ) -> [[F<S>; C]; R] {
     let mut out = [[simd.splat_f64s(0.0); C]; R];
     for i in 0..R {
         for j in 0..C {
-            let mut acc = if K == 0 { simd.splat_f64s(0.0) } else { simd.mul_f64s(a[i][0], b[0][j]) };
-            for k in 1..K {
-                acc = simd.mul_add_f64s(a[i][k], b[k][j], acc);
-            }
-            out[i][j] = acc;
+            out[i][j] = dot_kept::<S, K>(simd, None, |k| nz(i, k), |k| a[i][k], |k| b[k][j]);
         }
     }
     out
 }
 
-/// `Z + A B`.
+/// `Z + A B`, `nz` over `A`.
 #[inline(always)]
 fn mul_add<S: Simd, const R: usize, const K: usize, const C: usize>(
     simd: S,
     z: &[[F<S>; C]; R],
     a: &[[F<S>; K]; R],
     b: &[[F<S>; C]; K],
+    nz: impl Fn(usize, usize) -> bool + Copy,
 ) -> [[F<S>; C]; R] {
     let mut out = *z;
     for i in 0..R {
         for j in 0..C {
-            for k in 0..K {
-                out[i][j] = simd.mul_add_f64s(a[i][k], b[k][j], out[i][j]);
-            }
+            out[i][j] = dot_kept::<S, K>(simd, Some(z[i][j]), |k| nz(i, k), |k| a[i][k], |k| b[k][j]);
         }
     }
     out
 }
 
-/// `A Bᵀ`.
+/// `A Bᵀ`, `nz` over `B`.
 #[inline(always)]
 fn mul_t<S: Simd, const R: usize, const K: usize, const C: usize>(
     simd: S,
     a: &[[F<S>; K]; R],
     b: &[[F<S>; K]; C],
+    nz: impl Fn(usize, usize) -> bool + Copy,
 ) -> [[F<S>; C]; R] {
     let mut out = [[simd.splat_f64s(0.0); C]; R];
     for i in 0..R {
         for j in 0..C {
-            let mut acc = if K == 0 { simd.splat_f64s(0.0) } else { simd.mul_f64s(a[i][0], b[j][0]) };
-            for k in 1..K {
-                acc = simd.mul_add_f64s(a[i][k], b[j][k], acc);
-            }
-            out[i][j] = acc;
+            out[i][j] = dot_kept::<S, K>(simd, None, |k| nz(j, k), |k| a[i][k], |k| b[j][k]);
         }
     }
     out
 }
 
-/// `Z + A Bᵀ` for a result known to be symmetric: the upper triangle, mirrored.
+/// `Z + A Bᵀ` for a result known to be symmetric: the upper triangle, mirrored; `nz` over
+/// `B`.
 #[inline(always)]
 fn mul_t_symmetric_add<S: Simd, const N: usize, const K: usize>(
     simd: S,
     z: &[[F<S>; N]; N],
     a: &[[F<S>; K]; N],
     b: &[[F<S>; K]; N],
+    nz: impl Fn(usize, usize) -> bool + Copy,
 ) -> [[F<S>; N]; N] {
     let mut out = *z;
     for i in 0..N {
         for j in i..N {
-            let mut acc = z[i][j];
-            for k in 0..K {
-                acc = simd.mul_add_f64s(a[i][k], b[j][k], acc);
-            }
+            let acc = dot_kept::<S, K>(simd, Some(z[i][j]), |k| nz(j, k), |k| a[i][k], |k| b[j][k]);
             out[i][j] = acc;
             out[j][i] = acc;
         }
@@ -1500,16 +1592,17 @@ fn mul_t_symmetric_add<S: Simd, const N: usize, const K: usize>(
     out
 }
 
-/// `A x`.
+/// `A x`, `nz` over `A`.
 #[inline(always)]
-fn mul_vec<S: Simd, const R: usize, const C: usize>(simd: S, a: &[[F<S>; C]; R], x: &[F<S>; C]) -> [F<S>; R] {
+fn mul_vec<S: Simd, const R: usize, const C: usize>(
+    simd: S,
+    a: &[[F<S>; C]; R],
+    x: &[F<S>; C],
+    nz: impl Fn(usize, usize) -> bool + Copy,
+) -> [F<S>; R] {
     let mut out = [simd.splat_f64s(0.0); R];
     for i in 0..R {
-        let mut acc = if C == 0 { simd.splat_f64s(0.0) } else { simd.mul_f64s(a[i][0], x[0]) };
-        for j in 1..C {
-            acc = simd.mul_add_f64s(a[i][j], x[j], acc);
-        }
-        out[i] = acc;
+        out[i] = dot_kept::<S, C>(simd, None, |k| nz(i, k), |k| a[i][k], |k| x[k]);
     }
     out
 }

@@ -79,7 +79,7 @@ mod run;
 mod stats;
 mod system;
 
-pub use bank::{BANK_LANES, KalmanBank};
+pub use bank::{BANK_LANES, BankStructure, KalmanBank};
 pub use error::{FilterFailure, KalmanError, Result};
 pub use filter::{Innovation, KalmanFilter, StateEstimate};
 pub use fixed::{FixedInnovation, FixedKalman, FixedSystem};
