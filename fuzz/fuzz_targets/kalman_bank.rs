@@ -1,8 +1,9 @@
-//! The filter bank with arbitrary small systems, arbitrary operations (filters pushed and
-//! removed, steps with arbitrary measurements, masks and inputs: some NaN, some huge) and
-//! arbitrary thread splits: never a panic; a refused call changes nothing; a filter that
-//! fails a step keeps its estimate and the others step; every filter left is finite and
-//! agrees with `FixedKalman` run on it alone, step by step, where the numbers are sane.
+//! The filter bank with arbitrary small systems (dense and kinematic), arbitrary
+//! operations (filters pushed and removed, steps with arbitrary measurements, masks and
+//! inputs: some NaN, some huge) and arbitrary thread splits: never a panic; a refused call
+//! changes nothing; a filter that fails a step keeps its estimate and the others step;
+//! every filter left is finite and agrees with `FixedKalman` run on it alone, step by
+//! step, where the numbers are sane.
 #![no_main]
 
 use arbitrary::{Arbitrary, Result, Unstructured};
@@ -14,12 +15,18 @@ fn value(u: &mut Unstructured<'_>) -> Result<f64> {
 }
 
 fn system(u: &mut Unstructured<'_>) -> Result<Option<FixedSystem<2, 2, 1>>> {
+    // a third of the systems are kinematic for 2 states and 2 measurements (A and C
+    // diagonal): the bank's kernel that skips the zeros
+    let kinematic = u.ratio(1, 3)?;
     let mut m = || value(u);
-    let a = [[m()?, m()?], [m()?, m()?]];
+    let mut a = [[m()?, m()?], [m()?, m()?]];
     let b = [[m()?], [m()?]];
-    let c = [[m()?, m()?], [m()?, m()?]];
+    let mut c = [[m()?, m()?], [m()?, m()?]];
     let g = [[m()?, m()?], [m()?, m()?]];
     let h = [[m()?, m()?], [m()?, m()?]];
+    if kinematic {
+        (a[0][1], a[1][0], c[0][1], c[1][0]) = (0.0, 0.0, 0.0, 0.0);
+    }
     let psd = |g: [[f64; 2]; 2]| {
         let mut s = vesta_kalman::small::mul_t(&g, &g);
         s[0][0] += 1e-3;
