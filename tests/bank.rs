@@ -684,3 +684,92 @@ fn a_kinematic_system_skips_its_zeros_and_changes_no_value() {
     }
     println!("kinematic bank vs FixedKalman: largest difference {worst:.2e} of the scale");
 }
+
+/// The kinematic kernel is the one that runs: skipping `+ 0·y` keeps a `−0` that the dense
+/// kernel's `0·x + (−0)` turns into `+0` (equal values, told apart by their sign).
+#[test]
+fn the_kinematic_kernel_is_the_one_that_runs() {
+    use vesta_kalman::{ConstantVelocity, LinearSystem};
+    let cv = FixedSystem::<4, 2, 0>::try_from(
+        &LinearSystem::constant_velocity(&ConstantVelocity::default()).unwrap(),
+    )
+    .unwrap();
+    let kf = FixedKalman::<4, 2, 0>::new([1.0, -0.0, 0.0, -0.0], small::identity()).unwrap();
+    let mut fast = KalmanBank::shared(&cv);
+    fast.push(&kf).unwrap();
+    let mut dense = fast.clone().with_dense_kernel();
+    fast.predict(None).unwrap();
+    dense.predict(None).unwrap();
+    let (f, d) = (fast.mean(0).unwrap()[1], dense.mean(0).unwrap()[1]);
+    // μ₁ = A₁₀ μ₀ + A₁₁ μ₁ + A₁₃ μ₃: densely (0·1 = +0) + (−0) + 0.1·(−0) = +0; kept terms only: −0
+    assert!(f == 0.0 && d == 0.0 && f.is_sign_negative() && d.is_sign_positive(), "{f:?} {d:?}");
+    let mut lone = kf;
+    lone.predict(&cv, &[]).unwrap();
+    assert_eq!(fast.mean(0).unwrap(), *lone.mean());
+}
+
+/// SORT's box model (state `[u, v, s, r, u', v', s']`, the first four measured, `r`
+/// without a rate) is kinematic for 7 states and 4 measurements: the kernel gives the
+/// dense kernel's values and `FixedKalman`'s to rounding.
+#[test]
+fn sorts_box_model_is_kinematic() {
+    use vesta_kalman::BankStructure;
+    let mut a = small::identity::<7>();
+    for i in 0..3 {
+        a[i][i + 4] = 1.0;
+    }
+    let c: SMat<4, 7> = std::array::from_fn(|i| std::array::from_fn(|j| if i == j { 1.0 } else { 0.0 }));
+    let q: SMat<7, 7> = std::array::from_fn(|i| {
+        std::array::from_fn(|j| if i == j { [1.0, 1.0, 1.0, 1.0, 0.01, 0.01, 1e-4][i] } else { 0.0 })
+    });
+    let r: SMat<4, 4> = std::array::from_fn(|i| {
+        std::array::from_fn(|j| if i == j { [1.0, 1.0, 10.0, 10.0][i] } else { 0.0 })
+    });
+    let sys = FixedSystem::<7, 4, 0>::new(a, [[]; 7], c, q, r).unwrap();
+    let mut fast = KalmanBank::shared(&sys);
+    assert_eq!(fast.structure(), BankStructure::Kinematic);
+    let mut rng = StdRng::seed_from_u64(77);
+    let count = 2 * BANK_LANES + 3;
+    let mut alone: Vec<FixedKalman<7, 4, 0>> = (0..count)
+        .map(|_| {
+            let mean: SVec<7> = std::array::from_fn(|_| rng.random_range(-50.0..50.0));
+            FixedKalman::new(mean, spd(&mut rng, 1.0)).unwrap()
+        })
+        .collect();
+    for kf in &alone {
+        fast.push(kf).unwrap();
+    }
+    let mut dense = fast.clone().with_dense_kernel();
+    for step in 0..40 {
+        let ys: Vec<SVec<4>> =
+            (0..count).map(|_| std::array::from_fn(|_| rng.random_range(-60.0..60.0))).collect();
+        let masks: Option<Vec<[bool; 4]>> = (step % 2 == 1)
+            .then(|| (0..count).map(|_| std::array::from_fn(|_| rng.random_range(0..4) > 0)).collect());
+        fast.step(&ys, masks.as_deref(), None).unwrap();
+        dense.step(&ys, masks.as_deref(), None).unwrap();
+        for i in 0..count {
+            let (f, d) = (fast.filter(i).unwrap(), dense.filter(i).unwrap());
+            assert_eq!(f.mean(), d.mean(), "step {step}, filter {i}: mean");
+            assert_eq!(f.cov(), d.cov(), "step {step}, filter {i}: covariance");
+            let mask = masks.as_ref().map_or([true; 4], |m| m[i]);
+            let yo: [Option<f64>; 4] = std::array::from_fn(|a| mask[a].then_some(ys[i][a]));
+            alone[i].update_partial(&sys, &yo).unwrap();
+            alone[i].predict(&sys, &[]).unwrap();
+            let (m, p) = (f.mean(), f.cov());
+            for a in 0..7 {
+                let sa = alone[i].cov()[a][a].sqrt();
+                assert!(
+                    (m[a] - alone[i].mean()[a]).abs() <= ROUNDING * sa,
+                    "step {step}, filter {i}: mean {a}"
+                );
+                for b in 0..7 {
+                    let scale = (alone[i].cov()[a][a] * alone[i].cov()[b][b]).sqrt();
+                    assert!(
+                        (p[a][b] - alone[i].cov()[a][b]).abs() <= ROUNDING * scale,
+                        "step {step}, filter {i}"
+                    );
+                }
+            }
+        }
+    }
+}

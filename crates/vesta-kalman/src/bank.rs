@@ -92,6 +92,15 @@ impl<const N: usize, const M: usize, const P: usize> SysLanes<N, M, P> {
         put(&mut self.sv, s.measurement_cov(), l);
     }
 
+    /// Whether every lane's system is kinematic ([`BankStructure::Kinematic`]): `A`'s
+    /// entries off its diagonal and off `(i, i + M)` and `C`'s off `(a, a)` exactly 0.
+    fn is_kinematic(&self) -> bool {
+        let zero = |v: &V| v.iter().all(|&x| x == 0.0);
+        let a_ok = (0..N).all(|i| (0..N).all(|k| k == i || k == i + M || zero(&self.a[i][k])));
+        let c_ok = (0..M).all(|a| (0..N).all(|k| k == a || zero(&self.c[a][k])));
+        a_ok && c_ok
+    }
+
     fn broadcast(s: &FixedSystem<N, M, P>) -> Self {
         let mut out = Self::benign();
         for l in 0..L {
@@ -116,6 +125,7 @@ impl<const N: usize, const M: usize, const P: usize> SysLanes<N, M, P> {
 
 /// How a [`KalmanBank`]'s kernel treats its system's matrices ([`KalmanBank::structure`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum BankStructure {
     /// Every product of `A` and `C` is computed.
     Dense,
@@ -126,8 +136,13 @@ pub enum BankStructure {
     /// 0: about half the arithmetic of a step of the constant-velocity model. The
     /// constant-velocity model of any number of axes
     /// ([`LinearSystem::constant_velocity`](crate::LinearSystem::constant_velocity)) and
-    /// SORT's 7-state box model are kinematic. Each value is the one the dense kernel gives
-    /// (`x + 0·y = x` for finite `y`), up to the sign of a zero.
+    /// SORT's 7-state box model are kinematic (an interleaved layout such as
+    /// `[x, vx, y, vy]` is not: it runs dense). Each value is the one the dense kernel
+    /// gives (`x + 0·y = x` for finite `y`), up to the sign of a zero, and a lane fails
+    /// where the dense kernel's fails: the intermediate values the skipped products would
+    /// have multiplied by 0 are probed for overflow. A block in which any filter has a
+    /// partial measurement computes `C`'s products densely (its rows are gathered per
+    /// lane), so the sign of a zero in one filter can depend on its neighbours' masks.
     Kinematic,
 }
 
@@ -251,6 +266,8 @@ pub struct KalmanBank<const N: usize, const M: usize, const P: usize> {
     shared: bool,
     /// The dense kernel even for a kinematic system ([`KalmanBank::with_dense_kernel`]).
     dense: bool,
+    /// The shared system's structure, found when it is set ([`KalmanBank::structure`]).
+    kinematic: bool,
     /// One entry when shared, else one per block.
     systems: Vec<SysLanes<N, M, P>>,
     /// `state_rows(N)` rows per block.
@@ -303,18 +320,12 @@ struct Chunk<'a, const M: usize> {
 
 impl<const N: usize, const M: usize, const P: usize> KalmanBank<N, M, P> {
     /// How the kernel treats the system's matrices: [`BankStructure::Kinematic`] for a
-    /// shared system of that structure, [`BankStructure::Dense`] otherwise (checked on
-    /// the values, every time the shared system is set).
+    /// shared system of that structure (found on the values whenever the shared system is
+    /// set) unless [`KalmanBank::with_dense_kernel`] was asked for,
+    /// [`BankStructure::Dense`] otherwise. It holds for every call and both covariance
+    /// forms.
     pub fn structure(&self) -> BankStructure {
-        let kinematic = self.shared
-            && !self.dense
-            && self.systems.first().is_some_and(|s| {
-                let a_ok = (0..N)
-                    .all(|i| (0..N).all(|k| k == i || k == i + M || s.a[i][k].iter().all(|&v| v == 0.0)));
-                let c_ok = (0..M).all(|a| (0..N).all(|k| k == a || s.c[a][k].iter().all(|&v| v == 0.0)));
-                a_ok && c_ok
-            });
-        if kinematic { BankStructure::Kinematic } else { BankStructure::Dense }
+        if self.kinematic && !self.dense { BankStructure::Kinematic } else { BankStructure::Dense }
     }
 
     /// The same bank, stepped by the dense kernel whatever its system's structure (to
@@ -343,6 +354,7 @@ impl<const N: usize, const M: usize, const P: usize> KalmanBank<N, M, P> {
             form: CovarianceForm::default(),
             shared,
             dense: false,
+            kinematic: shared && systems.first().is_some_and(SysLanes::is_kinematic),
             systems,
             state: Vec::new(),
             innov: Vec::new(),
@@ -586,6 +598,7 @@ impl<const N: usize, const M: usize, const P: usize> KalmanBank<N, M, P> {
             return Err(KalmanError::Bank { what: "this bank has a system per filter: set_system" });
         }
         self.systems[0] = SysLanes::broadcast(system);
+        self.kinematic = self.systems[0].is_kinematic();
         Ok(())
     }
 
@@ -948,10 +961,11 @@ impl<const N: usize, const M: usize, const P: usize> WithSimd for Kernel<'_, '_,
             (Op::Update, true, true) => {
                 run_with::<S, N, M, P, true, false, true, true>(simd, job, chunk, systems, failures)
             }
-            (Op::Update, false, kin) => {
-                // the plain form's update is rarely asked for: dense only
-                let _ = kin;
+            (Op::Update, false, false) => {
                 run_with::<S, N, M, P, true, false, false, false>(simd, job, chunk, systems, failures)
+            }
+            (Op::Update, false, true) => {
+                run_with::<S, N, M, P, true, false, false, true>(simd, job, chunk, systems, failures)
             }
             (Op::Step, true, false) => {
                 run_with::<S, N, M, P, true, true, true, false>(simd, job, chunk, systems, failures)
@@ -959,8 +973,11 @@ impl<const N: usize, const M: usize, const P: usize> WithSimd for Kernel<'_, '_,
             (Op::Step, true, true) => {
                 run_with::<S, N, M, P, true, true, true, true>(simd, job, chunk, systems, failures)
             }
-            (Op::Step, false, _) => {
+            (Op::Step, false, false) => {
                 run_with::<S, N, M, P, true, true, false, false>(simd, job, chunk, systems, failures)
+            }
+            (Op::Step, false, true) => {
+                run_with::<S, N, M, P, true, true, false, true>(simd, job, chunk, systems, failures)
             }
         };
     }
@@ -1335,6 +1352,16 @@ fn chunk_step<
                 }
             }
             let lct = mul_t(simd, &left, &cv, c_nz);
+            if KIN && !MASKED {
+                // the entries of `left` that neither `left Cᵀ` nor the upper triangle
+                // below reads (k ≥ M, k < i): the dense kernel multiplies them by C's
+                // zeros, and an overflow there fails the lane; so must it here
+                for i in 0..N {
+                    for k in M..i {
+                        probe_update = probe(simd, probe_update, left[i][k]);
+                    }
+                }
+            }
             let mut w = [[zero; M]; N];
             for i in 0..N {
                 for a in 0..M {
@@ -1385,9 +1412,12 @@ fn chunk_step<
         }
         st::<S>(&mut innov[M], c, nis);
         probe_update = probe(simd, probe_update, nis);
-        // a posterior that is not finite makes every predicted entry NaN (each is a dense
-        // sum over all of them, and 0 · ∞ is NaN), so a step checks the prediction only;
-        // which failure it was is then FixedKalman's to say (`step_by_fixed`)
+        // a posterior that is not finite makes a predicted entry non-finite, so a step
+        // checks the prediction only; which failure it was is then FixedKalman's to say
+        // (`step_by_fixed`). Densely, each predicted entry is a sum over all of them (and
+        // 0 · ∞ is NaN); in the kinematic kernel, posterior entry (k, l) reaches predicted
+        // entry (min, max) through the diagonal terms A_kk and A_ll, which `a_nz` keeps
+        // whatever their value (so a zero diagonal still gives 0 · ∞ = NaN)
         if !PREDICT {
             for i in 0..N {
                 probe_update = probe(simd, probe_update, mean[i]);
@@ -1435,7 +1465,18 @@ fn chunk_step<
             }
         }
         mean = next;
-        cov = mul_t_symmetric_add(simd, &sw, &mul(simd, &a, &cov, a_nz), &a, a_nz);
+        let a_cov = mul(simd, &a, &cov, a_nz);
+        if KIN {
+            // (AΣ)_ik for k < i is read by no entry of the upper triangle when A is
+            // kinematic: the dense kernel multiplies it by A's zeros, and an overflow there
+            // fails the lane (as FixedKalman's predict does); so must it here
+            for i in 0..N {
+                for k in 0..i {
+                    probe_predict = probe(simd, probe_predict, a_cov[i][k]);
+                }
+            }
+        }
+        cov = mul_t_symmetric_add(simd, &sw, &a_cov, &a, a_nz);
         for i in 0..N {
             probe_predict = probe(simd, probe_predict, mean[i]);
             for j in i..N {
