@@ -138,9 +138,13 @@ pub enum BankStructure {
     /// ([`LinearSystem::constant_velocity`](crate::LinearSystem::constant_velocity)) and
     /// SORT's 7-state box model are kinematic (an interleaved layout such as
     /// `[x, vx, y, vy]` is not: it runs dense). Each value is the one the dense kernel
-    /// gives (`x + 0·y = x` for finite `y`), up to the sign of a zero, and a lane fails
-    /// where the dense kernel's fails: the intermediate values the skipped products would
-    /// have multiplied by 0 are probed for overflow. A block in which any filter has a
+    /// gives (`x + 0·y = x` for finite `y`), up to the sign of a zero. One case differs: an
+    /// intermediate product that only the skipped terms read (one that the dense kernel
+    /// multiplies by 0) is not computed, so where it would overflow (possible only from a
+    /// covariance far from positive semidefinite, such as extreme values can leave in the
+    /// conditioning form), the dense kernel and `FixedKalman` report an overflow and this
+    /// kernel gives the finite value of the same formula; probing those products instead
+    /// cost 8 % of a step, measured. A block in which any filter has a
     /// partial measurement computes `C`'s products densely (its rows are gathered per
     /// lane), so the sign of a zero in one filter can depend on its neighbours' masks.
     Kinematic,
@@ -252,7 +256,9 @@ pub enum BankStructure {
 /// estimate it had, and that step's result or error is the filter's. So every failure
 /// reported is `FixedKalman`'s own for that filter (in the borderline case of an `S` that
 /// rounding leaves positive definite for one factorisation and not for the other, the
-/// bank may step a filter that `FixedKalman` would refuse). A failure is one filter's:
+/// bank may step a filter that `FixedKalman` would refuse; with a kinematic system, also one
+/// whose dense step would overflow in a product multiplied by 0: [`BankStructure::Kinematic`]).
+/// A failure is one filter's:
 /// that filter keeps its estimate, every other filter steps, and the call returns
 /// [`KalmanError::FiltersFailed`] listing each failure.
 ///
@@ -1352,16 +1358,6 @@ fn chunk_step<
                 }
             }
             let lct = mul_t(simd, &left, &cv, c_nz);
-            if KIN && !MASKED {
-                // the entries of `left` that neither `left Cᵀ` nor the upper triangle
-                // below reads (k ≥ M, k < i): the dense kernel multiplies them by C's
-                // zeros, and an overflow there fails the lane; so must it here
-                for i in 0..N {
-                    for k in M..i {
-                        probe_update = probe(simd, probe_update, left[i][k]);
-                    }
-                }
-            }
             let mut w = [[zero; M]; N];
             for i in 0..N {
                 for a in 0..M {
@@ -1465,18 +1461,10 @@ fn chunk_step<
             }
         }
         mean = next;
-        let a_cov = mul(simd, &a, &cov, a_nz);
-        if KIN {
-            // (AΣ)_ik for k < i is read by no entry of the upper triangle when A is
-            // kinematic: the dense kernel multiplies it by A's zeros, and an overflow there
-            // fails the lane (as FixedKalman's predict does); so must it here
-            for i in 0..N {
-                for k in 0..i {
-                    probe_predict = probe(simd, probe_predict, a_cov[i][k]);
-                }
-            }
-        }
-        cov = mul_t_symmetric_add(simd, &sw, &a_cov, &a, a_nz);
+        // (with a kinematic A, the entries (AΣ)_ik for k < i are read by no entry of the
+        // upper triangle, so they are never computed: see `BankStructure::Kinematic` on
+        // what that changes when one of them would overflow)
+        cov = mul_t_symmetric_add(simd, &sw, &mul(simd, &a, &cov, a_nz), &a, a_nz);
         for i in 0..N {
             probe_predict = probe(simd, probe_predict, mean[i]);
             for j in i..N {
