@@ -167,6 +167,7 @@ const FUZZ_TARGETS: &[&str] = &[
     "conditioning",
     "kalman",
     "kalman_bank",
+    "kalman_bank_kinematic",
     "kalman_nonlinear",
     "track",
 ];
