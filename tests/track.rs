@@ -5,7 +5,7 @@
 
 use vesta_conv::{Border, Image, Pyramid, sample_bilinear};
 use vesta_features::{
-    Corner, CornerParams, FeaturesError, TrackParams, TrackStatus, detect_corners, track_features,
+    Corner, CornerParams, FeaturesError, Track, TrackParams, TrackStatus, detect_corners, track_features,
 };
 
 /// A smooth texture: a sum of sinusoids, defined everywhere, so a moved copy is exact.
@@ -22,30 +22,54 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// The image's pyramid, `levels` above it, with the tests' border.
+fn pyramid(img: &Image, levels: usize) -> Pyramid<'_> {
+    Pyramid::build(img.view(), levels, Border::Reflect101).unwrap()
+}
+
+/// `n.0 × n.1` points from `start`, `step` apart (rows, cols).
+fn grid(n: (usize, usize), start: (f32, f32), step: (f32, f32)) -> Vec<Corner> {
+    (0..n.0)
+        .flat_map(|i| {
+            (0..n.1).map(move |j| Corner {
+                row: start.0 + step.0 * i as f32,
+                col: start.1 + step.1 * j as f32,
+                response: 0.0,
+            })
+        })
+        .collect()
+}
+
+/// The distance from each tracked point to where `truth` says its start went (the points
+/// not tracked left out).
+fn tracked_errors<'a>(
+    pairs: impl Iterator<Item = (&'a Track, &'a Corner)>,
+    truth: impl Fn(&Corner) -> (f64, f64),
+) -> Vec<f64> {
+    pairs
+        .filter(|(t, _)| t.status == TrackStatus::Tracked)
+        .map(|(t, p)| {
+            let (er, ec) = truth(p);
+            (f64::from(t.row) - er).hypot(f64::from(t.col) - ec)
+        })
+        .collect()
+}
+
+/// Where a translation by `(dr, dc)` takes a point.
+fn shifted(dr: f64, dc: f64) -> impl Fn(&Corner) -> (f64, f64) {
+    move |p| (f64::from(p.row) + dr, f64::from(p.col) + dc)
+}
+
 #[test]
 fn known_translations_are_recovered() {
     let (rows, cols) = (240, 320);
     let prev = Image::from_fn(rows, cols, |r, c| texture(r as f64, c as f64));
-    let pp = Pyramid::build(prev.view(), 3, Border::Reflect101).unwrap();
-    let points: Vec<Corner> = (0..8)
-        .flat_map(|i| {
-            (0..10).map(move |j| Corner {
-                row: 40.0 + 20.0 * i as f32,
-                col: 50.0 + 22.0 * j as f32,
-                response: 0.0,
-            })
-        })
-        .collect();
+    let pp = pyramid(&prev, 3);
+    let points = grid((8, 10), (40.0, 50.0), (20.0, 22.0));
     for (dr, dc) in [(0.25, -0.4), (3.3, 1.7), (-7.5, 12.25), (14.0, -14.0), (-20.0, 0.5)] {
         let next = Image::from_fn(rows, cols, |r, c| texture(r as f64 - dr, c as f64 - dc));
-        let np = Pyramid::build(next.view(), 3, Border::Reflect101).unwrap();
-        let tracks = track_features(&pp, &np, &points, None, &TrackParams::default()).unwrap();
-        let errs: Vec<f64> = tracks
-            .iter()
-            .zip(&points)
-            .filter(|(t, _)| t.status == TrackStatus::Tracked)
-            .map(|(t, p)| (f64::from(t.row - p.row) - dr).hypot(f64::from(t.col - p.col) - dc))
-            .collect();
+        let tracks = track_features(&pp, &pyramid(&next, 3), &points, None, &TrackParams::default()).unwrap();
+        let errs = tracked_errors(tracks.iter().zip(&points), shifted(dr, dc));
         let m = median(errs.clone());
         println!("shift ({dr}, {dc}): {} of {} tracked, median error {m:.4} px", errs.len(), points.len());
         assert!(errs.len() >= points.len() * 9 / 10, "most points track");
@@ -62,17 +86,11 @@ fn the_camera_photograph_resampled_is_followed() {
             .unwrap_or_else(|| photo[(r.min(photo.rows() - 1), c.min(photo.cols() - 1))])
     });
     let corners = detect_corners(&photo, &CornerParams::default(), Border::Reflect101).unwrap();
-    let (pp, np) = (
-        Pyramid::build(photo.view(), 3, Border::Reflect101).unwrap(),
-        Pyramid::build(next.view(), 3, Border::Reflect101).unwrap(),
-    );
-    let tracks = track_features(&pp, &np, &corners, None, &TrackParams::default()).unwrap();
-    let errs: Vec<f64> = tracks
-        .iter()
-        .zip(&corners)
-        .filter(|(t, p)| t.status == TrackStatus::Tracked && p.row > 20.0 && p.col > 20.0)
-        .map(|(t, p)| (f64::from(t.row - p.row) - dr).hypot(f64::from(t.col - p.col) - dc))
-        .collect();
+    let tracks =
+        track_features(&pyramid(&photo, 3), &pyramid(&next, 3), &corners, None, &TrackParams::default())
+            .unwrap();
+    let away = tracks.iter().zip(&corners).filter(|(_, p)| p.row > 20.0 && p.col > 20.0);
+    let errs = tracked_errors(away, shifted(dr, dc));
     let m = median(errs.clone());
     println!(
         "camera, {} corners, {} tracked away from the border: median error {m:.4} px",
@@ -184,23 +202,19 @@ fn the_1080p_photograph_translated_exactly() {
     };
     let corners = detect_corners(&photo, &params, Border::Reflect101).unwrap();
     assert_eq!(corners.len(), 1000);
-    let pp = Pyramid::build(photo.view(), 3, Border::Reflect101).unwrap();
+    let pp = pyramid(&photo, 3);
     for (dr, dc) in [(0.3, -0.45), (2.6, -5.3), (-7.75, 9.2), (13.4, 12.1), (-19.6, 4.3), (6.1, -20.0)] {
         let next = spline_shift(&photo, dr, dc);
-        let np = Pyramid::build(next.view(), 3, Border::Reflect101).unwrap();
-        let tracks = track_features(&pp, &np, &corners, None, &TrackParams::default()).unwrap();
+        let tracks =
+            track_features(&pp, &pyramid(&next, 3), &corners, None, &TrackParams::default()).unwrap();
         // away from the border, where the moved image reads the mirrored surface
         let m = 25.0 + 20.0;
-        let considered: Vec<(&vesta_features::Track, &Corner)> = tracks
+        let considered: Vec<(&Track, &Corner)> = tracks
             .iter()
             .zip(&corners)
             .filter(|(_, p)| p.row > m && p.col > m && p.row < rows as f32 - m && p.col < cols as f32 - m)
             .collect();
-        let errs: Vec<f64> = considered
-            .iter()
-            .filter(|(t, _)| t.status == TrackStatus::Tracked)
-            .map(|(t, p)| (f64::from(t.row - p.row) - dr).hypot(f64::from(t.col - p.col) - dc))
-            .collect();
+        let errs = tracked_errors(considered.iter().copied(), shifted(dr, dc));
         let med = median(errs.clone());
         println!(
             "1080p photograph moved by ({dr}, {dc}): {} of {} corners inside tracked, median error {med:.4} px",
@@ -216,7 +230,7 @@ fn the_1080p_photograph_translated_exactly() {
 fn uniform_patches_borders_and_guesses() {
     // a uniform left half, a texture on the right
     let img = Image::from_fn(120, 160, |r, c| if c < 60 { 0.5 } else { texture(r as f64, c as f64) });
-    let p = Pyramid::build(img.view(), 2, Border::Reflect101).unwrap();
+    let p = pyramid(&img, 2);
     let params = TrackParams { max_level: 2, ..TrackParams::default() };
     let pts = [
         Corner { row: 60.0, col: 25.0, response: 0.0 },  // uniform
@@ -237,10 +251,7 @@ fn uniform_patches_borders_and_guesses() {
     // a 30-pixel jump without a pyramid: lost or wrong; with the right guess, found
     let big = Image::from_fn(200, 200, |r, c| texture(r as f64, c as f64));
     let moved = Image::from_fn(200, 200, |r, c| texture(r as f64, c as f64 - 30.0));
-    let (bp, mp) = (
-        Pyramid::build(big.view(), 0, Border::Reflect101).unwrap(),
-        Pyramid::build(moved.view(), 0, Border::Reflect101).unwrap(),
-    );
+    let (bp, mp) = (pyramid(&big, 0), pyramid(&moved, 0));
     let flat = TrackParams { max_level: 0, ..TrackParams::default() };
     let pt = [Corner { row: 100.0, col: 80.0, response: 0.0 }];
     let guess = [Corner { row: 100.0, col: 108.0, response: 0.0 }];
@@ -252,9 +263,9 @@ fn uniform_patches_borders_and_guesses() {
 #[test]
 fn bad_input_is_refused() {
     let img = Image::from_fn(50, 50, |r, c| texture(r as f64, c as f64));
-    let p = Pyramid::build(img.view(), 1, Border::Reflect101).unwrap();
+    let p = pyramid(&img, 1);
     let other = Image::zeros(50, 40);
-    let q = Pyramid::build(other.view(), 1, Border::Reflect101).unwrap();
+    let q = pyramid(&other, 1);
     let pt = [Corner { row: 20.0, col: 20.0, response: 0.0 }];
     let ok = TrackParams { max_level: 1, ..TrackParams::default() };
     let invalid = |name: &'static str| move |e: FeaturesError| matches!(e, FeaturesError::InvalidParameter { name: n, .. } if n == name);
@@ -292,11 +303,9 @@ fn opencv_on_the_same_inputs() {
     // OpenCV's (x, y) is our (col, row)
     let points: Vec<Corner> =
         rows.iter().map(|r| Corner { row: r[1] as f32, col: r[0] as f32, response: 0.0 }).collect();
-    let (pp, np) = (
-        Pyramid::build(prev.view(), 3, Border::Reflect101).unwrap(),
-        Pyramid::build(next.view(), 3, Border::Reflect101).unwrap(),
-    );
-    let tracks = track_features(&pp, &np, &points, None, &TrackParams::default()).unwrap();
+    let tracks =
+        track_features(&pyramid(&prev, 3), &pyramid(&next, 3), &points, None, &TrackParams::default())
+            .unwrap();
     let (dr, dc) = (1.3, -2.7);
     let agree =
         tracks.iter().zip(&rows).filter(|(t, r)| (t.status == TrackStatus::Tracked) == (r[2] == 1.0)).count();
@@ -346,29 +355,11 @@ fn a_small_affine_warp_is_followed() {
         let (dr, dc) = (r as f64 - centre.0 - t.0, c as f64 - centre.1 - t.1);
         texture((a * dr + b * dc) / det + centre.0, (-b * dr + a * dc) / det + centre.1)
     });
-    let (pp, np) = (
-        Pyramid::build(prev.view(), 3, Border::Reflect101).unwrap(),
-        Pyramid::build(next.view(), 3, Border::Reflect101).unwrap(),
-    );
-    let points: Vec<Corner> = (0..6)
-        .flat_map(|i| {
-            (0..8).map(move |j| Corner {
-                row: 50.0 + 28.0 * i as f32,
-                col: 60.0 + 28.0 * j as f32,
-                response: 0.0,
-            })
-        })
-        .collect();
-    let tracks = track_features(&pp, &np, &points, None, &TrackParams::default()).unwrap();
-    let errs: Vec<f64> = tracks
-        .iter()
-        .zip(&points)
-        .filter(|(t, _)| t.status == TrackStatus::Tracked)
-        .map(|(t, p)| {
-            let (er, ec) = forward(f64::from(p.row), f64::from(p.col));
-            (f64::from(t.row) - er).hypot(f64::from(t.col) - ec)
-        })
-        .collect();
+    let points = grid((6, 8), (50.0, 60.0), (28.0, 28.0));
+    let tracks =
+        track_features(&pyramid(&prev, 3), &pyramid(&next, 3), &points, None, &TrackParams::default())
+            .unwrap();
+    let errs = tracked_errors(tracks.iter().zip(&points), |p| forward(f64::from(p.row), f64::from(p.col)));
     let m = median(errs.clone());
     println!("affine warp: {} of {} tracked, median error {m:.4} px", errs.len(), points.len());
     assert!(errs.len() >= points.len() * 9 / 10 && m <= 0.05, "{m}");
@@ -387,19 +378,8 @@ fn the_forward_backward_check_flags_occlusions() {
             texture(r as f64 - 1.5, c as f64 - 2.0)
         }
     });
-    let (pp, np) = (
-        Pyramid::build(prev.view(), 3, Border::Reflect101).unwrap(),
-        Pyramid::build(next.view(), 3, Border::Reflect101).unwrap(),
-    );
-    let occluded: Vec<Corner> = (0..4)
-        .flat_map(|i| {
-            (0..4).map(move |j| Corner {
-                row: 85.0 + 10.0 * i as f32,
-                col: 105.0 + 10.0 * j as f32,
-                response: 0.0,
-            })
-        })
-        .collect();
+    let (pp, np) = (pyramid(&prev, 3), pyramid(&next, 3));
+    let occluded = grid((4, 4), (85.0, 105.0), (10.0, 10.0));
     let clear: Vec<Corner> =
         (0..4).map(|i| Corner { row: 30.0 + 10.0 * i as f32, col: 40.0, response: 0.0 }).collect();
     let params = TrackParams { forward_backward: Some(0.5), ..TrackParams::default() };
@@ -407,7 +387,7 @@ fn the_forward_backward_check_flags_occlusions() {
     assert!(t_clear.iter().all(|t| t.status == TrackStatus::Tracked), "{t_clear:?}");
     let plain = track_features(&pp, &np, &occluded, None, &TrackParams::default()).unwrap();
     let checked = track_features(&pp, &np, &occluded, None, &params).unwrap();
-    let tracked = |v: &[vesta_features::Track]| v.iter().filter(|t| t.status == TrackStatus::Tracked).count();
+    let tracked = |v: &[Track]| v.iter().filter(|t| t.status == TrackStatus::Tracked).count();
     println!(
         "occluded points: {} of 16 tracked without the check, {} with it",
         tracked(&plain),

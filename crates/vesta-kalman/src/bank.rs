@@ -954,38 +954,47 @@ impl<const N: usize, const M: usize, const P: usize> WithSimd for Kernel<'_, '_,
         let joseph = job.form == CovarianceForm::Joseph;
         // called, not taken as function pointers: each is inlined here, where the level's
         // features are enabled
-        match (job.op, joseph, job.kinematic) {
-            (Op::Predict, _, false) => {
-                run_with::<S, N, M, P, false, true, true, false>(simd, job, chunk, systems, failures)
+        match (job.op, joseph) {
+            (Op::Predict, _) => {
+                run_with_structure::<S, N, M, P, false, true, true>(simd, job, chunk, systems, failures)
             }
-            (Op::Predict, _, true) => {
-                run_with::<S, N, M, P, false, true, true, true>(simd, job, chunk, systems, failures)
+            (Op::Update, true) => {
+                run_with_structure::<S, N, M, P, true, false, true>(simd, job, chunk, systems, failures)
             }
-            (Op::Update, true, false) => {
-                run_with::<S, N, M, P, true, false, true, false>(simd, job, chunk, systems, failures)
+            (Op::Update, false) => {
+                run_with_structure::<S, N, M, P, true, false, false>(simd, job, chunk, systems, failures)
             }
-            (Op::Update, true, true) => {
-                run_with::<S, N, M, P, true, false, true, true>(simd, job, chunk, systems, failures)
+            (Op::Step, true) => {
+                run_with_structure::<S, N, M, P, true, true, true>(simd, job, chunk, systems, failures)
             }
-            (Op::Update, false, false) => {
-                run_with::<S, N, M, P, true, false, false, false>(simd, job, chunk, systems, failures)
-            }
-            (Op::Update, false, true) => {
-                run_with::<S, N, M, P, true, false, false, true>(simd, job, chunk, systems, failures)
-            }
-            (Op::Step, true, false) => {
-                run_with::<S, N, M, P, true, true, true, false>(simd, job, chunk, systems, failures)
-            }
-            (Op::Step, true, true) => {
-                run_with::<S, N, M, P, true, true, true, true>(simd, job, chunk, systems, failures)
-            }
-            (Op::Step, false, false) => {
-                run_with::<S, N, M, P, true, true, false, false>(simd, job, chunk, systems, failures)
-            }
-            (Op::Step, false, true) => {
-                run_with::<S, N, M, P, true, true, false, true>(simd, job, chunk, systems, failures)
+            (Op::Step, false) => {
+                run_with_structure::<S, N, M, P, true, true, false>(simd, job, chunk, systems, failures)
             }
         };
+    }
+}
+
+/// [`run_with`] compiled for the job's structure: the kinematic kernel or the dense one.
+#[inline(always)]
+fn run_with_structure<
+    S: Simd,
+    const N: usize,
+    const M: usize,
+    const P: usize,
+    const UPDATE: bool,
+    const PREDICT: bool,
+    const JOSEPH: bool,
+>(
+    simd: S,
+    job: &Job<'_, M, P>,
+    chunk: &mut Chunk<'_, M>,
+    systems: &[SysLanes<N, M, P>],
+    failures: &mut Vec<FilterFailure>,
+) {
+    if job.kinematic {
+        run_with::<S, N, M, P, UPDATE, PREDICT, JOSEPH, true>(simd, job, chunk, systems, failures);
+    } else {
+        run_with::<S, N, M, P, UPDATE, PREDICT, JOSEPH, false>(simd, job, chunk, systems, failures);
     }
 }
 

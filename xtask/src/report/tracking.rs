@@ -262,9 +262,12 @@ pub(crate) fn run(ctx: &mut Ctx, scene: &Image) -> Result<Vec<Block>> {
         .map(|c| Path { scene: truth_poses[0].to_scene(at0(c).0, at0(c).1), found: vec![at0(c)], lost: None })
         .collect();
     let mut frame1_errors = vec![None; paths.len()];
-    let mut prev = Pyramid::build(frames[0].view(), params.max_level, Border::Reflect101)?;
-    for (k, frame) in frames.iter().enumerate().skip(1) {
-        let next = Pyramid::build(frame.view(), params.max_level, Border::Reflect101)?;
+    // every frame's pyramid, built once: the chained tracks and the filtered one read them
+    let pyramids: Vec<Pyramid<'_>> = frames
+        .iter()
+        .map(|f| Pyramid::build(f.view(), params.max_level, Border::Reflect101))
+        .collect::<vesta_conv::Result<_>>()?;
+    for k in 1..FRAMES {
         let alive: Vec<usize> = (0..paths.len()).filter(|&i| paths[i].lost.is_none()).collect();
         let points: Vec<Corner> = alive
             .iter()
@@ -273,7 +276,7 @@ pub(crate) fn run(ctx: &mut Ctx, scene: &Image) -> Result<Vec<Block>> {
                 Corner { row: row as f32, col: col as f32, response: 0.0 }
             })
             .collect();
-        let tracks = track_features(&prev, &next, &points, None, &params)?;
+        let tracks = track_features(&pyramids[k - 1], &pyramids[k], &points, None, &params)?;
         for (&i, t) in alive.iter().zip(&tracks) {
             let (r, c) = (f64::from(t.row), f64::from(t.col));
             let edge = SIDE as f64 - 1.0 - half;
@@ -288,7 +291,6 @@ pub(crate) fn run(ctx: &mut Ctx, scene: &Image) -> Result<Vec<Block>> {
                 paths[i].found.push((r, c));
             }
         }
-        prev = next;
     }
     let error_at = |p: &Path, k: usize| {
         let (tr, tc) = truth_poses[k].to_frame(p.scene);
@@ -396,18 +398,16 @@ pub(crate) fn run(ctx: &mut Ctx, scene: &Image) -> Result<Vec<Block>> {
         [[r, 0.0, 0.0, 0.0], [0.0, r, 0.0, 0.0], [0.0, 0.0, 4.0, 0.0], [0.0, 0.0, 0.0, 4.0]],
     )?;
     // each frame: predict, track the first frame's window from the prediction, update
-    let first = Pyramid::build(frames[0].view(), params.max_level, Border::Reflect101)?;
     let corner = [Corner { row: z0.0 as f32, col: z0.1 as f32, response: 0.0 }];
     let one = TrackParams { forward_backward: None, ..params };
     let mut measured = vec![Outcome::Measured(z0)];
     let mut filtered = vec![(*kf.mean(), *kf.cov())];
     let mut nis = Vec::new();
-    for frame in &frames[1..] {
+    for next in &pyramids[1..] {
         kf.predict(&system, &[])?;
         let m = kf.mean();
         let guess = [Corner { row: m[0] as f32, col: m[1] as f32, response: 0.0 }];
-        let next = Pyramid::build(frame.view(), params.max_level, Border::Reflect101)?;
-        let t = track_features(&first, &next, &corner, Some(&guess), &one)?[0];
+        let t = track_features(&pyramids[0], next, &corner, Some(&guess), &one)?[0];
         let z = (f64::from(t.row), f64::from(t.col));
         // a NaN error is unlike too
         let alike = f64::from(t.error) <= 2.0 * typical;

@@ -35,63 +35,42 @@ pub trait DynNonlinearFilter {
     -> Result<Option<Innovation>>;
 }
 
-impl<S: DynManifold> DynNonlinearFilter for Ekf<S> {
-    type Space = S;
-    fn current(&self) -> &StateEstimate {
-        self.state()
-    }
-    fn state_space(&self) -> &S {
-        self.space()
-    }
-    fn predict_with_cross<F: DynProcessModel>(
-        &mut self,
-        model: &F,
-        u: Option<ColRef<'_, f64>>,
-        dt: f64,
-    ) -> Result<Mat<f64>> {
-        self.predict_cross(model, u, dt)
-    }
-    fn observe<H: DynMeasurementModel>(
-        &mut self,
-        model: &H,
-        obs: &Observation,
-    ) -> Result<Option<Innovation>> {
-        match obs {
-            Observation::Full(y) => self.update(model, y.as_ref()).map(Some),
-            Observation::Partial(y) => self.update_partial(model, y),
-            Observation::Missing => Ok(None),
+/// The two filters answer [`DynNonlinearFilter`] with the same calls of their own.
+macro_rules! dyn_nonlinear_filter {
+    ($filter:ident) => {
+        impl<S: DynManifold> DynNonlinearFilter for $filter<S> {
+            type Space = S;
+            fn current(&self) -> &StateEstimate {
+                self.state()
+            }
+            fn state_space(&self) -> &S {
+                self.space()
+            }
+            fn predict_with_cross<F: DynProcessModel>(
+                &mut self,
+                model: &F,
+                u: Option<ColRef<'_, f64>>,
+                dt: f64,
+            ) -> Result<Mat<f64>> {
+                self.predict_cross(model, u, dt)
+            }
+            fn observe<H: DynMeasurementModel>(
+                &mut self,
+                model: &H,
+                obs: &Observation,
+            ) -> Result<Option<Innovation>> {
+                match obs {
+                    Observation::Full(y) => self.update(model, y.as_ref()).map(Some),
+                    Observation::Partial(y) => self.update_partial(model, y),
+                    Observation::Missing => Ok(None),
+                }
+            }
         }
-    }
+    };
 }
 
-impl<S: DynManifold> DynNonlinearFilter for Ukf<S> {
-    type Space = S;
-    fn current(&self) -> &StateEstimate {
-        self.state()
-    }
-    fn state_space(&self) -> &S {
-        self.space()
-    }
-    fn predict_with_cross<F: DynProcessModel>(
-        &mut self,
-        model: &F,
-        u: Option<ColRef<'_, f64>>,
-        dt: f64,
-    ) -> Result<Mat<f64>> {
-        self.predict_cross(model, u, dt)
-    }
-    fn observe<H: DynMeasurementModel>(
-        &mut self,
-        model: &H,
-        obs: &Observation,
-    ) -> Result<Option<Innovation>> {
-        match obs {
-            Observation::Full(y) => self.update(model, y.as_ref()).map(Some),
-            Observation::Partial(y) => self.update_partial(model, y),
-            Observation::Missing => Ok(None),
-        }
-    }
-}
+dyn_nonlinear_filter!(Ekf);
+dyn_nonlinear_filter!(Ukf);
 
 /// The result of [`filter_dyn`]: the linear path's [`FilterRun`] and the
 /// cross-covariances the smoother needs.
