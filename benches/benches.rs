@@ -11,6 +11,7 @@
 //!   filter-steps), against `FixedKalman` looped over them.
 //! - `nonlinear`: the extended and unscented filters on a unicycle robot with range and
 //!   bearing to two landmarks (throughput in steps).
+//! - `twins`: every allocating image call beside its `_into` twin (`twin_<operation>`).
 mod bank;
 mod conv;
 mod estimate;
@@ -18,6 +19,7 @@ mod features;
 mod kalman;
 mod nonlinear;
 mod ransac;
+mod twins;
 
 criterion::criterion_main!(
     conv::benches,
@@ -26,5 +28,6 @@ criterion::criterion_main!(
     kalman::benches,
     bank::benches,
     nonlinear::benches,
-    ransac::benches
+    ransac::benches,
+    twins::benches
 );

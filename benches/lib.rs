@@ -38,3 +38,84 @@ pub fn resize_bilinear(src: &Image, rows: usize, cols: usize) -> Image {
 
 /// The benchmark sizes: `(label, rows, cols)`.
 pub const SIZES: [(&str, usize, usize); 2] = [("1080p", 1080, 1920), ("4K", 2160, 3840)];
+
+/// An allocating call and its `_into` twin on the same input (issue #14: the allocating
+/// call may cost at most 5 % more). `alloc` drops what it returns; `into` writes into
+/// `outputs` images of the input's shape.
+pub struct Twin {
+    /// The operation, as the criterion group and the interleaved table name it.
+    pub name: &'static str,
+    /// How many images the `_into` call writes.
+    pub outputs: usize,
+    /// The allocating call.
+    pub alloc: Box<dyn Fn(&Image)>,
+    /// The `_into` twin.
+    pub into: Box<dyn Fn(&Image, &mut [Image])>,
+}
+
+/// Every image operation of `vesta-conv` and `vesta-features` that has both forms, with
+/// the peer kit's parameters: zero padding, the asymmetric 3x3 kernel, `gaussian3`,
+/// σ = 2, Sobel, Harris with a 3x3 box and with a σ = 1 Gaussian window, Shi–Tomasi;
+/// then the threaded forms (`par`) of σ = 2, the gradient magnitude and Harris.
+pub fn twins() -> Vec<Twin> {
+    use std::hint::black_box;
+    use vesta_conv::{Border::Zero, Kernel, kernels, par};
+    use vesta_features::{self as f, HarrisParams, Window, par as fpar};
+    let asym = Kernel::new(3, 3, (1..=9).map(|v| v as f32 / 45.0).collect()).expect("valid kernel");
+    let g3 = kernels::gaussian3();
+    let g2 = kernels::gaussian(2.0).expect("valid sigma");
+    let box3 = HarrisParams { window: Window::Box { side: 3 }, k: 0.04 };
+    let gauss1 = HarrisParams::default();
+    let win = Window::Box { side: 3 };
+    macro_rules! twin {
+        ($name:literal, $n:literal, |$i:ident| $alloc:expr, |$j:ident, $o:ident| $into:expr) => {
+            Twin {
+                name: $name,
+                outputs: $n,
+                alloc: Box::new(move |$i: &Image| drop(black_box($alloc.expect("valid")))),
+                into: Box::new(move |$j: &Image, $o: &mut [Image]| $into.expect("valid")),
+            }
+        };
+    }
+    let (a1, a2, g3a, g3b, g2a, g2b, g2c, g2d) =
+        (asym.clone(), asym, g3.clone(), g3, g2.clone(), g2.clone(), g2.clone(), g2);
+    vec![
+        twin!("conv3x3_zeropad_asym", 1, |i| vesta_conv::convolve(i, &a1, Zero), |i, o| {
+            vesta_conv::convolve_into(i, &a2, Zero, &mut o[0])
+        }),
+        twin!("gauss3x3_zeropad", 1, |i| vesta_conv::convolve(i, &g3a, Zero), |i, o| {
+            vesta_conv::convolve_into(i, &g3b, Zero, &mut o[0])
+        }),
+        twin!("gauss_sigma2_zeropad", 1, |i| vesta_conv::convolve(i, &g2a, Zero), |i, o| {
+            vesta_conv::convolve_into(i, &g2b, Zero, &mut o[0])
+        }),
+        twin!("sobel_gradients_zeropad", 2, |i| f::gradients(i, Zero), |i, o| {
+            let (h, v) = o.split_at_mut(1);
+            f::gradients_into(i, Zero, &mut h[0], &mut v[0])
+        }),
+        twin!("sobel_magnitude_zeropad", 1, |i| f::gradient_magnitude(i, Zero), |i, o| {
+            f::gradient_magnitude_into(i, Zero, &mut o[0])
+        }),
+        twin!("sobel_orientation_zeropad", 1, |i| f::gradient_orientation(i, Zero), |i, o| {
+            f::gradient_orientation_into(i, Zero, &mut o[0])
+        }),
+        twin!("harris_box3_zeropad", 1, |i| f::harris_response(i, &box3, Zero), |i, o| {
+            f::harris_response_into(i, &box3, Zero, &mut o[0])
+        }),
+        twin!("harris_gauss1_zeropad", 1, |i| f::harris_response(i, &gauss1, Zero), |i, o| {
+            f::harris_response_into(i, &gauss1, Zero, &mut o[0])
+        }),
+        twin!("shi_tomasi_box3_zeropad", 1, |i| f::shi_tomasi_response(i, win, Zero), |i, o| {
+            f::shi_tomasi_response_into(i, win, Zero, &mut o[0])
+        }),
+        twin!("gauss_sigma2_zeropad_2threads", 1, |i| par::convolve(i, &g2c, Zero), |i, o| {
+            par::convolve_into(i, &g2d, Zero, &mut o[0])
+        }),
+        twin!("sobel_magnitude_zeropad_2threads", 1, |i| fpar::gradient_magnitude(i, Zero), |i, o| {
+            fpar::gradient_magnitude_into(i, Zero, &mut o[0])
+        }),
+        twin!("harris_box3_zeropad_2threads", 1, |i| fpar::harris_response(i, &box3, Zero), |i, o| {
+            fpar::harris_response_into(i, &box3, Zero, &mut o[0])
+        }),
+    ]
+}

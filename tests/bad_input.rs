@@ -308,6 +308,31 @@ fn features() {
     t.err("gradient_magnitude, NaN border", gradient_magnitude(&img, Border::Constant(f32::NAN)), |e| {
         matches!(e, E::Conv(ConvError::NonFiniteBorder { .. }))
     });
+    let mut wrong = Image::zeros(8, 7);
+    let mut right = Image::zeros(8, 8);
+    t.err(
+        "gradients_into, wrong h",
+        gradients_into(&img, Border::Zero, &mut wrong, &mut Image::zeros(8, 8)),
+        |e| matches!(e, E::Conv(ConvError::ShapeMismatch { got_cols: 7, .. })),
+    );
+    t.err("gradients_into, wrong v", gradients_into(&img, Border::Zero, &mut right, &mut wrong), |e| {
+        matches!(e, E::Conv(ConvError::ShapeMismatch { got_cols: 7, .. }))
+    });
+    t.err(
+        "gradient_orientation_into, wrong output",
+        gradient_orientation_into(&img, Border::Zero, &mut wrong),
+        |e| matches!(e, E::Conv(ConvError::ShapeMismatch { .. })),
+    );
+    t.err(
+        "harris_response_into, wrong output",
+        harris_response_into(&img, &HarrisParams::default(), Border::Zero, &mut wrong),
+        |e| matches!(e, E::Conv(ConvError::ShapeMismatch { .. })),
+    );
+    t.err(
+        "shi_tomasi_response_into, empty image and output",
+        shi_tomasi_response_into(&empty, Window::default(), Border::Zero, &mut Image::zeros(0, 0)),
+        |e| matches!(e, E::Conv(ConvError::EmptyImage { .. })),
+    );
     let h = |window| HarrisParams { window, k: 0.04 };
     t.err("harris, even box", harris_response(&img, &h(Window::Box { side: 4 }), Border::Zero), |e| {
         matches!(e, E::InvalidWindow { side: 4 })

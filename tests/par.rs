@@ -1,6 +1,8 @@
 //! The threaded filters (`vesta_conv::par` and `vesta_features::par`, feature `rayon`)
 //! give the same bits as the single-threaded ones, for every border and both kernel kinds
-//! and for the gradients, on images tall enough to be split into several bands.
+//! and for the gradients, on images tall enough to be split into several bands; and
+//! every allocating call gives the bits of its `_into` twin, on one thread and on all
+//! (the allocating calls write through `ImageBuilder`, the twins into the caller's image).
 
 use proptest::prelude::*;
 use vesta_conv::{Image, Kernel, SeparableKernel, convolve, correlate, kernels, par};
@@ -32,6 +34,20 @@ proptest! {
         prop_assert_eq!(par::convolve(&img, &s, border).unwrap(), convolve(&img, &s, border).unwrap());
         let g = kernels::gaussian(1.0 + m as f64).unwrap();
         prop_assert_eq!(par::convolve(&img, &g, border).unwrap(), convolve(&img, &g, border).unwrap());
+        // the _into twins, started from a non-zero image so that a pixel left unwritten shows
+        for (alloc, k) in [(convolve(&img, &k, border).unwrap(), &k)] {
+            let mut out = Image::filled(img.rows(), img.cols(), 7.0);
+            vesta_conv::convolve_into(&img, k, border, &mut out).unwrap();
+            prop_assert_eq!(&out, &alloc);
+            let mut out = Image::filled(img.rows(), img.cols(), 7.0);
+            par::convolve_into(&img, k, border, &mut out).unwrap();
+            prop_assert_eq!(&out, &alloc);
+        }
+        let mut out = Image::filled(img.rows(), img.cols(), 7.0);
+        vesta_conv::correlate_into(&img, &g, border, &mut out).unwrap();
+        prop_assert_eq!(&out, &correlate(&img, &g, border).unwrap());
+        par::correlate_into(&img, &s, border, &mut out).unwrap();
+        prop_assert_eq!(&out, &par::correlate(&img, &s, border).unwrap());
     }
 }
 
@@ -46,9 +62,27 @@ proptest! {
         prop_assert_eq!(fpar::gradients(&img, border).unwrap(), gradients(&img, border).unwrap());
         prop_assert_eq!(fpar::gradient_magnitude(&img, border).unwrap(), gradient_magnitude(&img, border).unwrap());
         prop_assert_eq!(fpar::gradient_orientation(&img, border).unwrap(), gradient_orientation(&img, border).unwrap());
-        let mut out = Image::zeros(img.rows(), img.cols());
+        let fresh = || Image::filled(img.rows(), img.cols(), 7.0);
+        let mut out = fresh();
         fpar::gradient_magnitude_into(&img, border, &mut out).unwrap();
-        prop_assert_eq!(out, gradient_magnitude(&img, border).unwrap());
+        prop_assert_eq!(&out, &gradient_magnitude(&img, border).unwrap());
+        let mut out = fresh();
+        vesta_features::gradient_magnitude_into(&img, border, &mut out).unwrap();
+        prop_assert_eq!(&out, &gradient_magnitude(&img, border).unwrap());
+        let orientation = gradient_orientation(&img, border).unwrap();
+        let mut out = fresh();
+        vesta_features::gradient_orientation_into(&img, border, &mut out).unwrap();
+        prop_assert_eq!(&out, &orientation);
+        let mut out = fresh();
+        fpar::gradient_orientation_into(&img, border, &mut out).unwrap();
+        prop_assert_eq!(&out, &orientation);
+        let g = gradients(&img, border).unwrap();
+        let (mut h, mut v) = (fresh(), fresh());
+        vesta_features::gradients_into(&img, border, &mut h, &mut v).unwrap();
+        prop_assert_eq!((&h, &v), (&g.h, &g.v));
+        let (mut h, mut v) = (fresh(), fresh());
+        fpar::gradients_into(&img, border, &mut h, &mut v).unwrap();
+        prop_assert_eq!((&h, &v), (&g.h, &g.v));
     }
 }
 
@@ -65,6 +99,30 @@ proptest! {
         let params = HarrisParams::default().with_window(window);
         prop_assert_eq!(fpar::harris_response(&img, &params, border).unwrap(), harris_response(&img, &params, border).unwrap());
         prop_assert_eq!(fpar::shi_tomasi_response(&img, window, border).unwrap(), shi_tomasi_response(&img, window, border).unwrap());
+        let fresh = || Image::filled(img.rows(), img.cols(), 7.0);
+        let harris = harris_response(&img, &params, border).unwrap();
+        let shi = shi_tomasi_response(&img, window, border).unwrap();
+        let mut out = fresh();
+        vesta_features::harris_response_into(&img, &params, border, &mut out).unwrap();
+        prop_assert_eq!(&out, &harris);
+        let mut out = fresh();
+        fpar::harris_response_into(&img, &params, border, &mut out).unwrap();
+        prop_assert_eq!(&out, &harris);
+        let mut out = fresh();
+        vesta_features::shi_tomasi_response_into(&img, window, border, &mut out).unwrap();
+        prop_assert_eq!(&out, &shi);
+        let mut out = fresh();
+        fpar::shi_tomasi_response_into(&img, window, border, &mut out).unwrap();
+        prop_assert_eq!(&out, &shi);
+        // the structure tensor's three images, against the response computed from them
+        // (a Harris response is the formula of the tensor's entries at each pixel)
+        let m = vesta_features::structure_tensor(&img, window, border).unwrap();
+        let k = params.k as f32;
+        for (i, &r) in harris.data().iter().enumerate() {
+            let (a, b, c) = (m.a.data()[i], m.b.data()[i], m.c.data()[i]);
+            let t = a + b;
+            prop_assert_eq!(r, a.mul_add(b, -(c * c)) - k * t * t);
+        }
         let cp = CornerParams { harris: params, ..CornerParams::default() };
         let (a, s) = (fpar::detect_corners(&img, &cp, border), detect_corners(&img, &cp, border));
         prop_assert_eq!(format!("{a:?}"), format!("{s:?}"));

@@ -14,6 +14,7 @@
 
 use crate::border::{Border, Source};
 use crate::images::ImageView;
+use crate::out::{ImageBuilder, OutRow};
 use crate::ring::{RowRing, RowsView};
 use std::borrow::Cow;
 use std::ops::Range;
@@ -34,7 +35,7 @@ pub enum Taps<'k> {
 /// Where the engine writes a band's output rows.
 pub(crate) trait RowSink {
     /// Hands `fill` the pixels `strip` of the band's row `k` to write, and keeps them.
-    fn write(&mut self, k: usize, strip: Range<usize>, fill: impl FnOnce(&mut [f32]));
+    fn write(&mut self, k: usize, strip: Range<usize>, fill: impl FnOnce(&mut OutRow<'_>));
     /// `true` if the sink needs whole rows, in order (the caller has checked with
     /// [`whole_rows_fit`] that the engine streams them).
     fn whole_rows(&self) -> bool {
@@ -50,34 +51,54 @@ pub(crate) struct SliceRows<'o> {
 
 impl RowSink for SliceRows<'_> {
     #[inline]
-    fn write(&mut self, k: usize, strip: Range<usize>, fill: impl FnOnce(&mut [f32])) {
+    fn write(&mut self, k: usize, strip: Range<usize>, fill: impl FnOnce(&mut OutRow<'_>)) {
         let o = k * self.cols;
-        fill(&mut self.out[o + strip.start..o + strip.end]);
+        fill(&mut OutRow::new(&mut self.out[o + strip.start..o + strip.end]));
     }
 }
 
-/// Whole rows appended in order to a vector (the allocating calls): each row is written
-/// into an L1 row buffer and appended, so every output pixel is written once and the
-/// output is never zero-filled first. Only for taps and widths the engine streams as
-/// whole rows ([`whole_rows_fit`]).
+/// Whole rows written in order into a new image (the allocating calls): the kernels
+/// store each row straight into the image's memory, which is never zero-filled first
+/// ([`ImageBuilder`]). Only for taps and widths the engine streams as whole rows
+/// ([`whole_rows_fit`]).
 pub(crate) struct AppendRows {
-    pub(crate) out: Vec<f32>,
-    row: Vec<f32>,
+    pub(crate) out: ImageBuilder,
+    cols: usize,
 }
 
 impl AppendRows {
-    /// Room for `rows` rows of `cols` pixels (the caller has checked the size).
+    /// Room for `rows` rows of `cols` pixels (the shape of an input image).
     pub(crate) fn new(rows: usize, cols: usize) -> Self {
-        Self { out: Vec::with_capacity(rows * cols), row: vec![0.0; cols] }
+        Self { out: ImageBuilder::of_shape(rows, cols), cols }
+    }
+}
+
+/// The rows of one thread's band, written in order into its part of a new image
+/// ([`ImageBuilder::par_bands`]).
+#[cfg(feature = "rayon")]
+pub(crate) struct BandRows<'b, 'a> {
+    pub(crate) band: &'b mut crate::out::Band<'a>,
+    pub(crate) cols: usize,
+}
+
+#[cfg(feature = "rayon")]
+impl RowSink for BandRows<'_, '_> {
+    #[inline]
+    fn write(&mut self, _k: usize, strip: Range<usize>, fill: impl FnOnce(&mut OutRow<'_>)) {
+        debug_assert_eq!(strip, 0..self.cols, "whole rows, in order");
+        self.band.push_row(fill);
+    }
+
+    fn whole_rows(&self) -> bool {
+        true
     }
 }
 
 impl RowSink for AppendRows {
     #[inline]
-    fn write(&mut self, _k: usize, strip: Range<usize>, fill: impl FnOnce(&mut [f32])) {
-        debug_assert_eq!(strip, 0..self.row.len(), "whole rows, in order");
-        fill(&mut self.row);
-        self.out.extend_from_slice(&self.row);
+    fn write(&mut self, _k: usize, strip: Range<usize>, fill: impl FnOnce(&mut OutRow<'_>)) {
+        debug_assert_eq!(strip, 0..self.cols, "whole rows, in order");
+        self.out.push_row(fill);
     }
 
     fn whole_rows(&self) -> bool {
@@ -130,7 +151,7 @@ pub(crate) fn run_band(
 
 /// Rows per band: enough bands for load balance, each long enough to amortise the ring.
 #[cfg(feature = "rayon")]
-fn band_rows(rows: usize, kh: usize) -> usize {
+pub(crate) fn band_rows(rows: usize, kh: usize) -> usize {
     let threads = rayon::current_num_threads().max(1);
     (rows.div_ceil(4 * threads)).max(4 * kh).max(16)
 }
@@ -302,7 +323,7 @@ vesta_linalg::simd_fn! {
     /// One output row of a 2-D correlation:
     /// `out[y] = Σ_a Σ_b w[a·kw + b] · buf[starts[a] + y + b]`, where tap row `a` is a buffer
     /// of `width = out.len() + kw − 1` pixels.
-    fn correlate_row(rows: RowsView<'_>, w: &[f32], kh: usize, kw: usize, out: &mut [f32]) {
+    fn correlate_row(rows: RowsView<'_>, w: &[f32], kh: usize, kw: usize, out: &mut OutRow<'_>) {
         debug_assert_eq!(rows.width(), out.len() + kw - 1);
         let tap_row = |a: usize| rows.row(a);
         match (kh, kw) {
@@ -317,7 +338,7 @@ vesta_linalg::simd_fn! {
 /// tap row has its own accumulator, `s_a = Σ_b w[a][b]·p[a][b]` (fused, from 0), so that
 /// the chains run in parallel; the rows are then added in order, `((s_0 + s_1) + s_2)…`.
 #[inline(always)]
-fn fixed<const KH: usize, const KW: usize>(rows: [&[f32]; KH], w: &[f32], out: &mut [f32]) {
+fn fixed<const KH: usize, const KW: usize>(rows: [&[f32]; KH], w: &[f32], out: &mut OutRow<'_>) {
     let w: [[f32; KW]; KH] = std::array::from_fn(|a| std::array::from_fn(|b| w[a * KW + b]));
     let (chunks, scalar) = chunk_plan::<LANES_2D>(out.len());
     for y in chunks {
@@ -328,7 +349,7 @@ fn fixed<const KH: usize, const KW: usize>(rows: [&[f32]; KH], w: &[f32], out: &
                 total[l] += part[l];
             }
         }
-        out[y..y + LANES_2D].copy_from_slice(&total);
+        out.put(y, &total);
     }
     for y in scalar {
         let mut acc = [0.0f32; KH];
@@ -337,7 +358,7 @@ fn fixed<const KH: usize, const KW: usize>(rows: [&[f32]; KH], w: &[f32], out: &
                 acc[a] = w[a][b].mul_add(rows[a][y + b], acc[a]);
             }
         }
-        out[y] = acc[1..].iter().fold(acc[0], |t, s| t + s);
+        out.set(y, acc[1..].iter().fold(acc[0], |t, s| t + s));
     }
 }
 
@@ -357,7 +378,7 @@ fn row_partial<const KW: usize>(row: &[f32], w: &[f32; KW], y: usize) -> [f32; L
 /// Row kernel for any kernel size, in the order of [`fixed`]: per tap row a partial
 /// sum from 0, the rows added in order.
 #[inline(always)]
-fn dynamic(rows: RowsView<'_>, w: &[f32], kh: usize, kw: usize, out: &mut [f32]) {
+fn dynamic(rows: RowsView<'_>, w: &[f32], kh: usize, kw: usize, out: &mut OutRow<'_>) {
     let tap_row = |a: usize| rows.row(a);
     let (chunks, scalar) = chunk_plan::<LANES_2D>(out.len());
     for y in chunks {
@@ -379,7 +400,7 @@ fn dynamic(rows: RowsView<'_>, w: &[f32], kh: usize, kw: usize, out: &mut [f32])
                 }
             }
         }
-        out[y..y + LANES_2D].copy_from_slice(&total);
+        out.put(y, &total);
     }
     for y in scalar {
         let mut total = 0.0f32;
@@ -391,7 +412,7 @@ fn dynamic(rows: RowsView<'_>, w: &[f32], kh: usize, kw: usize, out: &mut [f32])
             }
             total = if a == 0 { acc } else { total + acc };
         }
-        out[y] = total;
+        out.set(y, total);
     }
 }
 
@@ -403,6 +424,7 @@ vesta_linalg::simd_fn! {
     /// One row of the horizontal 1-D pass: `out[y] = Σ_b w[b] · src[y + b]`, with
     /// `src.len() = out.len() + w.len() − 1`.
     pub(crate) fn horizontal_1d(src: &[f32], w: &[f32], sym: bool, out: &mut [f32]) {
+        let out = &mut OutRow::new(out);
         macro_rules! dispatch {
             ($($r:literal),*) => {
                 // the radius of an odd tap count; an even count (the public 1-D passes take
@@ -421,7 +443,7 @@ vesta_linalg::simd_fn! {
 
 vesta_linalg::simd_fn! {
     /// One row of the vertical 1-D pass: `out[y] = Σ_a w[a] · buf[starts[a] + y]`.
-    pub(crate) fn vertical_1d(rows: RowsView<'_>, w: &[f32], sym: bool, out: &mut [f32]) {
+    pub(crate) fn vertical_1d(rows: RowsView<'_>, w: &[f32], sym: bool, out: &mut OutRow<'_>) {
         let n = out.len();
         let row = |a: usize| &rows.row(a)[..n];
         macro_rules! dispatch {
@@ -443,7 +465,7 @@ vesta_linalg::simd_fn! {
 /// Horizontal pass with symmetric taps of radius `R`: mirrored pairs are added first,
 /// `out[y] = Σ_{k<R} w[k]·(src[y+k] + src[y+2R−k]) + w[R]·src[y+R]`.
 #[inline(always)]
-fn h_sym<const R: usize>(src: &[f32], w: &[f32], out: &mut [f32]) {
+fn h_sym<const R: usize>(src: &[f32], w: &[f32], out: &mut OutRow<'_>) {
     let w: [f32; MAX_FIXED_RADIUS + 1] = std::array::from_fn(|k| if k <= R { w[k] } else { 0.0 });
     let (chunks, scalar) = chunk_plan::<LANES>(out.len());
     for y in chunks {
@@ -459,7 +481,7 @@ fn h_sym<const R: usize>(src: &[f32], w: &[f32], out: &mut [f32]) {
         for l in 0..LANES {
             acc[l] = w[R].mul_add(c[l], acc[l]);
         }
-        out[y..y + LANES].copy_from_slice(&acc);
+        out.put(y, &acc);
     }
     for y in scalar {
         let mut acc = 0.0f32;
@@ -467,14 +489,14 @@ fn h_sym<const R: usize>(src: &[f32], w: &[f32], out: &mut [f32]) {
             acc = w[k].mul_add(src[y + k] + src[y + 2 * R - k], acc);
         }
         acc = w[R].mul_add(src[y + R], acc);
-        out[y] = acc;
+        out.set(y, acc);
     }
 }
 
 /// Vertical pass with symmetric taps of radius `R` over the rows `rows[0..=2R]` (the
 /// array is padded with empty slices beyond), in the same order as [`h_sym`].
 #[inline(always)]
-fn v_sym<const R: usize>(rows: [&[f32]; 2 * MAX_FIXED_RADIUS + 1], w: &[f32], out: &mut [f32]) {
+fn v_sym<const R: usize>(rows: [&[f32]; 2 * MAX_FIXED_RADIUS + 1], w: &[f32], out: &mut OutRow<'_>) {
     let w: [f32; MAX_FIXED_RADIUS + 1] = std::array::from_fn(|k| if k <= R { w[k] } else { 0.0 });
     let (chunks, scalar) = chunk_plan::<LANES>(out.len());
     for y in chunks {
@@ -489,7 +511,7 @@ fn v_sym<const R: usize>(rows: [&[f32]; 2 * MAX_FIXED_RADIUS + 1], w: &[f32], ou
         for l in 0..LANES {
             acc[l] = w[R].mul_add(c[l], acc[l]);
         }
-        out[y..y + LANES].copy_from_slice(&acc);
+        out.put(y, &acc);
     }
     for y in scalar {
         let mut acc = 0.0f32;
@@ -497,6 +519,6 @@ fn v_sym<const R: usize>(rows: [&[f32]; 2 * MAX_FIXED_RADIUS + 1], w: &[f32], ou
             acc = w[k].mul_add(rows[k][y] + rows[2 * R - k][y], acc);
         }
         acc = w[R].mul_add(rows[R][y], acc);
-        out[y] = acc;
+        out.set(y, acc);
     }
 }

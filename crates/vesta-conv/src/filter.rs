@@ -115,13 +115,29 @@ pub(crate) fn filter_alloc<F: Filter + ?Sized>(
 ) -> Result<Image> {
     let (rows, cols) = (image.rows(), image.cols());
     let taps = checked_taps(image, kernel, border, mode)?;
-    if exec == Exec::Seq && whole_rows_fit(&taps, cols) {
-        // the engine streams whole rows for these taps: append them, each pixel written
-        // once (filter_into streams the same rows into its slice)
-        let mut sink = AppendRows::new(rows, cols);
-        run_band(image, &taps, border, 0..rows, &mut sink);
-        return Ok(Image::new(rows, cols, sink.out).expect("rows · cols values by construction"));
+    if whole_rows_fit(&taps, cols) {
+        // the engine streams whole rows for these taps: the kernels store them straight
+        // into the new image, each pixel once (filter_into streams the same rows into its
+        // slice)
+        match exec {
+            Exec::Seq => {
+                let mut sink = AppendRows::new(rows, cols);
+                run_band(image, &taps, border, 0..rows, &mut sink);
+                return Ok(sink.out.finish());
+            }
+            #[cfg(feature = "rayon")]
+            Exec::Par => {
+                let band = crate::engine::band_rows(rows, kernel.shape().0);
+                let out = crate::out::ImageBuilder::of_shape(rows, cols).par_bands(band, |range, band| {
+                    run_band(image, &taps, border, range, &mut crate::engine::BandRows { band, cols });
+                    Ok::<(), std::convert::Infallible>(())
+                });
+                return Ok(out.unwrap_or_else(|never| match never {}));
+            }
+        }
     }
+    // strips of a row are written apart: into a zero-filled image (only for rings of
+    // rows beyond L2, where the cost of the fill is small beside the filtering)
     let mut out = Image::zeros(rows, cols);
     filter_into(image, kernel, border, out.view_mut(), mode, exec)?;
     Ok(out)

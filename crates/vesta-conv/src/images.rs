@@ -66,7 +66,7 @@ pub(crate) fn validate(image: ImageView<'_>, border: Border) -> Result<(usize, u
 }
 
 /// `rows · cols`, panicking (never wrapping) when it overflows.
-fn pixel_count(rows: usize, cols: usize) -> usize {
+pub(crate) fn pixel_count(rows: usize, cols: usize) -> usize {
     rows.checked_mul(cols).unwrap_or_else(|| panic!("a {rows}x{cols} image has more pixels than usize holds"))
 }
 

@@ -74,6 +74,7 @@ mod filter;
 mod images;
 mod kernel;
 pub mod kernels;
+mod out;
 #[cfg(feature = "rayon")]
 pub mod par;
 mod pyramid;
@@ -92,6 +93,7 @@ pub use filter::{Filter, convolve, convolve_into, correlate, correlate_into};
 pub use images::{Gray16Image, Gray32FImage, Image, ImageView, ImageViewMut};
 pub use images::{MAX_KERNEL_SIDE, check_kernel_fits};
 pub use kernel::{Kernel, SEPARABLE_TOL, SeparableKernel};
+pub use out::{Band, ImageBuilder, OutRow};
 pub use pyramid::{MAX_PYRAMID_LEVELS, Pyramid, pyr_down, pyr_down_size, sample_bilinear};
 pub use ring::{MAX_RING_VALUES, ROW_CHUNK, RowRing, RowsView};
 pub use rows::{BorderedRows, combine_rows, filter_row};

@@ -119,6 +119,6 @@ pub fn combine_rows(rows: RowsView<'_>, taps: &[f32], out: &mut [f32]) -> Result
             got: rows.width(),
         });
     }
-    vertical_1d(rows, taps, symmetric(taps), out);
+    vertical_1d(rows, taps, symmetric(taps), &mut crate::OutRow::new(out));
     Ok(())
 }

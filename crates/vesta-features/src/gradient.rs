@@ -13,7 +13,7 @@
 //! returns the magnitude divided by `4√2`. The magnitude, equation (6), is the same for all.
 
 use crate::Result;
-use vesta_conv::{Border, BorderedRows, Image, ImageView, ImageViewMut};
+use vesta_conv::{Border, BorderedRows, Image, ImageBuilder, ImageView, ImageViewMut, OutRow};
 
 /// The two Sobel gradient images of equation (5).
 #[derive(Clone, Debug, PartialEq)]
@@ -80,7 +80,7 @@ vesta_linalg::simd_fn! {
     /// One output row of the fused pass: the gradients of `n = out0.len()` pixels, then the
     /// chosen output (`out1` is used for `Both` only). The vector chunks perform the same
     /// operations as [`sobel_at`], lane by lane.
-    fn sobel_row(a: &[f32], b: &[f32], c: &[f32], output: Output, out0: &mut [f32], out1: &mut [f32]) {
+    fn sobel_row(a: &[f32], b: &[f32], c: &[f32], output: Output, out0: &mut OutRow<'_>, out1: &mut OutRow<'_>) {
         let n = out0.len();
         let finish = |h: f32, v: f32| match output {
             Output::Magnitude => h.mul_add(h, v * v).sqrt(),
@@ -91,23 +91,24 @@ vesta_linalg::simd_fn! {
         if output != Output::Orientation {
             while y + L <= n {
                 let (h, v) = sobel_chunk(a, b, c, y);
-                let dst = &mut out0[y..y + L];
                 if output == Output::Both {
-                    dst.copy_from_slice(&h);
-                    out1[y..y + L].copy_from_slice(&v);
+                    out0.put(y, &h);
+                    out1.put(y, &v);
                 } else {
+                    let mut m = [0.0f32; L];
                     for l in 0..L {
-                        dst[l] = h[l].mul_add(h[l], v[l] * v[l]).sqrt();
+                        m[l] = h[l].mul_add(h[l], v[l] * v[l]).sqrt();
                     }
+                    out0.put(y, &m);
                 }
                 y += L;
             }
         }
         for k in y..n {
             let (h, v) = sobel_at(a, b, c, k);
-            out0[k] = finish(h, v);
+            out0.set(k, finish(h, v));
             if output == Output::Both {
-                out1[k] = v;
+                out1.set(k, v);
             }
         }
     }
@@ -131,29 +132,74 @@ fn fused_band(
         let w = window.window((first + k) as isize - 1);
         let r = k * cols..(k + 1) * cols;
         let o1 = if output == Output::Both { &mut out1[r.clone()] } else { &mut out1[..0] };
-        sobel_row(w.row(0), w.row(1), w.row(2), output, &mut out0[r], o1);
+        sobel_row(w.row(0), w.row(1), w.row(2), output, &mut OutRow::new(&mut out0[r]), &mut OutRow::new(o1));
     }
     Ok(())
 }
 
-/// The fused pass into new images, each output pixel written once: rows are computed into a
-/// row buffer (in L1) and appended, so the outputs are never zero-filled first. (The
-/// second image is empty unless `output` is [`Output::Both`].)
+/// The fused pass into new images, each output pixel written once: the kernel stores
+/// each row straight into the images' memory ([`ImageBuilder`]), never zero-filled
+/// first. (The second image has no rows unless `output` is [`Output::Both`].)
 fn fused_alloc(image: ImageView<'_>, border: Border, output: Output) -> Result<(Image, Image)> {
     let (rows, cols) = (image.rows(), image.cols());
     let mut window = BorderedRows::new(image, border, 1, 3)?;
     let both = output == Output::Both;
     let (mut o0, mut o1) =
-        (Vec::with_capacity(rows * cols), Vec::with_capacity(if both { rows * cols } else { 0 }));
-    let (mut r0, mut r1) = (vec![0.0f32; cols], vec![0.0f32; if both { cols } else { 0 }]);
+        (ImageBuilder::new(rows, cols)?, ImageBuilder::new(if both { rows } else { 0 }, cols)?);
     for x in 0..rows {
         let w = window.window(x as isize - 1);
-        sobel_row(w.row(0), w.row(1), w.row(2), output, &mut r0, &mut r1);
-        o0.extend_from_slice(&r0);
-        o1.extend_from_slice(&r1);
+        let (a, b, c) = (w.row(0), w.row(1), w.row(2));
+        o0.push_row(|r0| {
+            if both {
+                o1.push_row(|r1| sobel_row(a, b, c, output, r0, r1));
+            } else {
+                sobel_row(a, b, c, output, r0, &mut OutRow::new(&mut []));
+            }
+        });
     }
-    let img = |d: Vec<f32>, r| Image::new(r, cols, d).expect("rows · cols values by construction");
-    Ok((img(o0, rows), img(o1, if both { rows } else { 0 })))
+    Ok((o0.finish(), o1.finish()))
+}
+
+/// Rows per band on rayon's threads: four bands per thread, at least 16 rows each.
+#[cfg(feature = "rayon")]
+fn par_band_rows(rows: usize) -> usize {
+    rows.div_ceil(4 * rayon::current_num_threads().max(1)).max(16)
+}
+
+/// [`fused_alloc`] over bands of rows on rayon's threads, each band written once into
+/// its rows of the new images: the same bits.
+#[cfg(feature = "rayon")]
+fn fused_par_alloc(image: ImageView<'_>, border: Border, output: Output) -> Result<(Image, Image)> {
+    let (rows, cols) = (image.rows(), image.cols());
+    // validate once, on this thread, so that a band cannot fail alone
+    BorderedRows::new(image, border, 1, 3)?;
+    let band = par_band_rows(rows);
+    let run = |range: std::ops::Range<usize>,
+               b0: &mut vesta_conv::Band<'_>,
+               b1: Option<&mut vesta_conv::Band<'_>>| {
+        let mut window = BorderedRows::new(image, border, 1, 3)?;
+        let mut b1 = b1;
+        for x in range {
+            let w = window.window(x as isize - 1);
+            let (a, b, c) = (w.row(0), w.row(1), w.row(2));
+            b0.push_row(|r0| match b1.as_deref_mut() {
+                Some(b1) => b1.push_row(|r1| sobel_row(a, b, c, output, r0, r1)),
+                None => sobel_row(a, b, c, output, r0, &mut OutRow::new(&mut [])),
+            });
+        }
+        Ok::<(), crate::FeaturesError>(())
+    };
+    if output == Output::Both {
+        let [h, v] = ImageBuilder::par_bands_n(
+            [ImageBuilder::new(rows, cols)?, ImageBuilder::new(rows, cols)?],
+            band,
+            |range, [b0, b1]| run(range, b0, Some(b1)),
+        )?;
+        Ok((h, v))
+    } else {
+        let out = ImageBuilder::new(rows, cols)?.par_bands(band, |range, b0| run(range, b0, None))?;
+        Ok((out, Image::new(0, cols, Vec::new()).expect("no pixels")))
+    }
 }
 
 /// [`fused_band`] over bands of rows on rayon's threads: the same bits.
@@ -169,7 +215,7 @@ fn fused_par(
     let (rows, cols) = (image.rows(), image.cols());
     // validate once, on this thread, so that a band cannot fail alone
     BorderedRows::new(image, border, 1, 3)?;
-    let band = rows.div_ceil(4 * rayon::current_num_threads().max(1)).max(16) * cols.max(1);
+    let band = par_band_rows(rows) * cols.max(1);
     if output == Output::Both {
         out0.par_chunks_mut(band)
             .zip(out1.par_chunks_mut(band))
@@ -185,7 +231,7 @@ fn fused_par(
 /// The gradient functions on rayon's threads (re-exported in [`crate::par`]).
 #[cfg(feature = "rayon")]
 pub(crate) mod par {
-    use super::{Gradients, Output, fused_par};
+    use super::{Gradients, Output, fused_par, fused_par_alloc};
     use crate::Result;
     use vesta_conv::{Border, Image, ImageView, ImageViewMut};
 
@@ -194,10 +240,7 @@ pub(crate) mod par {
     /// # Errors
     /// As [`crate::gradients`].
     pub fn gradients<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Gradients> {
-        let image = image.into();
-        let mut h = Image::zeros(image.rows(), image.cols());
-        let mut v = Image::zeros(image.rows(), image.cols());
-        fused_par(image, border, Output::Both, h.data_mut(), v.data_mut())?;
+        let (h, v) = fused_par_alloc(image.into(), border, Output::Both)?;
         Ok(Gradients { h, v })
     }
 
@@ -206,10 +249,7 @@ pub(crate) mod par {
     /// # Errors
     /// As [`crate::gradients`].
     pub fn gradient_magnitude<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Image> {
-        let image = image.into();
-        let mut out = Image::zeros(image.rows(), image.cols());
-        fused_par(image, border, Output::Magnitude, out.data_mut(), &mut [])?;
-        Ok(out)
+        Ok(fused_par_alloc(image.into(), border, Output::Magnitude)?.0)
     }
 
     /// [`crate::gradient_magnitude_into`] on rayon's threads; bitwise identical results.
@@ -231,10 +271,37 @@ pub(crate) mod par {
     /// # Errors
     /// As [`crate::gradients`].
     pub fn gradient_orientation<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Image> {
-        let image = image.into();
-        let mut out = Image::zeros(image.rows(), image.cols());
-        fused_par(image, border, Output::Orientation, out.data_mut(), &mut [])?;
-        Ok(out)
+        Ok(fused_par_alloc(image.into(), border, Output::Orientation)?.0)
+    }
+
+    /// [`crate::gradients_into`] on rayon's threads; bitwise identical results.
+    ///
+    /// # Errors
+    /// As [`crate::gradients_into`].
+    pub fn gradients_into<'a, 'b, 'c>(
+        image: impl Into<ImageView<'a>>,
+        border: Border,
+        h: impl Into<ImageViewMut<'b>>,
+        v: impl Into<ImageViewMut<'c>>,
+    ) -> Result<()> {
+        let (image, mut h, mut v) = (image.into(), h.into(), v.into());
+        h.check_shape(image.rows(), image.cols())?;
+        v.check_shape(image.rows(), image.cols())?;
+        fused_par(image, border, Output::Both, h.data_mut(), v.data_mut())
+    }
+
+    /// [`crate::gradient_orientation_into`] on rayon's threads; bitwise identical results.
+    ///
+    /// # Errors
+    /// As [`crate::gradient_magnitude_into`].
+    pub fn gradient_orientation_into<'a, 'b>(
+        image: impl Into<ImageView<'a>>,
+        border: Border,
+        out: impl Into<ImageViewMut<'b>>,
+    ) -> Result<()> {
+        let (image, mut out) = (image.into(), out.into());
+        out.check_shape(image.rows(), image.cols())?;
+        fused_par(image, border, Output::Orientation, out.data_mut(), &mut [])
     }
 }
 
@@ -286,6 +353,23 @@ pub fn gradient_magnitude_into<'a, 'b>(
     fused_band(image, border, Output::Magnitude, 0, out.data_mut(), &mut [])
 }
 
+/// [`gradients`] into a caller's two images of the input's shape (`h` for `∇h`, `v` for
+/// `∇v`).
+///
+/// # Errors
+/// As [`gradients`], and a shape mismatch of `h` or `v`.
+pub fn gradients_into<'a, 'b, 'c>(
+    image: impl Into<ImageView<'a>>,
+    border: Border,
+    h: impl Into<ImageViewMut<'b>>,
+    v: impl Into<ImageViewMut<'c>>,
+) -> Result<()> {
+    let (image, mut h, mut v) = (image.into(), h.into(), v.into());
+    h.check_shape(image.rows(), image.cols())?;
+    v.check_shape(image.rows(), image.cols())?;
+    fused_band(image, border, Output::Both, 0, h.data_mut(), v.data_mut())
+}
+
 /// The gradient orientation `atan2(∇v, ∇h)` in radians, in `(−π, π]`, in one fused pass.
 /// With the signs above, `0` points to decreasing `y` (intensity falling to the right
 /// gives `∇h > 0`) and `π/2` to intensity falling downwards. A zero gradient gives `0`.
@@ -294,6 +378,20 @@ pub fn gradient_magnitude_into<'a, 'b>(
 /// As [`gradients`].
 pub fn gradient_orientation<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Image> {
     Ok(fused_alloc(image.into(), border, Output::Orientation)?.0)
+}
+
+/// [`gradient_orientation`] into a caller's buffer of the input's shape.
+///
+/// # Errors
+/// As [`gradient_magnitude_into`].
+pub fn gradient_orientation_into<'a, 'b>(
+    image: impl Into<ImageView<'a>>,
+    border: Border,
+    out: impl Into<ImageViewMut<'b>>,
+) -> Result<()> {
+    let (image, mut out) = (image.into(), out.into());
+    out.check_shape(image.rows(), image.cols())?;
+    fused_band(image, border, Output::Orientation, 0, out.data_mut(), &mut [])
 }
 
 vesta_linalg::simd_fn! {

@@ -26,7 +26,10 @@
 
 use crate::gradient::sobel_products_row;
 use crate::{FeaturesError, Result};
-use vesta_conv::{Border, BorderedRows, ConvError, Image, ImageView, RowRing, RowsView, filter_row, kernels};
+use vesta_conv::{
+    Border, BorderedRows, ConvError, Image, ImageBuilder, ImageView, ImageViewMut, OutRow, RowRing, RowsView,
+    filter_row, kernels,
+};
 
 /// The window `w` of the structure tensor.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -169,8 +172,16 @@ fn finish_px(a: f32, b: f32, c: f32, finish: Finish) -> f32 {
 vesta_linalg::simd_fn! {
     /// The vertical window pass over the product ring and the response, fused: for each
     /// pixel `A = Σ_a w[a]·∇h²[a]` (fused multiply-adds from 0, taps in order), likewise
-    /// `B` and `C`, then the response; the tensor never leaves registers unless asked for.
-    fn tensor_finish_row(rows: RowsView<'_>, taps: &[f32], finish: Finish, out: &mut [f32], bc: &mut [f32]) {
+    /// `B` and `C`, then the response; the tensor never leaves registers unless asked for
+    /// (`b` and `c` are written for [`Finish::Tensor`] only).
+    fn tensor_finish_row(
+        rows: RowsView<'_>,
+        taps: &[f32],
+        finish: Finish,
+        out: &mut OutRow<'_>,
+        b_out: &mut OutRow<'_>,
+        c_out: &mut OutRow<'_>,
+    ) {
         let cols = out.len();
         let (chunks, tail) = (cols / L, cols % L);
         for ch in 0..chunks {
@@ -189,15 +200,15 @@ vesta_linalg::simd_fn! {
             let mut r = [0.0f32; L];
             match finish {
                 Finish::Tensor => {
-                    out[y..y + L].copy_from_slice(&a);
-                    bc[y..y + L].copy_from_slice(&b);
-                    bc[cols + y..cols + y + L].copy_from_slice(&c);
+                    out.put(y, &a);
+                    b_out.put(y, &b);
+                    c_out.put(y, &c);
                     continue;
                 }
                 Finish::Harris(_) => (0..L).for_each(|l| r[l] = finish_px(a[l], b[l], c[l], finish)),
                 Finish::ShiTomasi => (0..L).for_each(|l| r[l] = finish_px(a[l], b[l], c[l], Finish::ShiTomasi)),
             }
-            out[y..y + L].copy_from_slice(&r);
+            out.put(y, &r);
         }
         for y in cols - tail..cols {
             let (mut a, mut b, mut c) = (0.0f32, 0.0f32, 0.0f32);
@@ -207,18 +218,17 @@ vesta_linalg::simd_fn! {
                 b = w.mul_add(row[cols + y], b);
                 c = w.mul_add(row[2 * cols + y], c);
             }
-            out[y] = finish_px(a, b, c, finish);
+            out.set(y, finish_px(a, b, c, finish));
             if finish == Finish::Tensor {
-                bc[y] = b;
-                bc[cols + y] = c;
+                b_out.set(y, b);
+                c_out.set(y, c);
             }
         }
     }
 }
 
-/// Streams the structure tensor of `image` over the output rows `band` in order,
-/// finishes each row with `finish` into a row buffer, and hands it to `emit(row, bc)`
-/// (`bc` holds `B` and `C` side by side for [`Finish::Tensor`], and is empty otherwise).
+/// Streams the structure tensor of `image` over the output rows `band` in order, handing
+/// `emit` the window of product rows of each (to finish with [`tensor_finish_row`]).
 /// Each output row is computed from the product rows of its window alone, and each
 /// product row from the three input rows around it, so bands streamed apart (on threads)
 /// give the bits of one pass.
@@ -226,9 +236,8 @@ fn tensor_rows(
     image: ImageView<'_>,
     taps: &[f32],
     border: Border,
-    finish: Finish,
     band: std::ops::Range<usize>,
-    mut emit: impl FnMut(&[f32], &[f32]),
+    mut emit: impl FnMut(RowsView<'_>),
 ) -> Result<()> {
     let cols = image.cols();
     let r = taps.len() / 2;
@@ -244,8 +253,6 @@ fn tensor_rows(
         max: usize::MAX / 3,
     })?;
     let mut ring = RowRing::new(taps.len(), width)?;
-    let mut out = vec![0.0f32; cols];
-    let mut bc = vec![0.0f32; if finish == Finish::Tensor { 2 * cols } else { 0 }];
     for x in band {
         let window = ring.advance(x as isize - r as isize, |p, slot| {
             let w = input.window(p - 1);
@@ -255,10 +262,15 @@ fn tensor_rows(
                     .expect("taps validated, lengths by construction");
             }
         });
-        tensor_finish_row(window, taps, finish, &mut out, &mut bc);
-        emit(&out, &bc);
+        emit(window);
     }
     Ok(())
+}
+
+/// One finished one-channel row (Harris, Shi–Tomasi) into `out`.
+#[inline]
+fn response_row(window: RowsView<'_>, taps: &[f32], finish: Finish, out: &mut OutRow<'_>) {
+    tensor_finish_row(window, taps, finish, out, &mut OutRow::new(&mut []), &mut OutRow::new(&mut []));
 }
 
 /// The structure tensor `M` at every pixel (its three distinct entries), with the
@@ -275,56 +287,97 @@ pub fn structure_tensor<'a>(
     let taps = window.taps()?;
     let (rows, cols) = (image.rows(), image.cols());
     let (mut a, mut b, mut c) =
-        (Vec::with_capacity(rows * cols), Vec::with_capacity(rows * cols), Vec::with_capacity(rows * cols));
-    tensor_rows(image, &taps, border, Finish::Tensor, 0..rows, |ra, bc| {
-        a.extend_from_slice(ra);
-        b.extend_from_slice(&bc[..cols]);
-        c.extend_from_slice(&bc[cols..]);
+        (ImageBuilder::new(rows, cols)?, ImageBuilder::new(rows, cols)?, ImageBuilder::new(rows, cols)?);
+    tensor_rows(image, &taps, border, 0..rows, |w| {
+        a.push_row(|ra| {
+            b.push_row(|rb| c.push_row(|rc| tensor_finish_row(w, &taps, Finish::Tensor, ra, rb, rc)))
+        });
     })?;
-    let img = |d| Image::new(rows, cols, d).expect("rows · cols values by construction");
-    Ok(StructureTensor { a: img(a), b: img(b), c: img(c) })
+    Ok(StructureTensor { a: a.finish(), b: b.finish(), c: c.finish() })
 }
 
-/// Runs the pipeline to a one-channel response; the output is written row by row once
-/// (no zero-filling first).
+/// Runs the pipeline to a one-channel response, each output pixel stored once straight
+/// into the new image ([`ImageBuilder`]: never zero-filled first).
 fn response(image: ImageView<'_>, taps: &[f32], border: Border, finish: Finish) -> Result<Image> {
-    let (rows, cols) = (image.rows(), image.cols());
-    let mut out = Vec::with_capacity(rows * cols);
-    tensor_rows(image, taps, border, finish, 0..rows, |r, _| out.extend_from_slice(r))?;
-    Ok(Image::new(rows, cols, out).expect("rows · cols values by construction"))
+    let mut out = ImageBuilder::new(image.rows(), image.cols())?;
+    tensor_rows(image, taps, border, 0..image.rows(), |w| {
+        out.push_row(|o| response_row(w, taps, finish, o))
+    })?;
+    Ok(out.finish())
 }
 
-/// [`response`] over bands of rows on rayon's threads: the same bits, each band written
-/// into its rows of the output.
+/// [`response`] into a caller's image of the input's shape.
+fn response_into(
+    image: ImageView<'_>,
+    taps: &[f32],
+    border: Border,
+    finish: Finish,
+    mut out: ImageViewMut<'_>,
+) -> Result<()> {
+    out.check_shape(image.rows(), image.cols())?;
+    let cols = image.cols();
+    let mut rows = out.data_mut().chunks_exact_mut(cols.max(1));
+    tensor_rows(image, taps, border, 0..image.rows(), |w| {
+        let row = rows.next().expect("a row of `out` per row of the image");
+        response_row(w, taps, finish, &mut OutRow::new(row));
+    })
+}
+
+/// Rows per band of the threaded responses: a band's ring re-computes the window's reach
+/// of product rows above it, and bands of at least 8 windows keep that below an eighth.
+#[cfg(feature = "rayon")]
+fn par_band_rows(rows: usize, taps: &[f32]) -> usize {
+    rows.div_ceil(4 * rayon::current_num_threads().max(1)).max(8 * taps.len()).max(16)
+}
+
+/// [`response`] over bands of rows on rayon's threads: the same bits, each band stored
+/// once into its rows of the new image.
 #[cfg(feature = "rayon")]
 fn response_par(image: ImageView<'_>, taps: &[f32], border: Border, finish: Finish) -> Result<Image> {
-    use rayon::prelude::*;
-    let (rows, cols) = (image.rows(), image.cols());
     if image.is_empty() {
         // the single-threaded path reports it
         return response(image, taps, border, finish);
     }
-    // a band's ring re-computes the window's reach of product rows above it: bands of at
-    // least 8 windows keep that below an eighth
-    let band = rows.div_ceil(4 * rayon::current_num_threads().max(1)).max(8 * taps.len()).max(16);
-    let mut out = Image::zeros(rows, cols);
+    ImageBuilder::new(image.rows(), image.cols())?.par_bands(
+        par_band_rows(image.rows(), taps),
+        |range, band| {
+            tensor_rows(image, taps, border, range, |w| band.push_row(|o| response_row(w, taps, finish, o)))
+        },
+    )
+}
+
+/// [`response_into`] over bands of rows on rayon's threads: the same bits.
+#[cfg(feature = "rayon")]
+fn response_par_into(
+    image: ImageView<'_>,
+    taps: &[f32],
+    border: Border,
+    finish: Finish,
+    mut out: ImageViewMut<'_>,
+) -> Result<()> {
+    use rayon::prelude::*;
+    out.check_shape(image.rows(), image.cols())?;
+    if image.is_empty() {
+        return response_into(image, taps, border, finish, out);
+    }
+    let (rows, cols) = (image.rows(), image.cols());
+    let band = par_band_rows(rows, taps);
     out.data_mut().par_chunks_mut(band * cols).enumerate().try_for_each(|(b, chunk)| {
         let range = b * band..b * band + chunk.len() / cols;
-        let mut at = 0;
-        tensor_rows(image, taps, border, finish, range, |r, _| {
-            chunk[at..at + cols].copy_from_slice(r);
-            at += cols;
+        let mut rows = chunk.chunks_exact_mut(cols);
+        tensor_rows(image, taps, border, range, |w| {
+            let row = rows.next().expect("a row of the band per row streamed");
+            response_row(w, taps, finish, &mut OutRow::new(row));
         })
-    })?;
-    Ok(out)
+    })
 }
 
 /// Harris and Shi–Tomasi responses on rayon's threads (re-exported in [`crate::par`]).
 #[cfg(feature = "rayon")]
 pub(crate) mod par {
-    use super::{Finish, HarrisParams, Window, response_par};
+    use super::{Finish, HarrisParams, Window, response_par, response_par_into};
     use crate::Result;
-    use vesta_conv::{Border, Image, ImageView};
+    use vesta_conv::{Border, Image, ImageView, ImageViewMut};
 
     /// [`crate::harris_response`] on rayon's threads; bitwise identical results.
     ///
@@ -350,6 +403,34 @@ pub(crate) mod par {
     ) -> Result<Image> {
         let taps = window.taps()?;
         response_par(image.into(), &taps, border, Finish::ShiTomasi)
+    }
+
+    /// [`crate::harris_response_into`] on rayon's threads; bitwise identical results.
+    ///
+    /// # Errors
+    /// As [`crate::harris_response_into`].
+    pub fn harris_response_into<'a, 'b>(
+        image: impl Into<ImageView<'a>>,
+        params: &HarrisParams,
+        border: Border,
+        out: impl Into<ImageViewMut<'b>>,
+    ) -> Result<()> {
+        let taps = params.validate()?;
+        response_par_into(image.into(), &taps, border, Finish::Harris(params.k as f32), out.into())
+    }
+
+    /// [`crate::shi_tomasi_response_into`] on rayon's threads; bitwise identical results.
+    ///
+    /// # Errors
+    /// As [`crate::shi_tomasi_response_into`].
+    pub fn shi_tomasi_response_into<'a, 'b>(
+        image: impl Into<ImageView<'a>>,
+        window: Window,
+        border: Border,
+        out: impl Into<ImageViewMut<'b>>,
+    ) -> Result<()> {
+        let taps = window.taps()?;
+        response_par_into(image.into(), &taps, border, Finish::ShiTomasi, out.into())
     }
 }
 
@@ -395,4 +476,33 @@ pub fn shi_tomasi_response<'a>(
 ) -> Result<Image> {
     let taps = window.taps()?;
     response(image.into(), &taps, border, Finish::ShiTomasi)
+}
+
+/// [`harris_response`] into a caller's image of the input's shape.
+///
+/// # Errors
+/// As [`harris_response`], and [`FeaturesError::Conv`] with
+/// [`ConvError::ShapeMismatch`] if `out` is not the input's shape.
+pub fn harris_response_into<'a, 'b>(
+    image: impl Into<ImageView<'a>>,
+    params: &HarrisParams,
+    border: Border,
+    out: impl Into<ImageViewMut<'b>>,
+) -> Result<()> {
+    let taps = params.validate()?;
+    response_into(image.into(), &taps, border, Finish::Harris(params.k as f32), out.into())
+}
+
+/// [`shi_tomasi_response`] into a caller's image of the input's shape.
+///
+/// # Errors
+/// As [`harris_response_into`].
+pub fn shi_tomasi_response_into<'a, 'b>(
+    image: impl Into<ImageView<'a>>,
+    window: Window,
+    border: Border,
+    out: impl Into<ImageViewMut<'b>>,
+) -> Result<()> {
+    let taps = window.taps()?;
+    response_into(image.into(), &taps, border, Finish::ShiTomasi, out.into())
 }

@@ -60,9 +60,12 @@ mod gradient;
 pub mod par {
     pub use crate::corners::par::detect_corners;
     pub use crate::gradient::par::{
-        gradient_magnitude, gradient_magnitude_into, gradient_orientation, gradients,
+        gradient_magnitude, gradient_magnitude_into, gradient_orientation, gradient_orientation_into,
+        gradients, gradients_into,
     };
-    pub use crate::harris::par::{harris_response, shi_tomasi_response};
+    pub use crate::harris::par::{
+        harris_response, harris_response_into, shi_tomasi_response, shi_tomasi_response_into,
+    };
 }
 mod harris;
 mod points;
@@ -73,9 +76,13 @@ pub use corners::{
     Corner, CornerParams, Refinement, Selection, detect_corners, refine_corners, select_corners,
 };
 pub use error::{FeaturesError, Result};
-pub use gradient::{Gradients, gradient_magnitude, gradient_magnitude_into, gradient_orientation, gradients};
+pub use gradient::{
+    Gradients, gradient_magnitude, gradient_magnitude_into, gradient_orientation, gradient_orientation_into,
+    gradients, gradients_into,
+};
 pub use harris::{
-    HarrisParams, StructureTensor, Window, harris_response, shi_tomasi_response, structure_tensor,
+    HarrisParams, StructureTensor, Window, harris_response, harris_response_into, shi_tomasi_response,
+    shi_tomasi_response_into, structure_tensor,
 };
 pub use points::{EdgeThreshold, edge_points};
 pub use smooth::{Smoothing, smooth, smooth_into};
