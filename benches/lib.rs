@@ -39,6 +39,9 @@ pub fn resize_bilinear(src: &Image, rows: usize, cols: usize) -> Image {
 /// The benchmark sizes: `(label, rows, cols)`.
 pub const SIZES: [(&str, usize, usize); 2] = [("1080p", 1080, 1920), ("4K", 2160, 3840)];
 
+/// An `_into` call: the input, then the images it writes.
+pub type IntoCall = Box<dyn Fn(&Image, &mut [Image])>;
+
 /// An allocating call and its `_into` twin on the same input (issue #14: the allocating
 /// call may cost at most 5 % more). `alloc` drops what it returns; `into` writes into
 /// `outputs` images of the input's shape.
@@ -50,7 +53,7 @@ pub struct Twin {
     /// The allocating call.
     pub alloc: Box<dyn Fn(&Image)>,
     /// The `_into` twin.
-    pub into: Box<dyn Fn(&Image, &mut [Image])>,
+    pub into: IntoCall,
 }
 
 /// Every image operation of `vesta-conv` and `vesta-features` that has both forms, with

@@ -19,7 +19,7 @@ fn twin_groups(c: &mut Criterion) {
             g.throughput(Throughput::Elements((rows * cols) as u64));
             g.bench_function(BenchmarkId::new("alloc", label), |b| b.iter(|| (t.alloc)(black_box(&img))));
             g.bench_function(BenchmarkId::new("into", label), |b| {
-                b.iter(|| (t.into)(black_box(&img), &mut outs))
+                b.iter(|| (t.into)(black_box(&img), &mut outs));
             });
             g.finish();
         }

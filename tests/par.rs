@@ -21,6 +21,17 @@ fn image() -> impl Strategy<Value = Image> {
     })
 }
 
+/// `convolve_into` on one thread and on all, into an image of sevens, gives `convolve`.
+fn twins_agree<F: vesta_conv::Filter>(img: &Image, k: &F, border: vesta_conv::Border) -> bool {
+    let alloc = convolve(img, k, border).unwrap();
+    let mut out = Image::filled(img.rows(), img.cols(), 7.0);
+    vesta_conv::convolve_into(img, k, border, &mut out).unwrap();
+    let one = out == alloc;
+    let mut out = Image::filled(img.rows(), img.cols(), 7.0);
+    par::convolve_into(img, k, border, &mut out).unwrap();
+    one && out == alloc
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
@@ -35,14 +46,9 @@ proptest! {
         let g = kernels::gaussian(1.0 + m as f64).unwrap();
         prop_assert_eq!(par::convolve(&img, &g, border).unwrap(), convolve(&img, &g, border).unwrap());
         // the _into twins, started from a non-zero image so that a pixel left unwritten shows
-        for (alloc, k) in [(convolve(&img, &k, border).unwrap(), &k)] {
-            let mut out = Image::filled(img.rows(), img.cols(), 7.0);
-            vesta_conv::convolve_into(&img, k, border, &mut out).unwrap();
-            prop_assert_eq!(&out, &alloc);
-            let mut out = Image::filled(img.rows(), img.cols(), 7.0);
-            par::convolve_into(&img, k, border, &mut out).unwrap();
-            prop_assert_eq!(&out, &alloc);
-        }
+        prop_assert!(twins_agree(&img, &k, border));
+        prop_assert!(twins_agree(&img, &s, border));
+        prop_assert!(twins_agree(&img, &g, border));
         let mut out = Image::filled(img.rows(), img.cols(), 7.0);
         vesta_conv::correlate_into(&img, &g, border, &mut out).unwrap();
         prop_assert_eq!(&out, &correlate(&img, &g, border).unwrap());

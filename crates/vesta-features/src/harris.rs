@@ -290,7 +290,7 @@ pub fn structure_tensor<'a>(
         (ImageBuilder::new(rows, cols)?, ImageBuilder::new(rows, cols)?, ImageBuilder::new(rows, cols)?);
     tensor_rows(image, &taps, border, 0..rows, |w| {
         a.push_row(|ra| {
-            b.push_row(|rb| c.push_row(|rc| tensor_finish_row(w, &taps, Finish::Tensor, ra, rb, rc)))
+            b.push_row(|rb| c.push_row(|rc| tensor_finish_row(w, &taps, Finish::Tensor, ra, rb, rc)));
         });
     })?;
     Ok(StructureTensor { a: a.finish(), b: b.finish(), c: c.finish() })
@@ -301,7 +301,7 @@ pub fn structure_tensor<'a>(
 fn response(image: ImageView<'_>, taps: &[f32], border: Border, finish: Finish) -> Result<Image> {
     let mut out = ImageBuilder::new(image.rows(), image.cols())?;
     tensor_rows(image, taps, border, 0..image.rows(), |w| {
-        out.push_row(|o| response_row(w, taps, finish, o))
+        out.push_row(|o| response_row(w, taps, finish, o));
     })?;
     Ok(out.finish())
 }
