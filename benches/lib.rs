@@ -122,3 +122,74 @@ pub fn twins() -> Vec<Twin> {
         }),
     ]
 }
+
+/// A call on an image whose result is dropped (shareable, to run two copies at once).
+pub type ImageCall = Box<dyn Fn(&Image) + Send + Sync>;
+
+/// A single-threaded call and its threaded twin (`par`, rayon's threads) on the same
+/// input, for issue #14's "≥ 1.85x on 2 cores at 4K".
+pub struct ThreadPair {
+    /// The operation.
+    pub name: &'static str,
+    /// On this thread.
+    pub one: ImageCall,
+    /// On rayon's threads.
+    pub all: ImageCall,
+}
+
+/// Every image operation with a threaded path, allocating, with the peer kit's
+/// parameters (zero padding), and corner detection also under `Reflect101`: under zero
+/// padding the photograph's frame holds the largest responses, so that no inner corner
+/// reaches 1 % of them and the selection has nothing to space out.
+pub fn thread_pairs() -> Vec<ThreadPair> {
+    use std::hint::black_box;
+    use vesta_conv::{Border, Kernel, kernels, par};
+    use vesta_features::{self as f, CornerParams, HarrisParams, Refinement, Window, par as fpar};
+    let z = Border::Zero;
+    // leaked so that every closure can hold them by reference (a few bytes, once)
+    let asym: &'static Kernel = Box::leak(Box::new(
+        Kernel::new(3, 3, (1..=9).map(|v| v as f32 / 45.0).collect()).expect("valid kernel"),
+    ));
+    let g3: &'static Kernel = Box::leak(Box::new(kernels::gaussian3()));
+    let g2: &'static vesta_conv::SeparableKernel =
+        Box::leak(Box::new(kernels::gaussian(2.0).expect("valid sigma")));
+    let box3 = HarrisParams { window: Window::Box { side: 3 }, k: 0.04 };
+    let gauss1 = HarrisParams::default();
+    let corners: &'static CornerParams = Box::leak(Box::new(CornerParams {
+        harris: gauss1,
+        refinement: Refinement::Parabola,
+        ..CornerParams::default()
+    }));
+    macro_rules! pair {
+        ($name:literal, |$i:ident| $one:expr, $all:expr) => {
+            ThreadPair {
+                name: $name,
+                one: Box::new(move |$i: &Image| drop(black_box($one.expect("valid")))),
+                all: Box::new(move |$i: &Image| drop(black_box($all.expect("valid")))),
+            }
+        };
+    }
+    vec![
+        pair!("conv3x3_zeropad_asym", |i| vesta_conv::convolve(i, asym, z), par::convolve(i, asym, z)),
+        pair!("gauss3x3_zeropad", |i| vesta_conv::convolve(i, g3, z), par::convolve(i, g3, z)),
+        pair!("gauss_sigma2_zeropad", |i| vesta_conv::convolve(i, g2, z), par::convolve(i, g2, z)),
+        pair!("sobel_gradients_zeropad", |i| f::gradients(i, z), fpar::gradients(i, z)),
+        pair!("sobel_magnitude_zeropad", |i| f::gradient_magnitude(i, z), fpar::gradient_magnitude(i, z)),
+        pair!("harris_box3_zeropad", |i| f::harris_response(i, &box3, z), fpar::harris_response(i, &box3, z)),
+        pair!(
+            "harris_gauss1_zeropad",
+            |i| f::harris_response(i, &gauss1, z),
+            fpar::harris_response(i, &gauss1, z)
+        ),
+        pair!(
+            "corners_harris_gauss1",
+            |i| f::detect_corners(i, corners, z),
+            fpar::detect_corners(i, corners, z)
+        ),
+        pair!(
+            "corners_harris_gauss1_reflect101",
+            |i| f::detect_corners(i, corners, Border::Reflect101),
+            fpar::detect_corners(i, corners, Border::Reflect101)
+        ),
+    ]
+}

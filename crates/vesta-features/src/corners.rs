@@ -283,17 +283,48 @@ fn check_refinement(refinement: Refinement) -> Result<()> {
 /// [`FeaturesError::NonFiniteResponse`] for a NaN or infinite response pixel.
 pub fn select_corners(response: ImageView<'_>, selection: &Selection) -> Result<Vec<Corner>> {
     selection.validate()?;
-    Ok(peaks(response, selection, selection.margin.unwrap_or(0))?
+    Ok(peaks(response, selection, selection.margin.unwrap_or(0), Exec::Seq)?
         .into_iter()
         .map(|(v, x, y)| Corner { row: x as f32, col: y as f32, response: v })
         .collect())
 }
 
+/// How the selection runs: on this thread, or its scans by bands of rows on rayon's
+/// threads. The corners are the same: the maximum of maxima is the maximum, the bands'
+/// candidates are concatenated in raster order, and the sort's order is total (no two
+/// candidates share a pixel), so any sort gives the one order.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Exec {
+    Seq,
+    #[cfg(feature = "rayon")]
+    Par,
+}
+
+/// Rows per band of the threaded scans: four bands per thread, at least 64 rows each.
+#[cfg(feature = "rayon")]
+fn scan_band_rows(rows: usize) -> usize {
+    rows.div_ceil(4 * rayon::current_num_threads().max(1)).max(64)
+}
+
 /// The selected integer peaks `(response, row, col)`, strongest first.
-fn peaks(response: ImageView<'_>, params: &Selection, margin: usize) -> Result<Vec<(f32, usize, usize)>> {
+fn peaks(
+    response: ImageView<'_>,
+    params: &Selection,
+    margin: usize,
+    exec: Exec,
+) -> Result<Vec<(f32, usize, usize)>> {
     let (rows, cols) = (response.rows(), response.cols());
     let r = response.data();
-    let (max, finite) = max_response(r);
+    let (max, finite) = match exec {
+        Exec::Seq => max_response(r),
+        #[cfg(feature = "rayon")]
+        Exec::Par => {
+            use rayon::prelude::*;
+            r.par_chunks(scan_band_rows(rows) * cols.max(1))
+                .map(max_response)
+                .reduce(|| (0.0, true), |(m, f), (n, g)| (if n > m { n } else { m }, f && g))
+        }
+    };
     if !finite {
         let at = r.iter().position(|v| !v.is_finite()).expect("a non-finite pixel was seen");
         return Err(FeaturesError::NonFiniteResponse { row: at / cols, col: at % cols });
@@ -305,17 +336,42 @@ fn peaks(response: ImageView<'_>, params: &Selection, margin: usize) -> Result<V
     let threshold = (params.quality_level * f64::from(max)) as f32;
     let m = margin;
     let nr = params.nms_radius;
-    let mut candidates = Vec::new();
-    for x in m..rows.saturating_sub(m) {
-        let row = &r[x * cols..(x + 1) * cols];
-        for y in m..cols.saturating_sub(m) {
-            let v = row[y];
-            if v > threshold && is_peak(r, rows, cols, x, y, nr) {
-                candidates.push((v, x, y));
+    let scan = |band: std::ops::Range<usize>| {
+        let mut found = Vec::new();
+        for x in band {
+            let row = &r[x * cols..(x + 1) * cols];
+            for y in m..cols.saturating_sub(m) {
+                let v = row[y];
+                if v > threshold && is_peak(r, rows, cols, x, y, nr) {
+                    found.push((v, x, y));
+                }
             }
         }
-    }
-    candidates.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+        found
+    };
+    let order = |a: &(f32, usize, usize), b: &(f32, usize, usize)| {
+        b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2))
+    };
+    let inner = m..rows.saturating_sub(m);
+    let candidates = match exec {
+        Exec::Seq => {
+            let mut c = scan(inner);
+            c.sort_by(order);
+            c
+        }
+        #[cfg(feature = "rayon")]
+        Exec::Par => {
+            use rayon::prelude::*;
+            let band = scan_band_rows(rows);
+            let parts: Vec<Vec<_>> = (0..inner.len().div_ceil(band))
+                .into_par_iter()
+                .map(|k| scan(inner.start + k * band..(inner.start + (k + 1) * band).min(inner.end)))
+                .collect();
+            let mut c = parts.concat();
+            c.par_sort_unstable_by(order);
+            c
+        }
+    };
     Ok(space_out(&candidates, params.min_distance, params.max_corners.unwrap_or(usize::MAX), rows, cols))
 }
 
@@ -463,7 +519,14 @@ pub fn detect_corners<'a>(
     params: &CornerParams,
     border: Border,
 ) -> Result<Vec<Corner>> {
-    detect(image.into(), params, border, |i, p, b| harris_response(i, p, b), |i, b| gradients(i, b))
+    detect(
+        image.into(),
+        params,
+        border,
+        |i, p, b| harris_response(i, p, b),
+        |i, b| gradients(i, b),
+        Exec::Seq,
+    )
 }
 
 /// Harris response (by `harris`), selection and refinement (on gradients by `grad`): the
@@ -474,6 +537,7 @@ fn detect(
     border: Border,
     harris: impl FnOnce(ImageView<'_>, &HarrisParams, Border) -> Result<vesta_conv::Image>,
     grad: impl FnOnce(ImageView<'_>, Border) -> Result<crate::Gradients>,
+    exec: Exec,
 ) -> Result<Vec<Corner>> {
     // the parts of CornerParams::validate, the window's taps kept for the margin
     let taps = params.harris.validate()?;
@@ -485,19 +549,20 @@ fn detect(
     let response = harris(image, &params.harris, border)?;
     let support = 1 + taps.len() / 2;
     let margin = params.selection.margin.unwrap_or(support);
-    let integer: Vec<Corner> = peaks(response.view(), &params.selection, margin)?
+    let integer: Vec<Corner> = peaks(response.view(), &params.selection, margin, exec)?
         .into_iter()
         .map(|(v, x, y)| Corner { row: x as f32, col: y as f32, response: v })
         .collect();
     refine_with(image, response.view(), &integer, params.refinement, border, grad)
 }
 
-/// [`detect_corners`] on all of rayon's threads (feature `rayon`): the Harris response and
-/// the gradients of the refinement by bands of rows, selection and refinement as before;
-/// bitwise identical results.
+/// [`detect_corners`] on all of rayon's threads (feature `rayon`): the Harris response,
+/// the gradients of the refinement, and the selection's scans for the maximum and the
+/// candidate peaks by bands of rows, the candidates' sort on all threads; the greedy
+/// spacing and the refinement as before. Bitwise identical results.
 #[cfg(feature = "rayon")]
 pub(crate) mod par {
-    use super::{Corner, CornerParams, detect};
+    use super::{Corner, CornerParams, Exec, detect};
     use crate::Result;
     use vesta_conv::{Border, ImageView};
 
@@ -516,6 +581,7 @@ pub(crate) mod par {
             border,
             |i, p, b| crate::harris::par::harris_response(i, p, b),
             |i, b| crate::gradient::par::gradients(i, b),
+            Exec::Par,
         )
     }
 }
