@@ -12,7 +12,9 @@
 //! - `nonlinear`: the extended and unscented filters on a unicycle robot with range and
 //!   bearing to two landmarks (throughput in steps).
 //! - `twins`: every allocating image call beside its `_into` twin (`twin_<operation>`).
+//! - `bytes`: the image operations on 8-bit input, read directly and converted first.
 mod bank;
+mod bytes;
 mod conv;
 mod estimate;
 mod features;
@@ -29,5 +31,6 @@ criterion::criterion_main!(
     bank::benches,
     nonlinear::benches,
     ransac::benches,
-    twins::benches
+    twins::benches,
+    bytes::benches
 );

@@ -193,3 +193,60 @@ pub fn thread_pairs() -> Vec<ThreadPair> {
         ),
     ]
 }
+
+/// An operation on an 8-bit image two ways: reading the bytes directly
+/// (`ImageView<'_, u8>`, converted row by row) and converting the whole image first with
+/// `Image::from_luma8` (the same bits; issue #14 asks the first to be at least as fast).
+pub struct BytePair {
+    /// The operation.
+    pub name: &'static str,
+    /// On the bytes.
+    pub direct: ByteCall,
+    /// Converting first.
+    pub convert_first: ByteCall,
+    /// The `f32` call on an image converted beforehand (what reading bytes is measured
+    /// against when the conversion is not counted).
+    pub on_f32: ImageCall,
+}
+
+/// A call on an 8-bit image whose result is dropped.
+pub type ByteCall = Box<dyn Fn(&image::GrayImage)>;
+
+/// The kit's image operations on 8-bit input (`../shared/peers` times OpenCV's on
+/// `CV_8U`), each read directly and converted first.
+pub fn byte_pairs() -> Vec<BytePair> {
+    use std::hint::black_box;
+    use vesta_conv::{Border::Zero, ImageView, Kernel, kernels};
+    use vesta_features::{self as f, HarrisParams, Window};
+    let asym: &'static Kernel = Box::leak(Box::new(
+        Kernel::new(3, 3, (1..=9).map(|v| v as f32 / 45.0).collect()).expect("valid kernel"),
+    ));
+    let g3: &'static Kernel = Box::leak(Box::new(kernels::gaussian3()));
+    let g2: &'static vesta_conv::SeparableKernel =
+        Box::leak(Box::new(kernels::gaussian(2.0).expect("valid sigma")));
+    let box3 = HarrisParams { window: Window::Box { side: 3 }, k: 0.04 };
+    macro_rules! pair {
+        ($name:literal, |$i:ident| $call:expr) => {
+            BytePair {
+                name: $name,
+                direct: Box::new(move |g: &image::GrayImage| {
+                    let $i = ImageView::from_luma8(g);
+                    drop(black_box($call.expect("valid")));
+                }),
+                convert_first: Box::new(move |g: &image::GrayImage| {
+                    let converted = Image::from_luma8(g);
+                    let $i = &converted;
+                    drop(black_box($call.expect("valid")));
+                }),
+                on_f32: Box::new(move |$i: &Image| drop(black_box($call.expect("valid")))),
+            }
+        };
+    }
+    vec![
+        pair!("conv3x3_zeropad_asym", |i| vesta_conv::convolve(i, asym, Zero)),
+        pair!("gauss3x3_zeropad", |i| vesta_conv::convolve(i, g3, Zero)),
+        pair!("gauss_sigma2_zeropad", |i| vesta_conv::convolve(i, g2, Zero)),
+        pair!("sobel_magnitude_zeropad", |i| f::gradient_magnitude(i, Zero)),
+        pair!("harris_box3_zeropad", |i| f::harris_response(i, &box3, Zero)),
+    ]
+}

@@ -146,7 +146,7 @@ fn conv() {
     t.err("Image::new, short buffer", Image::new(2, 3, vec![0.0; 5]), |e| {
         matches!(e, E::BufferLength { .. })
     });
-    t.err("ImageView::new, rows · cols overflows", ImageView::new(usize::MAX, 2, &[]), |e| {
+    t.err("ImageView::new, rows · cols overflows", ImageView::<f32>::new(usize::MAX, 2, &[]), |e| {
         matches!(e, E::BufferLength { .. })
     });
     t.err("Kernel::new, rows · cols overflows", Kernel::new(usize::MAX, 3, vec![]), |e| {

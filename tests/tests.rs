@@ -23,3 +23,4 @@ mod pyramid;
 mod ransac_kit;
 mod simd_levels;
 mod track;
+mod u8_input;

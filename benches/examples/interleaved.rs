@@ -7,15 +7,19 @@
 //!   Beside it, in the same rounds, the machine's own ceiling for that operation: two
 //!   single-threaded copies run at once on two threads, `2 · t(one) / t(two copies)`
 //!   (what two independent jobs would gain; on a shared VM it can be well below 2).
+//! - `bytes`: each operation on an 8-bit image read directly (`ImageView<'_, u8>`)
+//!   against the same call on the image converted to `f32` beforehand (the conversion not
+//!   counted: what reading bytes costs over reading floats); the ratio is bytes / `f32`.
+//!   (Against converting first, conversion counted, criterion's `bytes_<op>` groups.)
 //!
 //! Per round, enough calls of each for about 20 ms, the order swapped every round, after
 //! two rounds of warm-up; the table gives the median per-call time of each and the median
 //! of the per-round ratios.
 //!
-//! `cargo run --release -p vesta-benches --example interleaved -- twins|threads [FILTER [ROUNDS]]`
+//! `cargo run --release -p vesta-benches --example interleaved -- twins|threads|bytes [FILTER [ROUNDS]]`
 
 use std::time::Instant;
-use vesta_benches::{SIZES, camera, resize_bilinear, thread_pairs, twins};
+use vesta_benches::{SIZES, byte_pairs, camera, resize_bilinear, thread_pairs, twins};
 use vesta_conv::Image;
 
 fn median(v: &mut [f64]) -> f64 {
@@ -77,9 +81,10 @@ fn main() {
         "threads" => {
             ("one thread", format!("{} threads", rayon::current_num_threads()).leak() as &str, "speed-up")
         }
-        other => panic!("mode is twins or threads, not {other}"),
+        "bytes" => ("8-bit, read directly", "`f32` input", "bytes / `f32`"),
+        other => panic!("mode is twins, threads or bytes, not {other}"),
     };
-    if mode == "twins" {
+    if mode != "threads" {
         println!("| operation | size | {a} | {b} | {r} (median of {rounds} rounds) |");
         println!("|---|---|---|---|---|");
     } else {
@@ -95,7 +100,13 @@ fn main() {
                 println!("| {name} | {label} | {x:.3} ms | {y:.3} ms | **{q:.2}x** | {c:.2}x |");
             }
         };
-        if mode == "twins" {
+        if mode == "bytes" {
+            let bytes = img.to_luma8();
+            for p in byte_pairs().into_iter().filter(|p| p.name.contains(filter.as_str())) {
+                let floats = Image::from_luma8(&bytes);
+                row(p.name, interleave(rounds, || (p.direct)(&bytes), || (p.on_f32)(&floats), None));
+            }
+        } else if mode == "twins" {
             for t in twins().into_iter().filter(|t| t.name.contains(filter.as_str())) {
                 let mut outs: Vec<Image> = (0..t.outputs).map(|_| Image::zeros(rows, cols)).collect();
                 row(t.name, interleave(rounds, || (t.alloc)(&img), || (t.into)(&img, &mut outs), None));

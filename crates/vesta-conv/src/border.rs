@@ -1,6 +1,6 @@
 //! Border rules: what a filter reads for pixels outside the image.
 
-use crate::{ConvError, Result};
+use crate::{ConvError, Pixel, Result};
 
 /// How pixels outside the image are made up when a kernel overhangs the border.
 ///
@@ -121,21 +121,21 @@ impl Border {
 
     /// Fills `out` with positions `start .. start + out.len()` of `row` extended under
     /// this rule: the in-image part is one copy, the rest is read by [`Border::map_index`].
-    pub(crate) fn extend(self, row: &[f32], start: isize, out: &mut [f32]) {
+    pub(crate) fn extend<P: Pixel>(self, row: &[P], start: isize, out: &mut [f32]) {
         let n = row.len() as isize;
         let end = start + out.len() as isize;
         let (lo, hi) = (start.max(0), end.min(n));
         if lo < hi {
-            out[(lo - start) as usize..(hi - start) as usize].copy_from_slice(&row[lo as usize..hi as usize]);
+            P::widen(&row[lo as usize..hi as usize], &mut out[(lo - start) as usize..(hi - start) as usize]);
         }
         for p in (start..end.min(0)).chain(start.max(n)..end) {
             out[(p - start) as usize] = self.read(row, p);
         }
     }
 
-    fn read(self, row: &[f32], i: isize) -> f32 {
+    fn read<P: Pixel>(self, row: &[P], i: isize) -> f32 {
         match self.source(i, row.len()) {
-            Source::Pixel(p) => row[p],
+            Source::Pixel(p) => row[p].to_f32(),
             Source::Value(v) => v,
         }
     }

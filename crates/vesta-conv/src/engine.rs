@@ -13,7 +13,7 @@
 //! `+ w[r]·p[r]`.
 
 use crate::border::{Border, Source};
-use crate::images::ImageView;
+use crate::images::{ImageView, Pixel};
 use crate::out::{ImageBuilder, OutRow};
 use crate::ring::{RowRing, RowsView};
 use std::borrow::Cow;
@@ -136,8 +136,8 @@ pub(crate) fn whole_rows_fit(taps: &Taps<'_>, cols: usize) -> bool {
 const WHOLE_ROW_RING_VALUES: usize = 96 * 1024;
 
 /// Runs the engine on output rows `rows`, writing the band into `out`.
-pub(crate) fn run_band(
-    image: ImageView<'_>,
+pub(crate) fn run_band<P: Pixel>(
+    image: ImageView<'_, P>,
     taps: &Taps<'_>,
     border: Border,
     rows: Range<usize>,
@@ -158,7 +158,13 @@ pub(crate) fn band_rows(rows: usize, kh: usize) -> usize {
 
 /// Runs the engine over bands of output rows on rayon's threads.
 #[cfg(feature = "rayon")]
-pub(crate) fn run_bands(image: ImageView<'_>, taps: &Taps<'_>, border: Border, kh: usize, out: &mut [f32]) {
+pub(crate) fn run_bands<P: Pixel>(
+    image: ImageView<'_, P>,
+    taps: &Taps<'_>,
+    border: Border,
+    kh: usize,
+    out: &mut [f32],
+) {
     let cols = image.cols();
     let band = band_rows(image.rows(), kh);
     use rayon::prelude::*;
@@ -205,8 +211,8 @@ fn strips(cols: usize, ring_rows: usize, extra: usize) -> impl Iterator<Item = R
 /// Correlates the rows `rows` of the output with the `kh × kw` taps `w` (row-major,
 /// centre at `(kh/2, kw/2)`): `out(x, y) = Σ_a Σ_b w[a][b] · I(x + a − kh/2, y + b − kw/2)`,
 /// reading outside pixels by `border`. `out` holds the band, `rows.len() · cols` pixels.
-pub(crate) fn correlate_band(
-    src: ImageView<'_>,
+pub(crate) fn correlate_band<P: Pixel>(
+    src: ImageView<'_, P>,
     w: &[f32],
     kh: usize,
     kw: usize,
@@ -235,8 +241,8 @@ pub(crate) fn correlate_band(
 /// The separable form: `out(x, y) = Σ_a c[a] · h(x + a − kh/2, y)` with the horizontal
 /// pass `h(x, y) = Σ_b r[b] · I(x, y + b − kw/2)`, both under `border`. The ring holds the
 /// `kh` horizontally filtered rows in flight, so each input row is filtered once per strip.
-pub(crate) fn separable_band(
-    src: ImageView<'_>,
+pub(crate) fn separable_band<P: Pixel>(
+    src: ImageView<'_, P>,
     c: &[f32],
     r: &[f32],
     border: Border,
@@ -270,11 +276,12 @@ pub(crate) fn separable_band(
 /// which a strip will need two rows from now: consecutive rows of a strip lie a whole
 /// image row apart, a stride the hardware prefetchers do not follow across pages.
 #[inline(always)]
-fn prefetch_segment(src: ImageView<'_>, x: usize, cols: Range<usize>) {
+fn prefetch_segment<P: Pixel>(src: ImageView<'_, P>, x: usize, cols: Range<usize>) {
     #[cfg(target_arch = "x86_64")]
     if x < src.rows() {
         let row = &src.row(x)[cols];
-        for line in row.chunks(16) {
+        // one hint per 64-byte line
+        for line in row.chunks((64 / std::mem::size_of::<P>()).max(1)) {
             // SAFETY: prefetching is a hint; the pointer is in bounds and is never dereferenced
             unsafe {
                 std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(line.as_ptr().cast());
@@ -293,7 +300,13 @@ pub(crate) fn symmetric(w: &[f32]) -> bool {
 
 /// Fills `buf` with positions `start .. start + buf.len()` of input row `v` (any integer;
 /// outside rows and columns are read by `border`).
-pub(crate) fn extend_row(src: ImageView<'_>, border: Border, v: isize, start: isize, buf: &mut [f32]) {
+pub(crate) fn extend_row<P: Pixel>(
+    src: ImageView<'_, P>,
+    border: Border,
+    v: isize,
+    start: isize,
+    buf: &mut [f32],
+) {
     match border.source(v, src.rows()) {
         Source::Pixel(p) => border.extend(src.row(p), start, buf),
         // a row wholly outside the image under a constant rule: every pixel is the constant

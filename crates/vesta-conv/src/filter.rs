@@ -2,7 +2,7 @@
 
 use crate::engine::{AppendRows, Mode, SliceRows, Taps, run_band, whole_rows_fit};
 use crate::images::validate;
-use crate::{Border, Image, ImageView, ImageViewMut, Kernel, Result, SeparableKernel};
+use crate::{Border, Image, ImageView, ImageViewMut, Kernel, Pixel, Result, SeparableKernel};
 use std::borrow::Cow;
 
 /// A kernel that the filters accept: a full [`Kernel`] (one 2-D pass,
@@ -66,8 +66,8 @@ pub(crate) enum Exec {
     Par,
 }
 
-pub(crate) fn filter_into<F: Filter + ?Sized>(
-    image: ImageView<'_>,
+pub(crate) fn filter_into<P: Pixel, F: Filter + ?Sized>(
+    image: ImageView<'_, P>,
     kernel: &F,
     border: Border,
     mut out: ImageViewMut<'_>,
@@ -93,8 +93,8 @@ pub(crate) fn filter_into<F: Filter + ?Sized>(
 
 /// The taps of `kernel` for `mode`, once the image, the border and the kernel's size have
 /// been checked (what both [`filter_into`] and [`filter_alloc`] need first).
-fn checked_taps<'k, F: Filter + ?Sized>(
-    image: ImageView<'_>,
+fn checked_taps<'k, P: Pixel, F: Filter + ?Sized>(
+    image: ImageView<'_, P>,
     kernel: &'k F,
     border: Border,
     mode: Mode,
@@ -106,8 +106,8 @@ fn checked_taps<'k, F: Filter + ?Sized>(
 }
 
 /// [`filter_into`] into a new image of the input's shape.
-pub(crate) fn filter_alloc<F: Filter + ?Sized>(
-    image: ImageView<'_>,
+pub(crate) fn filter_alloc<P: Pixel, F: Filter + ?Sized>(
+    image: ImageView<'_, P>,
     kernel: &F,
     border: Border,
     mode: Mode,
@@ -176,8 +176,8 @@ pub(crate) fn filter_alloc<F: Filter + ?Sized>(
 /// [`crate::ConvError::EmptyImage`], [`crate::ConvError::NonFiniteBorder`],
 /// [`crate::ConvError::KernelTooLarge`] (see [`crate::check_kernel_fits`]). (Kernels are validated
 /// when they are built.)
-pub fn convolve<'a, F: Filter + ?Sized>(
-    image: impl Into<ImageView<'a>>,
+pub fn convolve<'a, P: Pixel, F: Filter + ?Sized>(
+    image: impl Into<ImageView<'a, P>>,
     kernel: &F,
     border: Border,
 ) -> Result<Image> {
@@ -188,8 +188,8 @@ pub fn convolve<'a, F: Filter + ?Sized>(
 ///
 /// # Errors
 /// As [`convolve`], and [`crate::ConvError::ShapeMismatch`] if `out` is not the input's shape.
-pub fn convolve_into<'a, 'b, F: Filter + ?Sized>(
-    image: impl Into<ImageView<'a>>,
+pub fn convolve_into<'a, 'b, P: Pixel, F: Filter + ?Sized>(
+    image: impl Into<ImageView<'a, P>>,
     kernel: &F,
     border: Border,
     out: impl Into<ImageViewMut<'b>>,
@@ -217,8 +217,8 @@ pub fn convolve_into<'a, 'b, F: Filter + ?Sized>(
 ///
 /// # Errors
 /// As [`convolve`].
-pub fn correlate<'a, F: Filter + ?Sized>(
-    image: impl Into<ImageView<'a>>,
+pub fn correlate<'a, P: Pixel, F: Filter + ?Sized>(
+    image: impl Into<ImageView<'a, P>>,
     kernel: &F,
     border: Border,
 ) -> Result<Image> {
@@ -229,8 +229,8 @@ pub fn correlate<'a, F: Filter + ?Sized>(
 ///
 /// # Errors
 /// As [`convolve_into`].
-pub fn correlate_into<'a, 'b, F: Filter + ?Sized>(
-    image: impl Into<ImageView<'a>>,
+pub fn correlate_into<'a, 'b, P: Pixel, F: Filter + ?Sized>(
+    image: impl Into<ImageView<'a, P>>,
     kernel: &F,
     border: Border,
     out: impl Into<ImageViewMut<'b>>,

@@ -48,7 +48,11 @@ pub const MAX_KERNEL_SIDE: usize = 8_000_001;
 ///
 /// # Errors
 /// [`ConvError::KernelTooLarge`].
-pub fn check_kernel_fits(image: ImageView<'_>, kernel_rows: usize, kernel_cols: usize) -> Result<()> {
+pub fn check_kernel_fits<P: Pixel>(
+    image: ImageView<'_, P>,
+    kernel_rows: usize,
+    kernel_cols: usize,
+) -> Result<()> {
     let fits = |k: usize, n: usize| k <= n.saturating_mul(2).saturating_add(1).max(1025);
     if fits(kernel_rows, image.rows()) && fits(kernel_cols, image.cols()) {
         Ok(())
@@ -57,7 +61,7 @@ pub fn check_kernel_fits(image: ImageView<'_>, kernel_rows: usize, kernel_cols: 
     }
 }
 
-pub(crate) fn validate(image: ImageView<'_>, border: Border) -> Result<(usize, usize)> {
+pub(crate) fn validate<P: Pixel>(image: ImageView<'_, P>, border: Border) -> Result<(usize, usize)> {
     border.validate()?;
     if image.is_empty() {
         return Err(ConvError::EmptyImage { rows: image.rows(), cols: image.cols() });
@@ -294,42 +298,85 @@ impl<'a> From<&'a mut Image> for ImageViewMut<'a> {
     }
 }
 
-/// A borrowed, read-only grey image: row-major, contiguous.
-#[derive(Clone, Copy, Debug)]
-pub struct ImageView<'a> {
-    rows: usize,
-    cols: usize,
-    data: &'a [f32],
+/// The pixel types the filters read: `f32` as it is, and `u8`, a camera's native 8-bit
+/// grey, read as `v / 255` (the values of [`Image::from_luma8`]). Each input row is
+/// converted as it streams in, so an 8-bit image is filtered without a conversion pass,
+/// with the bits of converting it first. Sealed.
+pub trait Pixel: Copy + Send + Sync + std::fmt::Debug + private::Sealed + 'static {
+    /// The value the filters read for this pixel.
+    fn to_f32(self) -> f32;
+    /// `out[k] = src[k].to_f32()` over a run of pixels (`src` and `out` of one length).
+    fn widen(src: &[Self], out: &mut [f32]);
 }
 
-impl<'a> ImageView<'a> {
+mod private {
+    pub trait Sealed {}
+    impl Sealed for f32 {}
+    impl Sealed for u8 {}
+}
+
+impl Pixel for f32 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self
+    }
+
+    #[inline(always)]
+    fn widen(src: &[f32], out: &mut [f32]) {
+        out.copy_from_slice(src);
+    }
+}
+
+impl Pixel for u8 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        f32::from(self) / 255.0
+    }
+
+    #[inline]
+    fn widen(src: &[u8], out: &mut [f32]) {
+        widen_u8(src, out);
+    }
+}
+
+vesta_linalg::simd_fn! {
+    /// `out[k] = src[k] / 255` (an exact IEEE division, the bits of [`Image::from_luma8`]).
+    fn widen_u8(src: &[u8], out: &mut [f32]) {
+        assert_eq!(src.len(), out.len(), "one value per pixel");
+        for (o, &v) in out.iter_mut().zip(src) {
+            *o = f32::from(v) / 255.0;
+        }
+    }
+}
+
+/// A borrowed, read-only grey image: row-major, contiguous, of `f32` pixels (the default)
+/// or of 8-bit ones (`ImageView<'_, u8>`, which the filters, gradients and Harris read as
+/// `v / 255`; see [`Pixel`]).
+///
+/// ```
+/// use vesta_conv::{convolve, kernels, Border, Image, ImageView};
+/// let bytes = [0u8, 51, 102, 153, 204, 255];
+/// let camera = ImageView::new(2, 3, &bytes[..]).unwrap(); // an 8-bit view, no copy
+/// let converted = Image::from_luma8(&camera.to_luma8_buffer());
+/// let k = kernels::gaussian3();
+/// // filtering the bytes gives the bits of filtering their f32 conversion
+/// assert_eq!(convolve(camera, &k, Border::Zero).unwrap(), convolve(&converted, &k, Border::Zero).unwrap());
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct ImageView<'a, P = f32> {
+    rows: usize,
+    cols: usize,
+    data: &'a [P],
+}
+
+impl<'a, P: Pixel> ImageView<'a, P> {
     /// Views a row-major buffer of `rows · cols` pixels.
     ///
     /// # Errors
     /// [`ConvError::BufferLength`] if `data.len() != rows · cols`.
-    pub fn new(rows: usize, cols: usize, data: &'a [f32]) -> Result<Self> {
+    pub fn new(rows: usize, cols: usize, data: &'a [P]) -> Result<Self> {
         check_len(rows, cols, data.len())?;
         Ok(Self { rows, cols, data })
-    }
-
-    /// Views the pixels of an `image::ImageBuffer<Luma<f32>, _>` without copying.
-    ///
-    /// ```
-    /// use vesta_conv::image::{ImageBuffer, Luma};
-    /// use vesta_conv::ImageView;
-    /// // the image crate's from_fn gives (x, y) = (column, row)
-    /// let buf: ImageBuffer<Luma<f32>, Vec<f32>> = ImageBuffer::from_fn(3, 2, |x, y| Luma([(x + 10 * y) as f32]));
-    /// let v = ImageView::from_buffer(&buf);
-    /// // the buffer's width is our column count, its height our row count
-    /// assert_eq!((v.rows(), v.cols()), (2, 3));
-    /// assert_eq!(v.get(1, 2), Some(12.0));
-    /// assert!(std::ptr::eq(v.data().as_ptr(), buf.as_raw().as_ptr()));
-    /// ```
-    pub fn from_buffer<C: Deref<Target = [f32]>>(buf: &'a ImageBuffer<Luma<f32>, C>) -> Self {
-        let (cols, rows) = buf.dimensions();
-        let (rows, cols) = (rows as usize, cols as usize);
-        let raw: &'a [f32] = buf.as_raw();
-        Self { rows, cols, data: &raw[..rows * cols] }
     }
 
     /// Number of rows.
@@ -348,12 +395,12 @@ impl<'a> ImageView<'a> {
     }
 
     /// The pixels, row-major.
-    pub fn data(&self) -> &'a [f32] {
+    pub fn data(&self) -> &'a [P] {
         self.data
     }
 
     /// Pixel `(row, col)`, or `None` outside the image.
-    pub fn get(&self, row: usize, col: usize) -> Option<f32> {
+    pub fn get(&self, row: usize, col: usize) -> Option<P> {
         (row < self.rows && col < self.cols).then(|| self.data[row * self.cols + col])
     }
 
@@ -362,8 +409,61 @@ impl<'a> ImageView<'a> {
     /// # Panics
     /// If `row >= rows`.
     #[inline]
-    pub fn row(&self, row: usize) -> &'a [f32] {
+    pub fn row(&self, row: usize) -> &'a [P] {
         &self.data[row * self.cols..(row + 1) * self.cols]
+    }
+}
+
+impl<'a> ImageView<'a, u8> {
+    /// Views the pixels of an 8-bit `image::GrayImage` without copying.
+    pub fn from_luma8(img: &'a GrayImage) -> Self {
+        let (cols, rows) = img.dimensions();
+        let (rows, cols) = (rows as usize, cols as usize);
+        Self { rows, cols, data: &img.as_raw()[..rows * cols] }
+    }
+
+    /// Copies the bytes into an `image::GrayImage`.
+    ///
+    /// # Panics
+    /// If a side exceeds `u32::MAX`.
+    pub fn to_luma8_buffer(&self) -> GrayImage {
+        let side = |n: usize| u32::try_from(n).expect("a side of at most u32::MAX pixels");
+        ImageBuffer::from_raw(side(self.cols), side(self.rows), self.data.to_vec()).expect("buffer fits")
+    }
+
+    /// Converts to an `f32` image, `v / 255`, as [`Image::from_luma8`].
+    pub fn to_image(&self) -> Image {
+        let mut data = vec![0.0; self.data.len()];
+        widen_u8(self.data, &mut data);
+        Image { rows: self.rows, cols: self.cols, data }
+    }
+}
+
+impl<'a> From<&'a GrayImage> for ImageView<'a, u8> {
+    fn from(img: &'a GrayImage) -> Self {
+        ImageView::from_luma8(img)
+    }
+}
+
+impl<'a> ImageView<'a> {
+    /// Views the pixels of an `image::ImageBuffer<Luma<f32>, _>` without copying.
+    ///
+    /// ```
+    /// use vesta_conv::image::{ImageBuffer, Luma};
+    /// use vesta_conv::ImageView;
+    /// // the image crate's from_fn gives (x, y) = (column, row)
+    /// let buf: ImageBuffer<Luma<f32>, Vec<f32>> = ImageBuffer::from_fn(3, 2, |x, y| Luma([(x + 10 * y) as f32]));
+    /// let v = ImageView::from_buffer(&buf);
+    /// // the buffer's width is our column count, its height our row count
+    /// assert_eq!((v.rows(), v.cols()), (2, 3));
+    /// assert_eq!(v.get(1, 2), Some(12.0));
+    /// assert!(std::ptr::eq(v.data().as_ptr(), buf.as_raw().as_ptr()));
+    /// ```
+    pub fn from_buffer<C: Deref<Target = [f32]>>(buf: &'a ImageBuffer<Luma<f32>, C>) -> Self {
+        let (cols, rows) = buf.dimensions();
+        let (rows, cols) = (rows as usize, cols as usize);
+        let raw: &'a [f32] = buf.as_raw();
+        Self { rows, cols, data: &raw[..rows * cols] }
     }
 
     /// Copies into an owned image.
@@ -523,7 +623,7 @@ mod tests {
             Image::new(2, 3, vec![0.0; 5]).unwrap_err(),
             ConvError::BufferLength { rows: 2, cols: 3, expected: 6, got: 5 }
         );
-        assert!(ImageView::new(usize::MAX, 2, &[]).is_err());
+        assert!(ImageView::<f32>::new(usize::MAX, 2, &[]).is_err());
         let mut buf = [0.0; 3];
         assert!(ImageViewMut::new(2, 2, &mut buf).is_err());
     }

@@ -90,7 +90,7 @@ pub use vesta_linalg::simd;
 pub use border::Border;
 pub use error::{ConvError, Result};
 pub use filter::{Filter, convolve, convolve_into, correlate, correlate_into};
-pub use images::{Gray16Image, Gray32FImage, Image, ImageView, ImageViewMut};
+pub use images::{Gray16Image, Gray32FImage, Image, ImageView, ImageViewMut, Pixel};
 pub use images::{MAX_KERNEL_SIDE, check_kernel_fits};
 pub use kernel::{Kernel, SEPARABLE_TOL, SeparableKernel};
 pub use out::{Band, ImageBuilder, OutRow};

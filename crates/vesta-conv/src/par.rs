@@ -7,14 +7,14 @@
 
 use crate::engine::Mode;
 use crate::filter::{Exec, filter_alloc, filter_into};
-use crate::{Border, Filter, Image, ImageView, ImageViewMut, Result};
+use crate::{Border, Filter, Image, ImageView, ImageViewMut, Pixel, Result};
 
 /// [`crate::convolve`] on all of rayon's threads; bitwise identical results.
 ///
 /// # Errors
 /// As [`crate::convolve`].
-pub fn convolve<'a, F: Filter + ?Sized>(
-    image: impl Into<ImageView<'a>>,
+pub fn convolve<'a, P: Pixel, F: Filter + ?Sized>(
+    image: impl Into<ImageView<'a, P>>,
     kernel: &F,
     border: Border,
 ) -> Result<Image> {
@@ -25,8 +25,8 @@ pub fn convolve<'a, F: Filter + ?Sized>(
 ///
 /// # Errors
 /// As [`crate::convolve_into`].
-pub fn convolve_into<'a, 'b, F: Filter + ?Sized>(
-    image: impl Into<ImageView<'a>>,
+pub fn convolve_into<'a, 'b, P: Pixel, F: Filter + ?Sized>(
+    image: impl Into<ImageView<'a, P>>,
     kernel: &F,
     border: Border,
     out: impl Into<ImageViewMut<'b>>,
@@ -38,8 +38,8 @@ pub fn convolve_into<'a, 'b, F: Filter + ?Sized>(
 ///
 /// # Errors
 /// As [`crate::correlate`].
-pub fn correlate<'a, F: Filter + ?Sized>(
-    image: impl Into<ImageView<'a>>,
+pub fn correlate<'a, P: Pixel, F: Filter + ?Sized>(
+    image: impl Into<ImageView<'a, P>>,
     kernel: &F,
     border: Border,
 ) -> Result<Image> {
@@ -50,8 +50,8 @@ pub fn correlate<'a, F: Filter + ?Sized>(
 ///
 /// # Errors
 /// As [`crate::correlate_into`].
-pub fn correlate_into<'a, 'b, F: Filter + ?Sized>(
-    image: impl Into<ImageView<'a>>,
+pub fn correlate_into<'a, 'b, P: Pixel, F: Filter + ?Sized>(
+    image: impl Into<ImageView<'a, P>>,
     kernel: &F,
     border: Border,
     out: impl Into<ImageViewMut<'b>>,

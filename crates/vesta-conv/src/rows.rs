@@ -6,7 +6,7 @@
 use crate::engine::{extend_row, horizontal_1d, symmetric, vertical_1d};
 use crate::images::validate;
 use crate::ring::{RowRing, RowsView};
-use crate::{Border, ConvError, ImageView, MAX_KERNEL_SIDE, Result};
+use crate::{Border, ConvError, ImageView, MAX_KERNEL_SIDE, Pixel, Result};
 
 /// A sliding window over the rows of an image extended by a [`Border`] rule, to any
 /// virtual row index and to `pad` columns on each side.
@@ -25,14 +25,14 @@ use crate::{Border, ConvError, ImageView, MAX_KERNEL_SIDE, Result};
 /// assert_eq!(w.row(1), &[1.0, 0.0, 1.0, 2.0, 3.0, 2.0]);
 /// ```
 #[derive(Debug)]
-pub struct BorderedRows<'a> {
-    src: ImageView<'a>,
+pub struct BorderedRows<'a, P = f32> {
+    src: ImageView<'a, P>,
     border: Border,
     pad: usize,
     ring: RowRing,
 }
 
-impl<'a> BorderedRows<'a> {
+impl<'a, P: Pixel> BorderedRows<'a, P> {
     /// A window of `window` rows over `image` extended by `border`, `pad` columns each side.
     ///
     /// # Errors
@@ -40,7 +40,7 @@ impl<'a> BorderedRows<'a> {
     /// [`ConvError::EmptyWindow`] for a zero-row window, and
     /// [`ConvError::KernelTooLarge`] or [`ConvError::TooLarge`] for a window or a
     /// padding far larger than the image ([`crate::check_kernel_fits`]).
-    pub fn new(image: ImageView<'a>, border: Border, pad: usize, window: usize) -> Result<Self> {
+    pub fn new(image: ImageView<'a, P>, border: Border, pad: usize, window: usize) -> Result<Self> {
         validate(image, border)?;
         if window == 0 {
             return Err(ConvError::EmptyWindow);

@@ -13,7 +13,7 @@
 //! returns the magnitude divided by `4√2`. The magnitude, equation (6), is the same for all.
 
 use crate::Result;
-use vesta_conv::{Border, BorderedRows, Image, ImageBuilder, ImageView, ImageViewMut, OutRow};
+use vesta_conv::{Border, BorderedRows, Image, ImageBuilder, ImageView, ImageViewMut, OutRow, Pixel};
 
 /// The two Sobel gradient images of equation (5).
 #[derive(Clone, Debug, PartialEq)]
@@ -118,8 +118,8 @@ vesta_linalg::simd_fn! {
 /// written to `out0` (and `out1` for [`Output::Both`]) from their first element. Each
 /// row is computed from the three input rows around it alone, so bands computed apart
 /// give the bits of one pass over the whole image.
-fn fused_band(
-    image: ImageView<'_>,
+fn fused_band<P: Pixel>(
+    image: ImageView<'_, P>,
     border: Border,
     output: Output,
     first: usize,
@@ -140,7 +140,7 @@ fn fused_band(
 /// The fused pass into new images, each output pixel written once: the kernel stores
 /// each row straight into the images' memory ([`ImageBuilder`]), never zero-filled
 /// first. (The second image has no rows unless `output` is [`Output::Both`].)
-fn fused_alloc(image: ImageView<'_>, border: Border, output: Output) -> Result<(Image, Image)> {
+fn fused_alloc<P: Pixel>(image: ImageView<'_, P>, border: Border, output: Output) -> Result<(Image, Image)> {
     let (rows, cols) = (image.rows(), image.cols());
     let mut window = BorderedRows::new(image, border, 1, 3)?;
     let both = output == Output::Both;
@@ -169,7 +169,11 @@ fn par_band_rows(rows: usize) -> usize {
 /// [`fused_alloc`] over bands of rows on rayon's threads, each band written once into
 /// its rows of the new images: the same bits.
 #[cfg(feature = "rayon")]
-fn fused_par_alloc(image: ImageView<'_>, border: Border, output: Output) -> Result<(Image, Image)> {
+fn fused_par_alloc<P: Pixel>(
+    image: ImageView<'_, P>,
+    border: Border,
+    output: Output,
+) -> Result<(Image, Image)> {
     let (rows, cols) = (image.rows(), image.cols());
     // validate once, on this thread, so that a band cannot fail alone
     BorderedRows::new(image, border, 1, 3)?;
@@ -204,8 +208,8 @@ fn fused_par_alloc(image: ImageView<'_>, border: Border, output: Output) -> Resu
 
 /// [`fused_band`] over bands of rows on rayon's threads: the same bits.
 #[cfg(feature = "rayon")]
-fn fused_par(
-    image: ImageView<'_>,
+fn fused_par<P: Pixel>(
+    image: ImageView<'_, P>,
     border: Border,
     output: Output,
     out0: &mut [f32],
@@ -233,13 +237,13 @@ fn fused_par(
 pub(crate) mod par {
     use super::{Gradients, Output, fused_par, fused_par_alloc};
     use crate::Result;
-    use vesta_conv::{Border, Image, ImageView, ImageViewMut};
+    use vesta_conv::{Border, Image, ImageView, ImageViewMut, Pixel};
 
     /// [`crate::gradients`] on rayon's threads; bitwise identical results.
     ///
     /// # Errors
     /// As [`crate::gradients`].
-    pub fn gradients<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Gradients> {
+    pub fn gradients<'a, P: Pixel>(image: impl Into<ImageView<'a, P>>, border: Border) -> Result<Gradients> {
         let (h, v) = fused_par_alloc(image.into(), border, Output::Both)?;
         Ok(Gradients { h, v })
     }
@@ -248,7 +252,10 @@ pub(crate) mod par {
     ///
     /// # Errors
     /// As [`crate::gradients`].
-    pub fn gradient_magnitude<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Image> {
+    pub fn gradient_magnitude<'a, P: Pixel>(
+        image: impl Into<ImageView<'a, P>>,
+        border: Border,
+    ) -> Result<Image> {
         Ok(fused_par_alloc(image.into(), border, Output::Magnitude)?.0)
     }
 
@@ -256,8 +263,8 @@ pub(crate) mod par {
     ///
     /// # Errors
     /// As [`crate::gradient_magnitude_into`].
-    pub fn gradient_magnitude_into<'a, 'b>(
-        image: impl Into<ImageView<'a>>,
+    pub fn gradient_magnitude_into<'a, 'b, P: Pixel>(
+        image: impl Into<ImageView<'a, P>>,
         border: Border,
         out: impl Into<ImageViewMut<'b>>,
     ) -> Result<()> {
@@ -270,7 +277,10 @@ pub(crate) mod par {
     ///
     /// # Errors
     /// As [`crate::gradients`].
-    pub fn gradient_orientation<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Image> {
+    pub fn gradient_orientation<'a, P: Pixel>(
+        image: impl Into<ImageView<'a, P>>,
+        border: Border,
+    ) -> Result<Image> {
         Ok(fused_par_alloc(image.into(), border, Output::Orientation)?.0)
     }
 
@@ -278,8 +288,8 @@ pub(crate) mod par {
     ///
     /// # Errors
     /// As [`crate::gradients_into`].
-    pub fn gradients_into<'a, 'b, 'c>(
-        image: impl Into<ImageView<'a>>,
+    pub fn gradients_into<'a, 'b, 'c, P: Pixel>(
+        image: impl Into<ImageView<'a, P>>,
         border: Border,
         h: impl Into<ImageViewMut<'b>>,
         v: impl Into<ImageViewMut<'c>>,
@@ -294,8 +304,8 @@ pub(crate) mod par {
     ///
     /// # Errors
     /// As [`crate::gradient_magnitude_into`].
-    pub fn gradient_orientation_into<'a, 'b>(
-        image: impl Into<ImageView<'a>>,
+    pub fn gradient_orientation_into<'a, 'b, P: Pixel>(
+        image: impl Into<ImageView<'a, P>>,
         border: Border,
         out: impl Into<ImageViewMut<'b>>,
     ) -> Result<()> {
@@ -322,7 +332,7 @@ pub(crate) mod par {
 ///
 /// # Errors
 /// Empty image or non-finite border constant ([`crate::FeaturesError::Conv`]).
-pub fn gradients<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Gradients> {
+pub fn gradients<'a, P: Pixel>(image: impl Into<ImageView<'a, P>>, border: Border) -> Result<Gradients> {
     let (h, v) = fused_alloc(image.into(), border, Output::Both)?;
     Ok(Gradients { h, v })
 }
@@ -335,7 +345,7 @@ pub fn gradients<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<
 ///
 /// # Errors
 /// As [`gradients`].
-pub fn gradient_magnitude<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Image> {
+pub fn gradient_magnitude<'a, P: Pixel>(image: impl Into<ImageView<'a, P>>, border: Border) -> Result<Image> {
     Ok(fused_alloc(image.into(), border, Output::Magnitude)?.0)
 }
 
@@ -343,8 +353,8 @@ pub fn gradient_magnitude<'a>(image: impl Into<ImageView<'a>>, border: Border) -
 ///
 /// # Errors
 /// As [`gradients`], and a shape mismatch of `out`.
-pub fn gradient_magnitude_into<'a, 'b>(
-    image: impl Into<ImageView<'a>>,
+pub fn gradient_magnitude_into<'a, 'b, P: Pixel>(
+    image: impl Into<ImageView<'a, P>>,
     border: Border,
     out: impl Into<ImageViewMut<'b>>,
 ) -> Result<()> {
@@ -358,8 +368,8 @@ pub fn gradient_magnitude_into<'a, 'b>(
 ///
 /// # Errors
 /// As [`gradients`], and a shape mismatch of `h` or `v`.
-pub fn gradients_into<'a, 'b, 'c>(
-    image: impl Into<ImageView<'a>>,
+pub fn gradients_into<'a, 'b, 'c, P: Pixel>(
+    image: impl Into<ImageView<'a, P>>,
     border: Border,
     h: impl Into<ImageViewMut<'b>>,
     v: impl Into<ImageViewMut<'c>>,
@@ -376,7 +386,10 @@ pub fn gradients_into<'a, 'b, 'c>(
 ///
 /// # Errors
 /// As [`gradients`].
-pub fn gradient_orientation<'a>(image: impl Into<ImageView<'a>>, border: Border) -> Result<Image> {
+pub fn gradient_orientation<'a, P: Pixel>(
+    image: impl Into<ImageView<'a, P>>,
+    border: Border,
+) -> Result<Image> {
     Ok(fused_alloc(image.into(), border, Output::Orientation)?.0)
 }
 
@@ -384,8 +397,8 @@ pub fn gradient_orientation<'a>(image: impl Into<ImageView<'a>>, border: Border)
 ///
 /// # Errors
 /// As [`gradient_magnitude_into`].
-pub fn gradient_orientation_into<'a, 'b>(
-    image: impl Into<ImageView<'a>>,
+pub fn gradient_orientation_into<'a, 'b, P: Pixel>(
+    image: impl Into<ImageView<'a, P>>,
     border: Border,
     out: impl Into<ImageViewMut<'b>>,
 ) -> Result<()> {

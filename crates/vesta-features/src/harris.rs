@@ -27,8 +27,8 @@
 use crate::gradient::sobel_products_row;
 use crate::{FeaturesError, Result};
 use vesta_conv::{
-    Border, BorderedRows, ConvError, Image, ImageBuilder, ImageView, ImageViewMut, OutRow, RowRing, RowsView,
-    filter_row, kernels,
+    Border, BorderedRows, ConvError, Image, ImageBuilder, ImageView, ImageViewMut, OutRow, Pixel, RowRing,
+    RowsView, filter_row, kernels,
 };
 
 /// The window `w` of the structure tensor.
@@ -232,8 +232,8 @@ vesta_linalg::simd_fn! {
 /// Each output row is computed from the product rows of its window alone, and each
 /// product row from the three input rows around it, so bands streamed apart (on threads)
 /// give the bits of one pass.
-fn tensor_rows(
-    image: ImageView<'_>,
+fn tensor_rows<P: Pixel>(
+    image: ImageView<'_, P>,
     taps: &[f32],
     border: Border,
     band: std::ops::Range<usize>,
@@ -278,8 +278,8 @@ fn response_row(window: RowsView<'_>, taps: &[f32], finish: Finish, out: &mut Ou
 ///
 /// # Errors
 /// The errors of [`Window::taps`]; empty image or non-finite border constant.
-pub fn structure_tensor<'a>(
-    image: impl Into<ImageView<'a>>,
+pub fn structure_tensor<'a, P: Pixel>(
+    image: impl Into<ImageView<'a, P>>,
     window: Window,
     border: Border,
 ) -> Result<StructureTensor> {
@@ -298,7 +298,12 @@ pub fn structure_tensor<'a>(
 
 /// Runs the pipeline to a one-channel response, each output pixel stored once straight
 /// into the new image ([`ImageBuilder`]: never zero-filled first).
-fn response(image: ImageView<'_>, taps: &[f32], border: Border, finish: Finish) -> Result<Image> {
+fn response<P: Pixel>(
+    image: ImageView<'_, P>,
+    taps: &[f32],
+    border: Border,
+    finish: Finish,
+) -> Result<Image> {
     let mut out = ImageBuilder::new(image.rows(), image.cols())?;
     tensor_rows(image, taps, border, 0..image.rows(), |w| {
         out.push_row(|o| response_row(w, taps, finish, o));
@@ -307,8 +312,8 @@ fn response(image: ImageView<'_>, taps: &[f32], border: Border, finish: Finish) 
 }
 
 /// [`response`] into a caller's image of the input's shape.
-fn response_into(
-    image: ImageView<'_>,
+fn response_into<P: Pixel>(
+    image: ImageView<'_, P>,
     taps: &[f32],
     border: Border,
     finish: Finish,
@@ -333,7 +338,12 @@ fn par_band_rows(rows: usize, taps: &[f32]) -> usize {
 /// [`response`] over bands of rows on rayon's threads: the same bits, each band stored
 /// once into its rows of the new image.
 #[cfg(feature = "rayon")]
-fn response_par(image: ImageView<'_>, taps: &[f32], border: Border, finish: Finish) -> Result<Image> {
+fn response_par<P: Pixel>(
+    image: ImageView<'_, P>,
+    taps: &[f32],
+    border: Border,
+    finish: Finish,
+) -> Result<Image> {
     if image.is_empty() {
         // the single-threaded path reports it
         return response(image, taps, border, finish);
@@ -348,8 +358,8 @@ fn response_par(image: ImageView<'_>, taps: &[f32], border: Border, finish: Fini
 
 /// [`response_into`] over bands of rows on rayon's threads: the same bits.
 #[cfg(feature = "rayon")]
-fn response_par_into(
-    image: ImageView<'_>,
+fn response_par_into<P: Pixel>(
+    image: ImageView<'_, P>,
     taps: &[f32],
     border: Border,
     finish: Finish,
@@ -377,14 +387,14 @@ fn response_par_into(
 pub(crate) mod par {
     use super::{Finish, HarrisParams, Window, response_par, response_par_into};
     use crate::Result;
-    use vesta_conv::{Border, Image, ImageView, ImageViewMut};
+    use vesta_conv::{Border, Image, ImageView, ImageViewMut, Pixel};
 
     /// [`crate::harris_response`] on rayon's threads; bitwise identical results.
     ///
     /// # Errors
     /// As [`crate::harris_response`].
-    pub fn harris_response<'a>(
-        image: impl Into<ImageView<'a>>,
+    pub fn harris_response<'a, P: Pixel>(
+        image: impl Into<ImageView<'a, P>>,
         params: &HarrisParams,
         border: Border,
     ) -> Result<Image> {
@@ -396,8 +406,8 @@ pub(crate) mod par {
     ///
     /// # Errors
     /// As [`crate::shi_tomasi_response`].
-    pub fn shi_tomasi_response<'a>(
-        image: impl Into<ImageView<'a>>,
+    pub fn shi_tomasi_response<'a, P: Pixel>(
+        image: impl Into<ImageView<'a, P>>,
         window: Window,
         border: Border,
     ) -> Result<Image> {
@@ -409,8 +419,8 @@ pub(crate) mod par {
     ///
     /// # Errors
     /// As [`crate::harris_response_into`].
-    pub fn harris_response_into<'a, 'b>(
-        image: impl Into<ImageView<'a>>,
+    pub fn harris_response_into<'a, 'b, P: Pixel>(
+        image: impl Into<ImageView<'a, P>>,
         params: &HarrisParams,
         border: Border,
         out: impl Into<ImageViewMut<'b>>,
@@ -423,8 +433,8 @@ pub(crate) mod par {
     ///
     /// # Errors
     /// As [`crate::shi_tomasi_response_into`].
-    pub fn shi_tomasi_response_into<'a, 'b>(
-        image: impl Into<ImageView<'a>>,
+    pub fn shi_tomasi_response_into<'a, 'b, P: Pixel>(
+        image: impl Into<ImageView<'a, P>>,
         window: Window,
         border: Border,
         out: impl Into<ImageViewMut<'b>>,
@@ -456,8 +466,8 @@ pub(crate) mod par {
 /// [`FeaturesError::InvalidK`], [`FeaturesError::InvalidWindow`], and
 /// [`FeaturesError::Conv`] for an invalid σ, an empty image or a non-finite border
 /// constant.
-pub fn harris_response<'a>(
-    image: impl Into<ImageView<'a>>,
+pub fn harris_response<'a, P: Pixel>(
+    image: impl Into<ImageView<'a, P>>,
     params: &HarrisParams,
     border: Border,
 ) -> Result<Image> {
@@ -469,8 +479,8 @@ pub fn harris_response<'a>(
 ///
 /// # Errors
 /// As [`structure_tensor`].
-pub fn shi_tomasi_response<'a>(
-    image: impl Into<ImageView<'a>>,
+pub fn shi_tomasi_response<'a, P: Pixel>(
+    image: impl Into<ImageView<'a, P>>,
     window: Window,
     border: Border,
 ) -> Result<Image> {
@@ -483,8 +493,8 @@ pub fn shi_tomasi_response<'a>(
 /// # Errors
 /// As [`harris_response`], and [`FeaturesError::Conv`] with
 /// [`ConvError::ShapeMismatch`] if `out` is not the input's shape.
-pub fn harris_response_into<'a, 'b>(
-    image: impl Into<ImageView<'a>>,
+pub fn harris_response_into<'a, 'b, P: Pixel>(
+    image: impl Into<ImageView<'a, P>>,
     params: &HarrisParams,
     border: Border,
     out: impl Into<ImageViewMut<'b>>,
@@ -497,8 +507,8 @@ pub fn harris_response_into<'a, 'b>(
 ///
 /// # Errors
 /// As [`harris_response_into`].
-pub fn shi_tomasi_response_into<'a, 'b>(
-    image: impl Into<ImageView<'a>>,
+pub fn shi_tomasi_response_into<'a, 'b, P: Pixel>(
+    image: impl Into<ImageView<'a, P>>,
     window: Window,
     border: Border,
     out: impl Into<ImageViewMut<'b>>,

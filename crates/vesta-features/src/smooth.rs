@@ -2,7 +2,7 @@
 
 use crate::Result;
 use vesta_conv::{
-    Border, Image, ImageView, ImageViewMut, Kernel, SeparableKernel, convolve, convolve_into, kernels,
+    Border, Image, ImageView, ImageViewMut, Kernel, Pixel, SeparableKernel, convolve, convolve_into, kernels,
 };
 
 /// A smoothing kernel.
@@ -63,7 +63,11 @@ fn taps(smoothing: Smoothing) -> Result<Taps> {
 /// # Errors
 /// The filtering errors as [`crate::FeaturesError::Conv`]: an invalid σ, an empty
 /// image, a non-finite border constant.
-pub fn smooth<'a>(image: impl Into<ImageView<'a>>, smoothing: Smoothing, border: Border) -> Result<Image> {
+pub fn smooth<'a, P: Pixel>(
+    image: impl Into<ImageView<'a, P>>,
+    smoothing: Smoothing,
+    border: Border,
+) -> Result<Image> {
     Ok(match taps(smoothing)? {
         Taps::Full(k) => convolve(image, &k, border)?,
         Taps::Separable(k) => convolve(image, &k, border)?,
@@ -74,8 +78,8 @@ pub fn smooth<'a>(image: impl Into<ImageView<'a>>, smoothing: Smoothing, border:
 ///
 /// # Errors
 /// As [`smooth`], and a shape mismatch of `out`.
-pub fn smooth_into<'a, 'b>(
-    image: impl Into<ImageView<'a>>,
+pub fn smooth_into<'a, 'b, P: Pixel>(
+    image: impl Into<ImageView<'a, P>>,
     smoothing: Smoothing,
     border: Border,
     out: impl Into<ImageViewMut<'b>>,
