@@ -12,7 +12,12 @@
 //! | OpenCV (`cv::Point`, `cols × rows`) and the `image` crate (`get_pixel(x, y)`, `width × height`) | `x` the column, `y` the row | `(c, r)` |
 //!
 //! So the homework's `(x, y)` is our `(row, col)`, and OpenCV's `(x, y)` is our point
-//! `(x, y)`. Images are row-major `f32` ([`Image`], [`ImageView`], [`ImageViewMut`]).
+//! `(x, y)`. Images are row-major `f32` ([`Image`], [`ImageView`], [`ImageViewMut`]); the
+//! filters also read 8-bit views (`ImageView<'_, u8>`, or an `image::GrayImage` directly),
+//! each pixel as `v / 255` as its row streams in ([`Pixel`]), with the bits of converting
+//! first with [`Image::from_luma8`]. Allocating calls store each output pixel once, into
+//! memory never zero-filled first ([`ImageBuilder`]), and cost what their `_into` twins
+//! cost.
 //! - [`convolve`] is a true convolution, the homework's equation (3) (with `x` the row
 //!   and `y` the column):
 //!   $$ (F * I)(x, y) = \sum_{i=-M}^{M} \sum_{j=-N}^{N} F(i, j)\, I(x - i,\, y - j), $$

@@ -14,7 +14,7 @@
 //!   values through it ([`OutRow::put`], [`OutRow::set`]): the caller's slice stays
 //!   initialised.
 //! - [`ImageBuilder::push_row`] extends the vector's length over the row just written,
-//!   and [`ImageBuilder::par_bands`] over all rows once every band has written its own.
+//!   and `ImageBuilder::par_bands` (feature `rayon`) over all rows once every band has written its own.
 //!   An [`OutRow`] counts how far its stores cover the row without a gap from its start
 //!   (`covered`: a store starting at or before `covered` extends it to its end; any other
 //!   store does not count), so `px[..covered]` is always initialised. Every row handed
@@ -294,7 +294,7 @@ fn fill_row(px: &mut [MaybeUninit<f32>], fill: impl FnOnce(&mut OutRow<'_>)) {
 }
 
 /// The rows of one band of an [`ImageBuilder`] written on a thread of its own
-/// ([`ImageBuilder::par_bands`]).
+/// (`ImageBuilder::par_bands`, feature `rayon`).
 #[derive(Debug)]
 pub struct Band<'a> {
     px: &'a mut [MaybeUninit<f32>],
