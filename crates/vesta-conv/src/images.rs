@@ -307,6 +307,9 @@ pub trait Pixel: Copy + Send + Sync + std::fmt::Debug + private::Sealed + 'stati
     fn to_f32(self) -> f32;
     /// `out[k] = src[k].to_f32()` over a run of pixels (`src` and `out` of one length).
     fn widen(src: &[Self], out: &mut [f32]);
+    /// The pixels themselves if they are the values the filters read (`f32`), so that
+    /// the engine can read them in place.
+    fn as_f32(src: &[Self]) -> Option<&[f32]>;
 }
 
 mod private {
@@ -325,6 +328,11 @@ impl Pixel for f32 {
     fn widen(src: &[f32], out: &mut [f32]) {
         out.copy_from_slice(src);
     }
+
+    #[inline(always)]
+    fn as_f32(src: &[f32]) -> Option<&[f32]> {
+        Some(src)
+    }
 }
 
 impl Pixel for u8 {
@@ -336,6 +344,11 @@ impl Pixel for u8 {
     #[inline]
     fn widen(src: &[u8], out: &mut [f32]) {
         widen_u8(src, out);
+    }
+
+    #[inline(always)]
+    fn as_f32(_: &[u8]) -> Option<&[f32]> {
+        None
     }
 }
 
