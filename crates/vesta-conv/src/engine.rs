@@ -154,10 +154,10 @@ pub(crate) fn run_band<P: Pixel>(
         .map(|d| ImageView::new(image.rows(), image.cols(), d).expect("same shape"));
     match (taps, in_place) {
         (Taps::Full { w, kh: 3, kw: 3 }, Some(img)) => {
-            correlate_band_direct(img, w, border, rows, out, direct_row_3x3)
+            correlate_band_direct(img, w, border, rows, out, direct_row_3x3);
         }
         (Taps::Full { w, kh: 5, kw: 5 }, Some(img)) => {
-            correlate_band_direct(img, w, border, rows, out, direct_row_5x5)
+            correlate_band_direct(img, w, border, rows, out, direct_row_5x5);
         }
         (Taps::Full { w, kh, kw }, _) => correlate_band(image, w, *kh, *kw, border, rows, out),
         (Taps::Separable { c, r }, _) => separable_band(image, c, r, border, rows, out),
