@@ -170,6 +170,7 @@ const FUZZ_TARGETS: &[&str] = &[
     "kalman_bank_kinematic",
     "kalman_nonlinear",
     "track",
+    "bytes_input",
 ];
 
 /// `cargo xtask fuzz [--time SECONDS] [TARGET…]`: each target in turn under libFuzzer for
