@@ -330,6 +330,12 @@ pub(crate) mod par {
 /// assert_eq!((g.h[(2, 2)], g.v[(2, 2)]), (-8.0, 0.0));
 /// ```
 ///
+/// In a loop over frames, prefer [`gradients_into`]: the two new images are each written
+/// once, but freeing two large images together lets glibc's allocator hand their memory
+/// back to the system and fault it in again on the next call (measured: 7–8x the time of
+/// `gradients_into` at 1080p and 4K by default, 0.92–0.97x with `MALLOC_MMAP_THRESHOLD_`
+/// and `MALLOC_TRIM_THRESHOLD_` raised so that it keeps it; `benches/README.md`).
+///
 /// # Errors
 /// Empty image or non-finite border constant ([`crate::FeaturesError::Conv`]).
 pub fn gradients<'a, P: Pixel>(image: impl Into<ImageView<'a, P>>, border: Border) -> Result<Gradients> {
