@@ -137,22 +137,30 @@ pub struct ThreadPair {
     pub all: ImageCall,
 }
 
+/// The kit's kernels: the asymmetric 3x3 (`arange(1, 10) / 45`), `gaussian3` and
+/// `gaussian(2.0)`, leaked so that every closure can hold them by reference (a few bytes
+/// per call of the table builders below).
+fn kit_kernels()
+-> (&'static vesta_conv::Kernel, &'static vesta_conv::Kernel, &'static vesta_conv::SeparableKernel) {
+    use vesta_conv::{Kernel, kernels};
+    let asym = Kernel::new(3, 3, (1..=9).map(|v| v as f32 / 45.0).collect()).expect("valid kernel");
+    (
+        Box::leak(Box::new(asym)),
+        Box::leak(Box::new(kernels::gaussian3())),
+        Box::leak(Box::new(kernels::gaussian(2.0).expect("valid sigma"))),
+    )
+}
+
 /// Every image operation with a threaded path, allocating, with the peer kit's
 /// parameters (zero padding), and corner detection also under `Reflect101`: under zero
 /// padding the photograph's frame holds the largest responses, so that no inner corner
 /// reaches 1 % of them and the selection has nothing to space out.
 pub fn thread_pairs() -> Vec<ThreadPair> {
     use std::hint::black_box;
-    use vesta_conv::{Border, Kernel, kernels, par};
+    use vesta_conv::{Border, par};
     use vesta_features::{self as f, CornerParams, HarrisParams, Refinement, Window, par as fpar};
     let z = Border::Zero;
-    // leaked so that every closure can hold them by reference (a few bytes, once)
-    let asym: &'static Kernel = Box::leak(Box::new(
-        Kernel::new(3, 3, (1..=9).map(|v| v as f32 / 45.0).collect()).expect("valid kernel"),
-    ));
-    let g3: &'static Kernel = Box::leak(Box::new(kernels::gaussian3()));
-    let g2: &'static vesta_conv::SeparableKernel =
-        Box::leak(Box::new(kernels::gaussian(2.0).expect("valid sigma")));
+    let (asym, g3, g2) = kit_kernels();
     let box3 = HarrisParams { window: Window::Box { side: 3 }, k: 0.04 };
     let gauss1 = HarrisParams::default();
     let corners: &'static CornerParams = Box::leak(Box::new(CornerParams {
@@ -216,14 +224,9 @@ pub type ByteCall = Box<dyn Fn(&image::GrayImage)>;
 /// `CV_8U`), each read directly and converted first.
 pub fn byte_pairs() -> Vec<BytePair> {
     use std::hint::black_box;
-    use vesta_conv::{Border::Zero, ImageView, Kernel, kernels};
+    use vesta_conv::{Border::Zero, ImageView};
     use vesta_features::{self as f, HarrisParams, Window};
-    let asym: &'static Kernel = Box::leak(Box::new(
-        Kernel::new(3, 3, (1..=9).map(|v| v as f32 / 45.0).collect()).expect("valid kernel"),
-    ));
-    let g3: &'static Kernel = Box::leak(Box::new(kernels::gaussian3()));
-    let g2: &'static vesta_conv::SeparableKernel =
-        Box::leak(Box::new(kernels::gaussian(2.0).expect("valid sigma")));
+    let (asym, g3, g2) = kit_kernels();
     let box3 = HarrisParams { window: Window::Box { side: 3 }, k: 0.04 };
     macro_rules! pair {
         ($name:literal, |$i:ident| $call:expr) => {
