@@ -230,7 +230,8 @@ impl ImageBuilder {
         }
         let n = rows * cols; // the capacity, checked when each builder was made
         if n > 0 {
-            let band_rows = band_rows.max(1);
+            // at most all rows in one band, so that `band_rows · cols ≤ n` cannot overflow
+            let band_rows = band_rows.clamp(1, rows);
             let mut chunks =
                 builders.each_mut().map(|b| b.data.spare_capacity_mut()[..n].chunks_mut(band_rows * cols));
             let bands: Vec<[Band<'_>; N]> = (0..rows.div_ceil(band_rows))
@@ -243,8 +244,11 @@ impl ImageBuilder {
                 .collect();
             bands.into_par_iter().enumerate().try_for_each(|(k, mut bands)| {
                 let first = k * band_rows;
-                fill(first..(first + band_rows).min(rows), &mut bands)?;
+                let range = first..(first + band_rows).min(rows);
+                let want = range.len();
+                fill(range, &mut bands)?;
                 for band in &bands {
+                    assert_eq!(band.rows, want, "a band's memory is its rows");
                     assert_eq!(
                         band.written, band.rows,
                         "ImageBuilder::par_bands: a band's rows were not all pushed"
@@ -255,7 +259,8 @@ impl ImageBuilder {
             for b in &mut builders {
                 // SAFETY: every band of every builder pushed all its rows (asserted above),
                 // each stored whole (`fill_row`), and the bands tile the `n` values after
-                // `len` (= 0)
+                // `len` (= 0): `rows.div_ceil(band_rows)` chunks of `band_rows` rows, the
+                // last shorter, each band's rows those of its range (asserted)
                 unsafe { b.data.set_len(n) };
             }
         }
@@ -287,9 +292,12 @@ impl ImageBuilder {
 /// If `fill` left a pixel unwritten.
 #[inline(always)]
 fn fill_row(px: &mut [MaybeUninit<f32>], fill: impl FnOnce(&mut OutRow<'_>)) {
-    let cols = px.len();
+    let (at, cols) = (px.as_ptr(), px.len());
     let mut row = OutRow::uninit(px);
     fill(&mut row);
+    // the row must still be the one handed out: `fill` may have put another `OutRow`
+    // (over memory of its own, all covered) in its place
+    assert!(std::ptr::eq(row.px.as_ptr(), at) && row.px.len() == cols, "the row handed out was replaced");
     assert_eq!(row.covered, cols, "a pixel of the row was left unwritten");
 }
 
@@ -352,6 +360,34 @@ mod tests {
         let mut b = ImageBuilder::new(2, 1).unwrap();
         b.push_row(|r| r.set(0, 1.0));
         let _ = b.finish();
+    }
+
+    #[test]
+    #[should_panic(expected = "replaced")]
+    fn a_row_swapped_for_another_is_refused() {
+        // found in review: an OutRow over memory of the closure's own, all covered, put in
+        // the row's place, passed the coverage check and left the row unwritten
+        let mut b = ImageBuilder::new(1, 4).unwrap();
+        b.push_row(|r| *r = OutRow::new(Box::leak(vec![0.0f32; 4].into_boxed_slice())));
+    }
+
+    #[cfg(feature = "rayon")]
+    #[test]
+    fn bands_larger_than_the_image_are_one_band() {
+        // found in review: band_rows · cols wrapped for a huge band, tiling the image
+        // with fewer rows than the bands claimed
+        for band_rows in [usize::MAX / 3 + 2, usize::MAX, 7, 2, 1, 0] {
+            let img = ImageBuilder::new(5, 3)
+                .unwrap()
+                .par_bands(band_rows, |rows, band| {
+                    for r in rows {
+                        band.push_row(|row| row.put(0, &[r as f32; 3]));
+                    }
+                    Ok::<(), ()>(())
+                })
+                .unwrap();
+            assert_eq!(img.data(), &[0., 0., 0., 1., 1., 1., 2., 2., 2., 3., 3., 3., 4., 4., 4.]);
+        }
     }
 
     #[test]
