@@ -18,9 +18,11 @@
 //!   An [`OutRow`] counts how far its stores cover the row without a gap from its start
 //!   (`covered`: a store starting at or before `covered` extends it to its end; any other
 //!   store does not count), so `px[..covered]` is always initialised. Every row handed
-//!   out is checked for `covered == cols` when its writer returns (`fill_row`), and each
-//!   band for all its rows, before a length is extended; a row or band left short panics
-//!   instead (a bug in a kernel, never a consequence of the input).
+//!   out is checked when its writer returns (`fill_row`): that it is still the row handed
+//!   out (same address and length: the writer cannot have put another `OutRow` in its
+//!   place) and that `covered == cols`; and each band for all its rows, its bands tiling
+//!   the image. Only then is a length extended; a row or band left short panics instead
+//!   (a bug in a kernel, never a consequence of the input).
 
 use crate::images::pixel_count;
 use crate::{ConvError, Image, Result};
