@@ -58,8 +58,9 @@ pub struct Twin {
 
 /// Every image operation of `vesta-conv` and `vesta-features` that has both forms, with
 /// the peer kit's parameters: zero padding, the asymmetric 3x3 kernel, `gaussian3`,
-/// σ = 2, Sobel, Harris with a 3x3 box and with a σ = 1 Gaussian window, Shi–Tomasi;
-/// then the threaded forms (`par`) of σ = 2, the gradient magnitude and Harris.
+/// σ = 2, Sobel, Harris with a 3x3 box and with a σ = 1 Gaussian window, Shi–Tomasi, the
+/// structure tensor, `smooth`, `correlate`; then the threaded forms (`par`) of σ = 2, the
+/// gradient magnitude and Harris.
 pub fn twins() -> Vec<Twin> {
     use std::hint::black_box;
     use vesta_conv::{Border::Zero, Kernel, kernels, par};
@@ -80,8 +81,8 @@ pub fn twins() -> Vec<Twin> {
             }
         };
     }
-    let (a1, a2, g3a, g3b, g2a, g2b, g2c, g2d) =
-        (asym.clone(), asym, g3.clone(), g3, g2.clone(), g2.clone(), g2.clone(), g2);
+    let (a1, a2, g3a, g3b, g2a, g2b, g2c, g2d, g2e, g2f) =
+        (asym.clone(), asym, g3.clone(), g3, g2.clone(), g2.clone(), g2.clone(), g2.clone(), g2.clone(), g2);
     vec![
         twin!("conv3x3_zeropad_asym", 1, |i| vesta_conv::convolve(i, &a1, Zero), |i, o| {
             vesta_conv::convolve_into(i, &a2, Zero, &mut o[0])
@@ -110,6 +111,20 @@ pub fn twins() -> Vec<Twin> {
         }),
         twin!("shi_tomasi_box3_zeropad", 1, |i| f::shi_tomasi_response(i, win, Zero), |i, o| {
             f::shi_tomasi_response_into(i, win, Zero, &mut o[0])
+        }),
+        twin!("structure_tensor_box3_zeropad", 3, |i| f::structure_tensor(i, win, Zero), |i, o| {
+            // the caller's three images, moved in and back out
+            let [a, b, c] = [0, 1, 2].map(|k| std::mem::take(&mut o[k]));
+            let mut m = f::StructureTensor { a, b, c };
+            let r = f::structure_tensor_into(i, win, Zero, &mut m);
+            [o[0], o[1], o[2]] = [m.a, m.b, m.c];
+            r
+        }),
+        twin!("smooth_average3_zeropad", 1, |i| f::smooth(i, f::Smoothing::Average3, Zero), |i, o| {
+            f::smooth_into(i, f::Smoothing::Average3, Zero, &mut o[0])
+        }),
+        twin!("correlate_sigma2_zeropad", 1, |i| vesta_conv::correlate(i, &g2e, Zero), |i, o| {
+            vesta_conv::correlate_into(i, &g2f, Zero, &mut o[0])
         }),
         twin!("gauss_sigma2_zeropad_2threads", 1, |i| par::convolve(i, &g2c, Zero), |i, o| {
             par::convolve_into(i, &g2d, Zero, &mut o[0])

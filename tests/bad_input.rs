@@ -328,6 +328,12 @@ fn features() {
         harris_response_into(&img, &HarrisParams::default(), Border::Zero, &mut wrong),
         |e| matches!(e, E::Conv(ConvError::ShapeMismatch { .. })),
     );
+    let mut m = StructureTensor { a: Image::zeros(8, 8), b: Image::zeros(8, 8), c: Image::zeros(7, 8) };
+    t.err(
+        "structure_tensor_into, wrong c",
+        structure_tensor_into(&img, Window::default(), Border::Zero, &mut m),
+        |e| matches!(e, E::Conv(ConvError::ShapeMismatch { got_rows: 7, .. })),
+    );
     t.err(
         "shi_tomasi_response_into, empty image and output",
         shi_tomasi_response_into(&empty, Window::default(), Border::Zero, &mut Image::zeros(0, 0)),

@@ -120,6 +120,10 @@ proptest! {
         let mut out = fresh();
         fpar::shi_tomasi_response_into(&img, window, border, &mut out).unwrap();
         prop_assert_eq!(&out, &shi);
+        let m = vesta_features::structure_tensor(&img, window, border).unwrap();
+        let mut into = vesta_features::StructureTensor { a: fresh(), b: fresh(), c: fresh() };
+        vesta_features::structure_tensor_into(&img, window, border, &mut into).unwrap();
+        prop_assert_eq!(&into, &m);
         // the structure tensor's three images, against the response computed from them
         // (a Harris response is the formula of the tensor's entries at each pixel)
         let m = vesta_features::structure_tensor(&img, window, border).unwrap();

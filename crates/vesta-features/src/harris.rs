@@ -276,6 +276,11 @@ fn response_row(window: RowsView<'_>, taps: &[f32], finish: Finish, out: &mut Ou
 /// The structure tensor `M` at every pixel (its three distinct entries), with the
 /// window and border described in the module docs.
 ///
+/// In a loop over frames, prefer [`structure_tensor_into`]: freeing three large images
+/// together lets glibc hand their memory back to the system and fault it in again on the
+/// next call (measured 5.1x the time of the `_into` call at 1080p and 4K, 1.00–1.02x
+/// with `MALLOC_MMAP_THRESHOLD_` and `MALLOC_TRIM_THRESHOLD_` raised; `benches/README.md`).
+///
 /// # Errors
 /// The errors of [`Window::taps`]; empty image or non-finite border constant.
 pub fn structure_tensor<'a, P: Pixel>(
@@ -294,6 +299,50 @@ pub fn structure_tensor<'a, P: Pixel>(
         });
     })?;
     Ok(StructureTensor { a: a.finish(), b: b.finish(), c: c.finish() })
+}
+
+/// [`structure_tensor`] into a caller's [`StructureTensor`] (a previous result, say),
+/// whose three images have the input's shape.
+///
+/// ```
+/// use vesta_features::{structure_tensor, structure_tensor_into, Border, Image, Window};
+/// let frame = Image::from_fn(20, 30, |row, col| ((row * col) % 7) as f32);
+/// let mut m = structure_tensor(&frame, Window::default(), Border::Reflect101).unwrap();
+/// let next = Image::from_fn(20, 30, |row, col| ((row + 2 * col) % 5) as f32);
+/// structure_tensor_into(&next, Window::default(), Border::Reflect101, &mut m).unwrap();
+/// assert_eq!(m, structure_tensor(&next, Window::default(), Border::Reflect101).unwrap());
+/// ```
+///
+/// # Errors
+/// As [`structure_tensor`], and [`FeaturesError::Conv`] with [`ConvError::ShapeMismatch`]
+/// if an image of `out` is not the input's shape.
+pub fn structure_tensor_into<'a, P: Pixel>(
+    image: impl Into<ImageView<'a, P>>,
+    window: Window,
+    border: Border,
+    out: &mut StructureTensor,
+) -> Result<()> {
+    let image = image.into();
+    let taps = window.taps()?;
+    let (rows, cols) = (image.rows(), image.cols());
+    for m in [&mut out.a, &mut out.b, &mut out.c] {
+        m.view_mut().check_shape(rows, cols)?;
+    }
+    let n = cols.max(1);
+    let (mut ra, mut rb, mut rc) = (
+        out.a.data_mut().chunks_exact_mut(n),
+        out.b.data_mut().chunks_exact_mut(n),
+        out.c.data_mut().chunks_exact_mut(n),
+    );
+    tensor_rows(image, &taps, border, 0..rows, |w| {
+        let each = "a row of each image per row of the input";
+        let (mut a, mut b, mut c) = (
+            OutRow::new(ra.next().expect(each)),
+            OutRow::new(rb.next().expect(each)),
+            OutRow::new(rc.next().expect(each)),
+        );
+        tensor_finish_row(w, &taps, Finish::Tensor, &mut a, &mut b, &mut c);
+    })
 }
 
 /// Runs the pipeline to a one-channel response, each output pixel stored once straight

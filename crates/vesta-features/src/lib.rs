@@ -82,7 +82,7 @@ pub use gradient::{
 };
 pub use harris::{
     HarrisParams, StructureTensor, Window, harris_response, harris_response_into, shi_tomasi_response,
-    shi_tomasi_response_into, structure_tensor,
+    shi_tomasi_response_into, structure_tensor, structure_tensor_into,
 };
 pub use points::{EdgeThreshold, edge_points};
 pub use smooth::{Smoothing, smooth, smooth_into};
