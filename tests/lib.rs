@@ -45,3 +45,15 @@ pub fn read_csv(path: &std::path::Path, skip: usize) -> Vec<Vec<f64>> {
         .map(|l| l.split(',').skip(skip).map(|v| v.parse().expect("a number")).collect())
         .collect()
 }
+
+/// A xorshift64 stream from `seed` (0 is moved to 1): cheap deterministic pixels for
+/// property tests, whose shrinking then acts on the seed.
+pub fn xorshift(seed: u64) -> impl FnMut() -> u64 {
+    let mut s = seed | 1;
+    move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        s
+    }
+}

@@ -6,18 +6,13 @@
 
 use proptest::prelude::*;
 use vesta_conv::{Image, Kernel, SeparableKernel, convolve, correlate, kernels, par};
-use vesta_tests::BORDERS;
+use vesta_tests::{BORDERS, xorshift};
 
 fn image() -> impl Strategy<Value = Image> {
     (1usize..300, 1usize..160, any::<u64>()).prop_map(|(r, c, seed)| {
         // a cheap deterministic fill: proptest shrinks the seed and the shape
-        let mut s = seed | 1;
-        Image::from_fn(r, c, |_, _| {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 40) as f32 / (1u64 << 24) as f32 - 0.5
-        })
+        let mut next = xorshift(seed);
+        Image::from_fn(r, c, |_, _| (next() >> 40) as f32 / (1u64 << 24) as f32 - 0.5)
     })
 }
 

@@ -8,18 +8,13 @@ use proptest::prelude::*;
 use vesta_conv::image::GrayImage;
 use vesta_conv::{Border, Image, ImageView, Kernel, SeparableKernel, convolve, correlate, kernels, par};
 use vesta_features::{self as f, HarrisParams, Smoothing, Window, par as fpar};
-use vesta_tests::BORDERS;
+use vesta_tests::{BORDERS, xorshift};
 
 /// Random bytes of a random shape (tall enough, at times, for several thread bands).
 fn bytes() -> impl Strategy<Value = GrayImage> {
     (1u32..200, 1u32..120, any::<u64>()).prop_map(|(r, c, seed)| {
-        let mut s = seed | 1;
-        GrayImage::from_fn(c, r, |_, _| {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            vesta_conv::image::Luma([(s >> 56) as u8])
-        })
+        let mut next = xorshift(seed);
+        GrayImage::from_fn(c, r, |_, _| vesta_conv::image::Luma([(next() >> 56) as u8]))
     })
 }
 
