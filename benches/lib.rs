@@ -268,3 +268,68 @@ pub fn byte_pairs() -> Vec<BytePair> {
         pair!("harris_box3_zeropad", |i| f::harris_response(i, &box3, Zero)),
     ]
 }
+
+/// An `_into` call shareable across threads (each thread with its own output).
+pub type IntoShared = Box<dyn Fn(&Image, &mut Image) + Send + Sync>;
+
+/// A single-threaded `_into` call and its threaded twin: [`thread_pairs`] without the
+/// allocation, so that the speed-up of the threads is measured apart from what fresh
+/// memory costs.
+pub struct ThreadIntoPair {
+    /// The operation.
+    pub name: &'static str,
+    /// On this thread.
+    pub one: IntoShared,
+    /// On rayon's threads.
+    pub all: IntoShared,
+}
+
+/// The operations of [`thread_pairs`] that have `_into` forms.
+pub fn thread_into_pairs() -> Vec<ThreadIntoPair> {
+    use vesta_conv::{Border::Zero, par};
+    use vesta_features::{self as f, HarrisParams, Window, par as fpar};
+    let (asym, g3, g2) = kit_kernels();
+    let box3 = HarrisParams { window: Window::Box { side: 3 }, k: 0.04 };
+    let gauss1 = HarrisParams::default();
+    macro_rules! pair {
+        ($name:literal, |$i:ident, $o:ident| $one:expr, $all:expr) => {
+            ThreadIntoPair {
+                name: $name,
+                one: Box::new(move |$i: &Image, $o: &mut Image| $one.expect("valid")),
+                all: Box::new(move |$i: &Image, $o: &mut Image| $all.expect("valid")),
+            }
+        };
+    }
+    vec![
+        pair!(
+            "conv3x3_zeropad_asym",
+            |i, o| vesta_conv::convolve_into(i, asym, Zero, o),
+            par::convolve_into(i, asym, Zero, o)
+        ),
+        pair!(
+            "gauss3x3_zeropad",
+            |i, o| vesta_conv::convolve_into(i, g3, Zero, o),
+            par::convolve_into(i, g3, Zero, o)
+        ),
+        pair!(
+            "gauss_sigma2_zeropad",
+            |i, o| vesta_conv::convolve_into(i, g2, Zero, o),
+            par::convolve_into(i, g2, Zero, o)
+        ),
+        pair!(
+            "sobel_magnitude_zeropad",
+            |i, o| f::gradient_magnitude_into(i, Zero, o),
+            fpar::gradient_magnitude_into(i, Zero, o)
+        ),
+        pair!(
+            "harris_box3_zeropad",
+            |i, o| f::harris_response_into(i, &box3, Zero, o),
+            fpar::harris_response_into(i, &box3, Zero, o)
+        ),
+        pair!(
+            "harris_gauss1_zeropad",
+            |i, o| f::harris_response_into(i, &gauss1, Zero, o),
+            fpar::harris_response_into(i, &gauss1, Zero, o)
+        ),
+    ]
+}

@@ -7,6 +7,8 @@
 //!   Beside it, in the same rounds, the machine's own ceiling for that operation: two
 //!   single-threaded copies run at once on two threads, `2 · t(one) / t(two copies)`
 //!   (what two independent jobs would gain; on a shared VM it can be well below 2).
+//! - `threads_into`: the same with the `_into` forms, so that what fresh memory costs the
+//!   allocating calls (page faults, which threads take in turn) is left out.
 //! - `bytes`: each operation on an 8-bit image read directly (`ImageView<'_, u8>`)
 //!   against the same call on the image converted to `f32` beforehand (the conversion not
 //!   counted: what reading bytes costs over reading floats); the ratio is bytes / `f32`.
@@ -16,10 +18,10 @@
 //! two rounds of warm-up; the table gives the median per-call time of each and the median
 //! of the per-round ratios.
 //!
-//! `cargo run --release -p vesta-benches --example interleaved -- twins|threads|bytes [FILTER [ROUNDS]]`
+//! `cargo run --release -p vesta-benches --example interleaved -- twins|threads|threads_into|bytes [FILTER [ROUNDS]]`
 
 use std::time::Instant;
-use vesta_benches::{SIZES, byte_pairs, camera, resize_bilinear, thread_pairs, twins};
+use vesta_benches::{SIZES, byte_pairs, camera, resize_bilinear, thread_into_pairs, thread_pairs, twins};
 use vesta_conv::Image;
 
 fn median(v: &mut [f64]) -> f64 {
@@ -78,13 +80,13 @@ fn main() {
     let cam = camera();
     let (a, b, r) = match mode.as_str() {
         "twins" => ("allocating", "`_into`", "allocating / `_into`"),
-        "threads" => {
+        "threads" | "threads_into" => {
             ("one thread", format!("{} threads", rayon::current_num_threads()).leak() as &str, "speed-up")
         }
         "bytes" => ("8-bit, read directly", "`f32` input", "bytes / `f32`"),
-        other => panic!("mode is twins, threads or bytes, not {other}"),
+        other => panic!("mode is twins, threads, threads_into or bytes, not {other}"),
     };
-    if mode != "threads" {
+    if !mode.starts_with("threads") {
         println!("| operation | size | {a} | {b} | {r} (median of {rounds} rounds) |");
         println!("|---|---|---|---|---|");
     } else {
@@ -105,6 +107,21 @@ fn main() {
             for p in byte_pairs().into_iter().filter(|p| p.name.contains(filter.as_str())) {
                 let floats = Image::from_luma8(&bytes);
                 row(p.name, interleave(rounds, || (p.direct)(&bytes), || (p.on_f32)(&floats), None));
+            }
+        } else if mode == "threads_into" {
+            for p in thread_into_pairs().into_iter().filter(|p| p.name.contains(filter.as_str())) {
+                let one = &p.one;
+                let [mut o1, mut o2, mut o3, mut o4] = [0; 4].map(|_| Image::zeros(rows, cols));
+                let mut copies = || {
+                    std::thread::scope(|s| {
+                        s.spawn(|| one(&img, &mut o3));
+                        one(&img, &mut o4);
+                    });
+                };
+                row(
+                    p.name,
+                    interleave(rounds, || one(&img, &mut o1), || (p.all)(&img, &mut o2), Some(&mut copies)),
+                );
             }
         } else if mode == "twins" {
             for t in twins().into_iter().filter(|t| t.name.contains(filter.as_str())) {
