@@ -15,7 +15,7 @@
 
 use crate::border::{Border, Source};
 use crate::images::{ImageView, Pixel};
-use crate::out::{ImageBuilder, OutRow};
+use crate::out::{OutRow, PushRow};
 use crate::ring::{RowRing, RowsView};
 use std::borrow::Cow;
 use std::ops::Range;
@@ -58,48 +58,17 @@ impl RowSink for SliceRows<'_> {
     }
 }
 
-/// Whole rows written in order into a new image (the allocating calls): the kernels
-/// store each row straight into the image's memory, which is never zero-filled first
-/// ([`ImageBuilder`]). Only for taps and widths the engine streams as whole rows
-/// ([`whole_rows_fit`]).
-pub(crate) struct AppendRows {
-    pub(crate) out: ImageBuilder,
-    cols: usize,
-}
+/// Whole rows written in order into a new image (the allocating calls) or into one
+/// thread's band of it: the kernels store each row straight into the image's memory,
+/// which is never zero-filled first ([`ImageBuilder`]). Only for taps and widths the
+/// engine streams as whole rows ([`whole_rows_fit`]).
+pub(crate) struct AppendRows<'b, B: PushRow>(pub(crate) &'b mut B);
 
-impl AppendRows {
-    /// Room for `rows` rows of `cols` pixels (the shape of an input image).
-    pub(crate) fn new(rows: usize, cols: usize) -> Self {
-        Self { out: ImageBuilder::of_shape(rows, cols), cols }
-    }
-}
-
-/// The rows of one thread's band, written in order into its part of a new image
-/// ([`ImageBuilder::par_bands`]).
-#[cfg(feature = "rayon")]
-pub(crate) struct BandRows<'b, 'a> {
-    pub(crate) band: &'b mut crate::out::Band<'a>,
-    pub(crate) cols: usize,
-}
-
-#[cfg(feature = "rayon")]
-impl RowSink for BandRows<'_, '_> {
+impl<B: PushRow> RowSink for AppendRows<'_, B> {
     #[inline]
     fn write(&mut self, _k: usize, strip: Range<usize>, fill: impl FnOnce(&mut OutRow<'_>)) {
-        debug_assert_eq!(strip, 0..self.cols, "whole rows, in order");
-        self.band.push_row(fill);
-    }
-
-    fn whole_rows(&self) -> bool {
-        true
-    }
-}
-
-impl RowSink for AppendRows {
-    #[inline]
-    fn write(&mut self, _k: usize, strip: Range<usize>, fill: impl FnOnce(&mut OutRow<'_>)) {
-        debug_assert_eq!(strip, 0..self.cols, "whole rows, in order");
-        self.out.push_row(fill);
+        debug_assert_eq!(strip, 0..self.0.cols(), "whole rows, in order");
+        self.0.push_row(fill);
     }
 
     fn whole_rows(&self) -> bool {

@@ -2,6 +2,7 @@
 
 use crate::engine::{AppendRows, Mode, SliceRows, Taps, run_band, whole_rows_fit};
 use crate::images::validate;
+use crate::out::ImageBuilder;
 use crate::{Border, Image, ImageView, ImageViewMut, Kernel, Pixel, Result, SeparableKernel};
 use std::borrow::Cow;
 
@@ -121,15 +122,15 @@ pub(crate) fn filter_alloc<P: Pixel, F: Filter + ?Sized>(
         // slice)
         match exec {
             Exec::Seq => {
-                let mut sink = AppendRows::new(rows, cols);
-                run_band(image, &taps, border, 0..rows, &mut sink);
-                return Ok(sink.out.finish());
+                let mut out = ImageBuilder::of_shape(rows, cols);
+                run_band(image, &taps, border, 0..rows, &mut AppendRows(&mut out));
+                return Ok(out.finish());
             }
             #[cfg(feature = "rayon")]
             Exec::Par => {
                 let band = crate::engine::band_rows(rows, kernel.shape().0);
-                let out = crate::out::ImageBuilder::of_shape(rows, cols).par_bands(band, |range, band| {
-                    run_band(image, &taps, border, range, &mut crate::engine::BandRows { band, cols });
+                let out = ImageBuilder::of_shape(rows, cols).par_bands(band, |range, band| {
+                    run_band(image, &taps, border, range, &mut AppendRows(band));
                     Ok::<(), std::convert::Infallible>(())
                 });
                 return Ok(out.unwrap_or_else(|never| match never {}));

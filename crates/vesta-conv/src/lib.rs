@@ -16,8 +16,9 @@
 //! filters also read 8-bit views (`ImageView<'_, u8>`, or an `image::GrayImage` directly),
 //! each pixel as `v / 255` as its row streams in ([`Pixel`]), with the bits of converting
 //! first with [`Image::from_luma8`]. Allocating calls store each output pixel once, into
-//! memory never zero-filled first ([`ImageBuilder`]), and cost what their `_into` twins
-//! cost.
+//! memory never zero-filled first ([`ImageBuilder`]), and cost about what their `_into`
+//! twins cost, unless the system allocator hands freed images back to the kernel between
+//! calls (`vesta_features::gradients` says when).
 //! - [`convolve`] is a true convolution, the homework's equation (3) (with `x` the row
 //!   and `y` the column):
 //!   $$ (F * I)(x, y) = \sum_{i=-M}^{M} \sum_{j=-N}^{N} F(i, j)\, I(x - i,\, y - j), $$
@@ -98,7 +99,7 @@ pub use filter::{Filter, convolve, convolve_into, correlate, correlate_into};
 pub use images::{Gray16Image, Gray32FImage, Image, ImageView, ImageViewMut, Pixel};
 pub use images::{MAX_KERNEL_SIDE, check_kernel_fits};
 pub use kernel::{Kernel, SEPARABLE_TOL, SeparableKernel};
-pub use out::{Band, ImageBuilder, OutRow};
+pub use out::{Band, ImageBuilder, OutRow, PushRow};
 pub use pyramid::{MAX_PYRAMID_LEVELS, Pyramid, pyr_down, pyr_down_size, sample_bilinear};
 pub use ring::{MAX_RING_VALUES, ROW_CHUNK, RowRing, RowsView};
 pub use rows::{BorderedRows, combine_rows, filter_row};

@@ -2,7 +2,8 @@
 //! image built row by row in memory that is never zero-filled first.
 //!
 //! The allocating calls ([`crate::convolve`], the gradients, Harris) build their result
-//! with an [`ImageBuilder`]: each row is handed to the kernel as an [`OutRow`] over the
+//! with an [`ImageBuilder`] (the filters wherever the engine streams whole rows; rings
+//! of rows too large for L2 stream column strips into a zero-filled image instead): each row is handed to the kernel as an [`OutRow`] over the
 //! image's not yet initialised memory, and the kernel's stores are the only writes that
 //! memory sees. The `_into` calls hand the kernel an [`OutRow`] over the caller's pixels
 //! ([`OutRow::new`]), so both run the same kernel code.
@@ -101,19 +102,40 @@ impl<'a> OutRow<'a> {
             self.covered = self.covered.max(at + 1);
         }
     }
+}
 
-    /// Stores `values` at pixels `at .. at + values.len()`.
+/// Where whole rows are pushed in order, each written once: an [`ImageBuilder`], or one
+/// of its [`Band`]s on a thread of its own, so that a pass over rows is written once for
+/// both.
+pub trait PushRow {
+    /// The number of pixels in a row.
+    fn cols(&self) -> usize;
+    /// Writes the next row: `fill` must store every one of its pixels.
     ///
     /// # Panics
-    /// If the range exceeds [`OutRow::len`].
-    #[inline(always)]
-    pub fn put_slice(&mut self, at: usize, values: &[f32]) {
-        for (p, &v) in self.px[at..at + values.len()].iter_mut().zip(values) {
-            p.write(v);
-        }
-        if at <= self.covered {
-            self.covered = self.covered.max(at + values.len());
-        }
+    /// As [`ImageBuilder::push_row`].
+    fn push_row(&mut self, fill: impl FnOnce(&mut OutRow<'_>));
+}
+
+impl PushRow for ImageBuilder {
+    fn cols(&self) -> usize {
+        self.cols
+    }
+
+    #[inline]
+    fn push_row(&mut self, fill: impl FnOnce(&mut OutRow<'_>)) {
+        ImageBuilder::push_row(self, fill);
+    }
+}
+
+impl PushRow for Band<'_> {
+    fn cols(&self) -> usize {
+        self.cols
+    }
+
+    #[inline]
+    fn push_row(&mut self, fill: impl FnOnce(&mut OutRow<'_>)) {
+        Band::push_row(self, fill);
     }
 }
 
@@ -340,7 +362,7 @@ mod tests {
         assert_eq!(row.covered, 2);
         row.set(2, 1.0);
         assert_eq!(row.covered, 3);
-        row.put_slice(3, &[1.0]); // closes the gap, but what lies beyond was counted before
+        row.set(3, 1.0); // closes the gap, but what lies beyond was counted before
         assert_eq!(row.covered, 4);
         row.put(4, &[1.0; 4]);
         assert_eq!(row.covered, 8);

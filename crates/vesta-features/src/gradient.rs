@@ -13,7 +13,9 @@
 //! returns the magnitude divided by `4√2`. The magnitude, equation (6), is the same for all.
 
 use crate::Result;
-use vesta_conv::{Border, BorderedRows, Image, ImageBuilder, ImageView, ImageViewMut, OutRow, Pixel};
+use vesta_conv::{
+    Border, BorderedRows, Image, ImageBuilder, ImageView, ImageViewMut, OutRow, Pixel, PushRow,
+};
 
 /// The two Sobel gradient images of equation (5).
 #[derive(Clone, Debug, PartialEq)]
@@ -137,26 +139,37 @@ fn fused_band<P: Pixel>(
     Ok(())
 }
 
-/// The fused pass into new images, each output pixel written once: the kernel stores
-/// each row straight into the images' memory ([`ImageBuilder`]), never zero-filled
-/// first. (The second image has no rows unless `output` is [`Output::Both`].)
+/// The fused pass over the output rows `rows`, pushed in order into `o0` (and `o1` for
+/// [`Output::Both`]): each row straight into the new images' memory ([`ImageBuilder`] or
+/// one thread's [`vesta_conv::Band`] of it), never zero-filled first.
+fn fused_rows<P: Pixel, B: PushRow>(
+    image: ImageView<'_, P>,
+    border: Border,
+    output: Output,
+    rows: std::ops::Range<usize>,
+    o0: &mut B,
+    mut o1: Option<&mut B>,
+) -> Result<()> {
+    let mut window = BorderedRows::new(image, border, 1, 3)?;
+    for x in rows {
+        let w = window.window(x as isize - 1);
+        let (a, b, c) = (w.row(0), w.row(1), w.row(2));
+        o0.push_row(|r0| match o1.as_deref_mut() {
+            Some(o1) => o1.push_row(|r1| sobel_row(a, b, c, output, r0, r1)),
+            None => sobel_row(a, b, c, output, r0, &mut OutRow::new(&mut [])),
+        });
+    }
+    Ok(())
+}
+
+/// The fused pass into new images, each output pixel written once ([`fused_rows`]). (The
+/// second image has no rows unless `output` is [`Output::Both`].)
 fn fused_alloc<P: Pixel>(image: ImageView<'_, P>, border: Border, output: Output) -> Result<(Image, Image)> {
     let (rows, cols) = (image.rows(), image.cols());
-    let mut window = BorderedRows::new(image, border, 1, 3)?;
     let both = output == Output::Both;
     let (mut o0, mut o1) =
         (ImageBuilder::new(rows, cols)?, ImageBuilder::new(if both { rows } else { 0 }, cols)?);
-    for x in 0..rows {
-        let w = window.window(x as isize - 1);
-        let (a, b, c) = (w.row(0), w.row(1), w.row(2));
-        o0.push_row(|r0| {
-            if both {
-                o1.push_row(|r1| sobel_row(a, b, c, output, r0, r1));
-            } else {
-                sobel_row(a, b, c, output, r0, &mut OutRow::new(&mut []));
-            }
-        });
-    }
+    fused_rows(image, border, output, 0..rows, &mut o0, both.then_some(&mut o1))?;
     Ok((o0.finish(), o1.finish()))
 }
 
@@ -178,30 +191,16 @@ fn fused_par_alloc<P: Pixel>(
     // validate once, on this thread, so that a band cannot fail alone
     BorderedRows::new(image, border, 1, 3)?;
     let band = par_band_rows(rows);
-    let run = |range: std::ops::Range<usize>,
-               b0: &mut vesta_conv::Band<'_>,
-               b1: Option<&mut vesta_conv::Band<'_>>| {
-        let mut window = BorderedRows::new(image, border, 1, 3)?;
-        let mut b1 = b1;
-        for x in range {
-            let w = window.window(x as isize - 1);
-            let (a, b, c) = (w.row(0), w.row(1), w.row(2));
-            b0.push_row(|r0| match b1.as_deref_mut() {
-                Some(b1) => b1.push_row(|r1| sobel_row(a, b, c, output, r0, r1)),
-                None => sobel_row(a, b, c, output, r0, &mut OutRow::new(&mut [])),
-            });
-        }
-        Ok::<(), crate::FeaturesError>(())
-    };
     if output == Output::Both {
         let [h, v] = ImageBuilder::par_bands_n(
             [ImageBuilder::new(rows, cols)?, ImageBuilder::new(rows, cols)?],
             band,
-            |range, [b0, b1]| run(range, b0, Some(b1)),
+            |range, [b0, b1]| fused_rows(image, border, output, range, b0, Some(b1)),
         )?;
         Ok((h, v))
     } else {
-        let out = ImageBuilder::new(rows, cols)?.par_bands(band, |range, b0| run(range, b0, None))?;
+        let out = ImageBuilder::new(rows, cols)?
+            .par_bands(band, |range, b0| fused_rows(image, border, output, range, b0, None))?;
         Ok((out, Image::new(0, cols, Vec::new()).expect("no pixels")))
     }
 }
