@@ -37,6 +37,13 @@ pub enum Taps<'k> {
 pub(crate) trait RowSink {
     /// Hands `fill` the pixels `strip` of the band's row `k` to write, and keeps them.
     fn write(&mut self, k: usize, strip: Range<usize>, fill: impl FnOnce(&mut OutRow<'_>));
+    /// Hands `fill` the pixels `strip` of the band's rows `k .. k + N` to write together.
+    fn write_rows<const N: usize>(
+        &mut self,
+        k: usize,
+        strip: Range<usize>,
+        fill: impl FnOnce(&mut [OutRow<'_>; N]),
+    );
     /// `true` if the sink needs whole rows, in order (the caller has checked with
     /// [`whole_rows_fit`] that the engine streams them).
     fn whole_rows(&self) -> bool {
@@ -56,6 +63,18 @@ impl RowSink for SliceRows<'_> {
         let o = k * self.cols;
         fill(&mut OutRow::new(&mut self.out[o + strip.start..o + strip.end]));
     }
+
+    #[inline]
+    fn write_rows<const N: usize>(
+        &mut self,
+        k: usize,
+        strip: Range<usize>,
+        fill: impl FnOnce(&mut [OutRow<'_>; N]),
+    ) {
+        let cols = self.cols.max(1);
+        let mut rows = self.out[k * self.cols..(k + N) * self.cols].chunks_exact_mut(cols);
+        fill(&mut std::array::from_fn(|_| OutRow::new(&mut rows.next().expect("N rows")[strip.clone()])));
+    }
 }
 
 /// Whole rows written in order into a new image (the allocating calls) or into one
@@ -71,6 +90,17 @@ impl<B: PushRow> RowSink for AppendRows<'_, B> {
         self.0.push_row(fill);
     }
 
+    #[inline]
+    fn write_rows<const N: usize>(
+        &mut self,
+        _k: usize,
+        strip: Range<usize>,
+        fill: impl FnOnce(&mut [OutRow<'_>; N]),
+    ) {
+        debug_assert_eq!(strip, 0..self.0.cols(), "whole rows, in order");
+        self.0.push_rows(fill);
+    }
+
     fn whole_rows(&self) -> bool {
         true
     }
@@ -82,19 +112,32 @@ fn whole_rows_fit_ring(cols: usize, ring_rows: usize, extra: usize) -> bool {
     ring_rows.checked_mul(cols.saturating_add(extra)).is_some_and(|v| v <= WHOLE_ROW_RING_VALUES)
 }
 
-/// The ring's rows and extra columns per row for `taps` (what [`correlate_band`] and
-/// [`separable_band`] ask [`strips`] for).
-fn ring_shape(taps: &Taps<'_>) -> (usize, usize) {
+/// The ring's rows and extra columns per row for `taps` on a `cols`-pixel image (what
+/// [`correlate_band`] and [`separable_band`] ask [`strips`] for).
+fn ring_shape(taps: &Taps<'_>, cols: usize) -> (usize, usize) {
     match taps {
         Taps::Full { kh, kw, .. } => (*kh, *kw - 1),
-        Taps::Separable { c, r } => (c.len() + 1, r.len() - 1),
+        Taps::Separable { c, r } => (c.len() + separable_block(cols, c.len(), r.len()), r.len() - 1),
     }
+}
+
+/// Output rows per block of the vertical pass of a `kh × kw` separable filter on a
+/// `cols`-pixel image: [`V_ROWS`], except where the ring of whole rows would then
+/// outgrow [`WHOLE_ROW_RING_VALUES`] but fits with one (whole rows beat strips more
+/// than blocks gain).
+fn separable_block(cols: usize, kh: usize, kw: usize) -> usize {
+    #[cfg(test)]
+    if FORCE_ONE_ROW.with(std::cell::Cell::get) {
+        return 1;
+    }
+    let fits = |block: usize| whole_rows_fit_ring(cols, kh + block, kw - 1);
+    if !fits(V_ROWS) && fits(1) { 1 } else { V_ROWS }
 }
 
 /// Whether the engine streams whole rows of a `cols`-pixel image for `taps` (so that
 /// [`AppendRows`] can take them).
 pub(crate) fn whole_rows_fit(taps: &Taps<'_>, cols: usize) -> bool {
-    let (ring_rows, extra) = ring_shape(taps);
+    let (ring_rows, extra) = ring_shape(taps, cols);
     whole_rows_fit_ring(cols, ring_rows, extra)
 }
 
@@ -158,10 +201,11 @@ pub(crate) fn run_bands<P: Pixel>(
     });
 }
 
-/// Output pixels per vector chunk of the 1-D passes: 64 `f32` is four AVX-512 or eight
-/// AVX2 registers of independent accumulators, enough to hide the latency of the chain
-/// of fused multiply-adds.
-const LANES: usize = 64;
+/// Output pixels per vector chunk of the 1-D passes: 32 `f32`, two AVX-512 or four AVX2
+/// registers of independent accumulators. LLVM keeps them in registers across the tap
+/// loop; with 64 it kept them on the stack, a load and a store around every fused
+/// multiply-add (σ = 2: 5–10 % slower in the horizontal pass).
+const LANES: usize = 32;
 
 /// Output pixels per vector chunk of the 2-D kernels, which keep one accumulator per
 /// tap row (up to 5 rows × 2 AVX-512 registers) and add the rows at the end.
@@ -181,13 +225,20 @@ thread_local! {
     pub(crate) static FORCE_RING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
+#[cfg(test)]
+thread_local! {
+    /// Tests set it to run the vertical pass of separable filters one row at a time,
+    /// so that it can be compared bit for bit with blocks of [`V_ROWS`] rows.
+    pub(crate) static FORCE_ONE_ROW: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 /// Budget for the ring of rows in flight, in bytes: most of a 32–48 KiB L1 data cache.
 const RING_BYTES: usize = 32 * 1024;
 
 /// Column strips `[y0, y1)` covering `0..cols`: one strip of whole rows when a ring of
 /// `ring_rows` whole rows fits [`WHOLE_ROW_RING_VALUES`], else strips each at most as wide
 /// as [`RING_BYTES`] allows for `ring_rows` rows of `strip + extra` floats (but at least
-/// `4·LANES`).
+/// 256).
 fn strips(cols: usize, ring_rows: usize, extra: usize) -> impl Iterator<Item = Range<usize>> {
     let fit = (RING_BYTES / 4 / ring_rows).saturating_sub(extra) / LANES * LANES;
     #[cfg(test)]
@@ -195,7 +246,7 @@ fn strips(cols: usize, ring_rows: usize, extra: usize) -> impl Iterator<Item = R
     #[cfg(not(test))]
     let forced = false;
     let whole = whole_rows_fit_ring(cols, ring_rows, extra) && !forced;
-    let width = if whole { cols.max(1) } else { fit.max(4 * LANES) };
+    let width = if whole { cols.max(1) } else { fit.max(256) };
     (0..cols.div_ceil(width)).map(move |s| s * width..((s + 1) * width).min(cols))
 }
 
@@ -342,24 +393,45 @@ pub(crate) fn separable_band<P: Pixel>(
     let (kh, kw) = (c.len(), r.len());
     let (c_sym, r_sym) = (symmetric(c), symmetric(r));
     let rx = (kw / 2) as isize;
+    let most = separable_block(cols, kh, kw);
     debug_assert!(
-        !out.whole_rows() || whole_rows_fit_ring(cols, kh + 1, kw - 1),
+        !out.whole_rows() || whole_rows_fit_ring(cols, kh + most, kw - 1),
         "whole rows asked for, strips given"
     );
-    for strip in strips(cols, kh + 1, kw - 1) {
-        let mut ring = RowRing::new(kh, strip.len()).expect("the kernel fits the image: the ring is bounded");
+    for strip in strips(cols, kh + most, kw - 1) {
+        // the kh rows of one output row and the most − 1 rows below them
+        let mut ring =
+            RowRing::new(kh + most - 1, strip.len()).expect("the kernel fits the image: the ring is bounded");
         let mut extended = vec![0.0; strip.len() + kw - 1];
         let seg_start = strip.start as isize - rx;
-        for (k, x) in rows.clone().enumerate() {
-            prefetch_segment(src, x + kh / 2 + 2, strip.clone());
-            let rows = ring.advance(x as isize - (kh / 2) as isize, |v, buf| {
+        let mut k = 0;
+        while k < rows.len() {
+            let x = rows.start + k;
+            // blocks of `most` output rows; the last rows of the band one by one
+            let block = if rows.len() - k >= most { most } else { 1 };
+            for ahead in 0..block {
+                // the rows the next block adds to the window (one row ahead without blocks)
+                prefetch_segment(src, x + kh / 2 + block + ahead + usize::from(block == 1), strip.clone());
+            }
+            let window = ring.advance(x as isize - (kh / 2) as isize, |v, buf| {
                 extend_row(src, border, v, seg_start, &mut extended);
                 horizontal_1d(&extended, r, r_sym, buf);
             });
-            out.write(k, strip.clone(), |o| vertical_1d(rows, c, c_sym, o));
+            if block == V_ROWS {
+                out.write_rows(k, strip.clone(), |o| vertical_1d_block(window, c, c_sym, o));
+            } else {
+                out.write(k, strip.clone(), |o| vertical_1d(window.rows(0, kh), c, c_sym, o));
+            }
+            k += block;
         }
     }
 }
+
+/// Output rows that the vertical pass of a separable filter computes together, chunk by
+/// chunk: the `kh + V_ROWS − 1` ring rows they read are loaded from L2 once per chunk
+/// and then from L1, where one row at a time loaded each of its `kh` rows from L2
+/// (σ = 2 at 1080p: 2.2 ms of 4.1 in the vertical pass).
+const V_ROWS: usize = 8;
 
 /// Asks the CPU to start loading the columns `cols` of input row `x` (if it exists),
 /// which a strip will need two rows from now: consecutive rows of a strip lie a whole
@@ -546,22 +618,40 @@ vesta_linalg::simd_fn! {
 vesta_linalg::simd_fn! {
     /// One row of the vertical 1-D pass: `out[y] = Σ_a w[a] · buf[starts[a] + y]`.
     pub(crate) fn vertical_1d(rows: RowsView<'_>, w: &[f32], sym: bool, out: &mut OutRow<'_>) {
-        let n = out.len();
-        let row = |a: usize| &rows.row(a)[..n];
-        macro_rules! dispatch {
-            ($($r:literal),*) => {
-                match (sym, (w.len() % 2 == 1).then_some(w.len() / 2)) {
-                    $((true, Some($r)) => v_sym::<$r>(std::array::from_fn(|a| {
-                        if a < 2 * $r + 1 { row(a) } else { &[][..] }
-                    }), w, out),)*
-                    (false, Some(1)) => fixed::<3, 1>(std::array::from_fn(row), w, out),
-                    (false, Some(2)) => fixed::<5, 1>(std::array::from_fn(row), w, out),
-                    _ => dynamic(rows, w, w.len(), 1, out),
-                }
-            };
-        }
-        dispatch!(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12);
+        vertical_rows::<1>(rows, w, sym, std::array::from_mut(out));
     }
+}
+
+vesta_linalg::simd_fn! {
+    /// [`V_ROWS`] consecutive rows of the vertical 1-D pass, output row `i` reading the
+    /// window's rows `i .. i + w.len()`, each as [`vertical_1d`].
+    fn vertical_1d_block(rows: RowsView<'_>, w: &[f32], sym: bool, out: &mut [OutRow<'_>; V_ROWS]) {
+        vertical_rows::<V_ROWS>(rows, w, sym, out);
+    }
+}
+
+/// `N` consecutive rows of the vertical 1-D pass: symmetric taps by [`v_sym`], chunk by
+/// chunk across the rows; other taps row by row.
+#[inline(always)]
+fn vertical_rows<const N: usize>(rows: RowsView<'_>, w: &[f32], sym: bool, out: &mut [OutRow<'_>; N]) {
+    let kh = w.len();
+    macro_rules! dispatch {
+        ($($r:literal),*) => {
+            match (sym, (kh % 2 == 1).then_some(kh / 2)) {
+                $((true, Some($r)) => v_sym::<$r, N>(rows, w, out),)*
+                _ => for (i, out) in out.iter_mut().enumerate() {
+                    let rows = rows.rows(i, kh);
+                    let row = |a: usize| &rows.row(a)[..out.len()];
+                    match (kh % 2 == 1).then_some(kh / 2) {
+                        Some(1) => fixed::<3, 1>(std::array::from_fn(row), w, out),
+                        Some(2) => fixed::<5, 1>(std::array::from_fn(row), w, out),
+                        _ => dynamic(rows, w, kh, 1, out),
+                    }
+                },
+            }
+        };
+    }
+    dispatch!(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12);
 }
 
 /// Horizontal pass with symmetric taps of radius `R`: mirrored pairs are added first,
@@ -595,32 +685,42 @@ fn h_sym<const R: usize>(src: &[f32], w: &[f32], out: &mut OutRow<'_>) {
     }
 }
 
-/// Vertical pass with symmetric taps of radius `R` over the rows `rows[0..=2R]` (the
-/// array is padded with empty slices beyond), in the same order as [`h_sym`].
+/// Vertical pass with symmetric taps of radius `R` for `N` output rows, row `i` over the
+/// window's rows `i ..= i + 2R`, in the same order as [`h_sym`]. The rows are computed
+/// chunk by chunk together, so that the rows they share are loaded from L1.
 #[inline(always)]
-fn v_sym<const R: usize>(rows: [&[f32]; 2 * MAX_FIXED_RADIUS + 1], w: &[f32], out: &mut OutRow<'_>) {
+fn v_sym<const R: usize, const N: usize>(rows: RowsView<'_>, w: &[f32], out: &mut [OutRow<'_>; N]) {
     let w: [f32; MAX_FIXED_RADIUS + 1] = std::array::from_fn(|k| if k <= R { w[k] } else { 0.0 });
-    let (chunks, scalar) = chunk_plan::<LANES>(out.len());
+    let n = out[0].len();
+    // tap rows of output row i, padded with empty slices beyond 2R
+    let taps: [[&[f32]; 2 * MAX_FIXED_RADIUS + 1]; N] = std::array::from_fn(|i| {
+        std::array::from_fn(|a| if a < 2 * R + 1 { &rows.row(i + a)[..n] } else { &[][..] })
+    });
+    let (chunks, scalar) = chunk_plan::<LANES>(n);
     for y in chunks {
-        let mut acc = [0.0f32; LANES];
-        for k in 0..R {
-            let (p, q) = (lanes::<LANES>(rows[k], y), lanes::<LANES>(rows[2 * R - k], y));
-            for l in 0..LANES {
-                acc[l] = w[k].mul_add(p[l] + q[l], acc[l]);
+        for (rows, out) in taps.iter().zip(out.iter_mut()) {
+            let mut acc = [0.0f32; LANES];
+            for k in 0..R {
+                let (p, q) = (lanes::<LANES>(rows[k], y), lanes::<LANES>(rows[2 * R - k], y));
+                for l in 0..LANES {
+                    acc[l] = w[k].mul_add(p[l] + q[l], acc[l]);
+                }
             }
+            let c = lanes::<LANES>(rows[R], y);
+            for l in 0..LANES {
+                acc[l] = w[R].mul_add(c[l], acc[l]);
+            }
+            out.put(y, &acc);
         }
-        let c = lanes::<LANES>(rows[R], y);
-        for l in 0..LANES {
-            acc[l] = w[R].mul_add(c[l], acc[l]);
-        }
-        out.put(y, &acc);
     }
     for y in scalar {
-        let mut acc = 0.0f32;
-        for k in 0..R {
-            acc = w[k].mul_add(rows[k][y] + rows[2 * R - k][y], acc);
+        for (rows, out) in taps.iter().zip(out.iter_mut()) {
+            let mut acc = 0.0f32;
+            for k in 0..R {
+                acc = w[k].mul_add(rows[k][y] + rows[2 * R - k][y], acc);
+            }
+            acc = w[R].mul_add(rows[R][y], acc);
+            out.set(y, acc);
         }
-        acc = w[R].mul_add(rows[R][y], acc);
-        out.set(y, acc);
     }
 }

@@ -14,12 +14,14 @@
 //!   layout). That is sound because an [`OutRow`] only ever stores initialised `f32`
 //!   values through it ([`OutRow::put`], [`OutRow::set`]): the caller's slice stays
 //!   initialised.
-//! - [`ImageBuilder::push_row`] extends the vector's length over the row just written,
-//!   and `ImageBuilder::par_bands` (feature `rayon`) over all rows once every band has written its own.
+//! - [`ImageBuilder::push_rows`] (and [`ImageBuilder::push_row`], its one-row case)
+//!   extends the vector's length over the rows just written, and
+//!   `ImageBuilder::par_bands` (feature `rayon`) over all rows once every band has
+//!   written its own.
 //!   An [`OutRow`] counts how far its stores cover the row without a gap from its start
 //!   (`covered`: a store starting at or before `covered` extends it to its end; any other
 //!   store does not count), so `px[..covered]` is always initialised. Every row handed
-//!   out is checked when its writer returns (`fill_row`): that it is still the row handed
+//!   out is checked when its writer returns (`fill_rows`): that it is still the row handed
 //!   out (same address and length: the writer cannot have put another `OutRow` in its
 //!   place) and that `covered == cols`; and each band for all its rows, its bands tiling
 //!   the image. Only then is a length extended; a row or band left short panics instead
@@ -115,6 +117,11 @@ pub trait PushRow {
     /// # Panics
     /// As [`ImageBuilder::push_row`].
     fn push_row(&mut self, fill: impl FnOnce(&mut OutRow<'_>));
+    /// Writes the next `N` rows together: `fill` must store every pixel of each.
+    ///
+    /// # Panics
+    /// As [`ImageBuilder::push_rows`].
+    fn push_rows<const N: usize>(&mut self, fill: impl FnOnce(&mut [OutRow<'_>; N]));
 }
 
 impl PushRow for ImageBuilder {
@@ -126,6 +133,11 @@ impl PushRow for ImageBuilder {
     fn push_row(&mut self, fill: impl FnOnce(&mut OutRow<'_>)) {
         ImageBuilder::push_row(self, fill);
     }
+
+    #[inline]
+    fn push_rows<const N: usize>(&mut self, fill: impl FnOnce(&mut [OutRow<'_>; N])) {
+        ImageBuilder::push_rows(self, fill);
+    }
 }
 
 impl PushRow for Band<'_> {
@@ -136,6 +148,11 @@ impl PushRow for Band<'_> {
     #[inline]
     fn push_row(&mut self, fill: impl FnOnce(&mut OutRow<'_>)) {
         Band::push_row(self, fill);
+    }
+
+    #[inline]
+    fn push_rows<const N: usize>(&mut self, fill: impl FnOnce(&mut [OutRow<'_>; N])) {
+        Band::push_rows(self, fill);
     }
 }
 
@@ -194,12 +211,38 @@ impl ImageBuilder {
     /// # Panics
     /// If all rows are written already, or if `fill` left a pixel unwritten.
     pub fn push_row(&mut self, fill: impl FnOnce(&mut OutRow<'_>)) {
-        assert!(self.written < self.rows, "ImageBuilder::push_row: all {} rows are written", self.rows);
+        self.push_rows(|[row]: &mut [OutRow<'_>; 1]| fill(row));
+    }
+
+    /// Writes the next `N` rows together (a kernel that shares its loads between
+    /// neighbouring output rows): `fill` must store every pixel of each.
+    ///
+    /// ```
+    /// use vesta_conv::ImageBuilder;
+    /// let mut b = ImageBuilder::new(3, 2).unwrap();
+    /// b.push_rows(|[a, b]| {
+    ///     a.put(0, &[1.0, 2.0]);
+    ///     b.put(0, &[3.0, 4.0]);
+    /// });
+    /// b.push_row(|c| c.put(0, &[5.0, 6.0]));
+    /// assert_eq!(b.finish().data(), &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    /// ```
+    ///
+    /// # Panics
+    /// If fewer than `N` rows are left to write, or if `fill` left a pixel unwritten.
+    pub fn push_rows<const N: usize>(&mut self, fill: impl FnOnce(&mut [OutRow<'_>; N])) {
+        assert!(
+            N <= self.rows - self.written,
+            "ImageBuilder::push_rows: {N} rows pushed with {} of {} left",
+            self.rows - self.written,
+            self.rows
+        );
         let cols = self.cols;
-        fill_row(&mut self.data.spare_capacity_mut()[..cols], fill);
-        // SAFETY: `fill_row` returned, so each of the `cols` values after `len` was stored
-        unsafe { self.data.set_len(self.data.len() + cols) };
-        self.written += 1;
+        // N · cols ≤ the capacity left, rows · cols, checked when the builder was made
+        fill_rows(&mut self.data.spare_capacity_mut()[..N * cols], cols, fill);
+        // SAFETY: `fill_rows` returned, so each of the `N · cols` values after `len` was stored
+        unsafe { self.data.set_len(self.data.len() + N * cols) };
+        self.written += N;
     }
 
     /// Writes all rows in bands of `band_rows` rows on rayon's threads: `fill(rows, band)`
@@ -282,7 +325,7 @@ impl ImageBuilder {
             })?;
             for b in &mut builders {
                 // SAFETY: every band of every builder pushed all its rows (asserted above),
-                // each stored whole (`fill_row`), and the bands tile the `n` values after
+                // each stored whole (`fill_rows`), and the bands tile the `n` values after
                 // `len` (= 0): `rows.div_ceil(band_rows)` chunks of `band_rows` rows, the
                 // last shorter, each band's rows those of its range (asserted)
                 unsafe { b.data.set_len(n) };
@@ -310,19 +353,33 @@ impl ImageBuilder {
     }
 }
 
-/// Hands `fill` the row `px` (no value yet), and returns once every pixel was stored.
+/// Hands `fill` the `N` rows of `cols` pixels in `px` (`N · cols` values, none yet), and
+/// returns once every pixel of each was stored.
 ///
 /// # Panics
 /// If `fill` left a pixel unwritten.
 #[inline(always)]
-fn fill_row(px: &mut [MaybeUninit<f32>], fill: impl FnOnce(&mut OutRow<'_>)) {
-    let (at, cols) = (px.as_ptr(), px.len());
-    let mut row = OutRow::uninit(px);
-    fill(&mut row);
-    // the row must still be the one handed out: `fill` may have put another `OutRow`
-    // (over memory of its own, all covered) in its place
-    assert!(std::ptr::eq(row.px.as_ptr(), at) && row.px.len() == cols, "the row handed out was replaced");
-    assert_eq!(row.covered, cols, "a pixel of the row was left unwritten");
+fn fill_rows<const N: usize>(
+    px: &mut [MaybeUninit<f32>],
+    cols: usize,
+    fill: impl FnOnce(&mut [OutRow<'_>; N]),
+) {
+    assert_eq!(px.len(), N * cols, "N rows of memory");
+    let at = px.as_ptr();
+    let mut chunks = px.chunks_exact_mut(cols.max(1));
+    let mut rows: [OutRow<'_>; N] = std::array::from_fn(|_| {
+        OutRow::uninit(if cols == 0 { &mut [] } else { chunks.next().expect("N rows") })
+    });
+    fill(&mut rows);
+    for (i, row) in rows.iter().enumerate() {
+        // each row must still be the one handed out: `fill` may have put another `OutRow`
+        // (over memory of its own, all covered) in its place
+        assert!(
+            std::ptr::eq(row.px.as_ptr(), at.wrapping_add(i * cols)) && row.px.len() == cols,
+            "the row handed out was replaced"
+        );
+        assert_eq!(row.covered, cols, "a pixel of the row was left unwritten");
+    }
 }
 
 /// The rows of one band of an [`ImageBuilder`] written on a thread of its own
@@ -341,10 +398,23 @@ impl Band<'_> {
     /// # Panics
     /// If all the band's rows are written already, or if `fill` left a pixel unwritten.
     pub fn push_row(&mut self, fill: impl FnOnce(&mut OutRow<'_>)) {
-        assert!(self.written < self.rows, "Band::push_row: all {} rows of the band are written", self.rows);
+        self.push_rows(|[row]: &mut [OutRow<'_>; 1]| fill(row));
+    }
+
+    /// The band's next `N` rows, as [`ImageBuilder::push_rows`].
+    ///
+    /// # Panics
+    /// If fewer than `N` of the band's rows are left, or if `fill` left a pixel unwritten.
+    pub fn push_rows<const N: usize>(&mut self, fill: impl FnOnce(&mut [OutRow<'_>; N])) {
+        assert!(
+            N <= self.rows - self.written,
+            "Band::push_rows: {N} rows pushed with {} of the band's {} left",
+            self.rows - self.written,
+            self.rows
+        );
         let at = self.written * self.cols;
-        fill_row(&mut self.px[at..at + self.cols], fill);
-        self.written += 1;
+        fill_rows(&mut self.px[at..at + N * self.cols], self.cols, fill);
+        self.written += N;
     }
 }
 
@@ -393,6 +463,53 @@ mod tests {
         // the row's place, passed the coverage check and left the row unwritten
         let mut b = ImageBuilder::new(1, 4).unwrap();
         b.push_row(|r| *r = OutRow::new(Box::leak(vec![0.0f32; 4].into_boxed_slice())));
+    }
+
+    #[test]
+    #[should_panic(expected = "left unwritten")]
+    fn a_hole_in_any_row_of_a_block_is_refused() {
+        let mut b = ImageBuilder::new(2, 3).unwrap();
+        b.push_rows(|[first, second]| {
+            first.put(0, &[1.0; 3]);
+            second.put(0, &[1.0; 2]);
+        });
+    }
+
+    #[test]
+    #[should_panic(expected = "2 rows pushed with 1 of 3 left")]
+    fn a_block_beyond_the_last_row_is_refused() {
+        let mut b = ImageBuilder::new(3, 1).unwrap();
+        b.push_rows(|[x, y]| {
+            x.set(0, 1.0);
+            y.set(0, 2.0);
+        });
+        b.push_rows(|[x, y]| {
+            x.set(0, 3.0);
+            y.set(0, 4.0);
+        });
+    }
+
+    #[cfg(feature = "rayon")]
+    #[test]
+    fn blocks_of_rows_fill_a_band() {
+        let img = ImageBuilder::new(5, 2)
+            .unwrap()
+            .par_bands(3, |rows, band| {
+                let mut r = rows.start;
+                while r + 2 <= rows.end {
+                    band.push_rows(|[a, b]| {
+                        a.put(0, &[r as f32; 2]);
+                        b.put(0, &[(r + 1) as f32; 2]);
+                    });
+                    r += 2;
+                }
+                if r < rows.end {
+                    band.push_row(|a| a.put(0, &[r as f32; 2]));
+                }
+                Ok::<(), ()>(())
+            })
+            .unwrap();
+        assert_eq!(img.data(), &[0., 0., 1., 1., 2., 2., 3., 3., 4., 4.]);
     }
 
     #[cfg(feature = "rayon")]

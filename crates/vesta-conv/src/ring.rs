@@ -107,6 +107,15 @@ impl<'r> RowsView<'r> {
         RowsView { buf: row, starts: &[0], offset: 0, width: row.len() }
     }
 
+    /// The `len` rows of the window from its row `first` on.
+    ///
+    /// # Panics
+    /// If they reach beyond the window.
+    #[inline]
+    pub(crate) fn rows(&self, first: usize, len: usize) -> RowsView<'r> {
+        RowsView { starts: &self.starts[first..first + len], ..*self }
+    }
+
     /// Row `a` of the window.
     ///
     /// # Panics

@@ -259,6 +259,47 @@ fn rows_read_in_place_give_the_ring_bits() {
     }
 }
 
+/// The vertical pass of a separable filter in blocks of rows (the default) and one row
+/// at a time (forced here with `FORCE_ONE_ROW`) gives the same bits: for heights that
+/// leave every remainder of a block, widths below, at and beyond a vector chunk, every
+/// border, symmetric taps (the blocked kernel), asymmetric ones and taps longer than
+/// the unrolled kernels.
+#[test]
+fn vertical_blocks_give_the_row_by_row_bits() {
+    let asym = |n: usize| (0..n).map(|v| ((v * 37 % 11) as f32 - 5.0) / 9.0).collect::<Vec<_>>();
+    let kernels = [
+        kernels::gaussian_with_radius(0.8, 1).unwrap(),
+        kernels::gaussian(1.0).unwrap(),
+        kernels::gaussian(2.0).unwrap(),
+        kernels::gaussian_with_radius(3.0, 12).unwrap(),
+        kernels::gaussian(4.0).unwrap(),
+        SeparableKernel::new(asym(3), asym(5)).unwrap(),
+        SeparableKernel::new(asym(5), asym(3)).unwrap(),
+        SeparableKernel::new(asym(7), asym(7)).unwrap(),
+    ];
+    let borders = BORDERS.iter().copied().chain([Border::Constant(0.7)]);
+    for k in &kernels {
+        for b in borders.clone() {
+            for (rows, cols) in (1..=19).map(|r| (r, 33)).chain([(8, 1), (9, 31), (16, 32), (25, 100)]) {
+                let img = Image::from_fn(rows, cols, |x, y| {
+                    (((x * 7919 + y * 104729) % 1000) as f32 / 1000.0) - 0.3
+                });
+                crate::engine::FORCE_ONE_ROW.with(|s| s.set(true));
+                let one = convolve(&img, k, b).unwrap();
+                crate::engine::FORCE_ONE_ROW.with(|s| s.set(false));
+                let blocks = convolve(&img, k, b).unwrap();
+                let mut into = Image::zeros(rows, cols);
+                convolve_into(&img, k, b, &mut into).unwrap();
+                for (i, ((o, g), t)) in one.data().iter().zip(blocks.data()).zip(into.data()).enumerate() {
+                    let what = format!("{} taps on {rows}x{cols}, {b:?}, pixel {i}", k.col().len());
+                    assert_eq!(o.to_bits(), g.to_bits(), "{what}");
+                    assert_eq!(o.to_bits(), t.to_bits(), "{what}, into");
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn kernels_larger_than_the_image() {
     let img = Image::from_fn(2, 3, |x, y| (x * 3 + y) as f32 + 1.0);
