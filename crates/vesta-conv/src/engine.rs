@@ -180,7 +180,9 @@ pub(crate) fn run_band<P: Pixel>(
 #[cfg(feature = "rayon")]
 pub(crate) fn band_rows(rows: usize, kh: usize) -> usize {
     let threads = rayon::current_num_threads().max(1);
-    (rows.div_ceil(4 * threads)).max(4 * kh).max(16)
+    // whole blocks of the separable vertical pass, so that only the last band ends in
+    // rows computed one by one
+    (rows.div_ceil(4 * threads)).max(4 * kh).max(16).next_multiple_of(V_ROWS)
 }
 
 /// Runs the engine over bands of output rows on rayon's threads.

@@ -112,7 +112,7 @@ impl<'r> RowsView<'r> {
     /// # Panics
     /// If they reach beyond the window.
     #[inline]
-    pub(crate) fn rows(&self, first: usize, len: usize) -> RowsView<'r> {
+    pub fn rows(&self, first: usize, len: usize) -> RowsView<'r> {
         RowsView { starts: &self.starts[first..first + len], ..*self }
     }
 

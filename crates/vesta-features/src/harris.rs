@@ -27,8 +27,8 @@
 use crate::gradient::sobel_products_row;
 use crate::{FeaturesError, Result};
 use vesta_conv::{
-    Border, BorderedRows, ConvError, Image, ImageBuilder, ImageView, ImageViewMut, OutRow, Pixel, RowRing,
-    RowsView, filter_row, kernels,
+    Border, BorderedRows, ConvError, Image, ImageBuilder, ImageView, ImageViewMut, OutRow, Pixel, PushRow,
+    RowRing, RowsView, filter_row, kernels,
 };
 
 /// The window `w` of the structure tensor.
@@ -170,25 +170,69 @@ fn finish_px(a: f32, b: f32, c: f32, finish: Finish) -> f32 {
 }
 
 vesta_linalg::simd_fn! {
-    /// The vertical window pass over the product ring and the response, fused: for each
-    /// pixel `A = Σ_a w[a]·∇h²[a]` (fused multiply-adds from 0, taps in order), likewise
-    /// `B` and `C`, then the response; the tensor never leaves registers unless asked for
-    /// (`b` and `c` are written for [`Finish::Tensor`] only).
+    /// The vertical window pass over the product ring and the response, fused, for one
+    /// output row: [`finish_rows`].
     fn tensor_finish_row(
         rows: RowsView<'_>,
         taps: &[f32],
         finish: Finish,
-        out: &mut OutRow<'_>,
-        b_out: &mut OutRow<'_>,
-        c_out: &mut OutRow<'_>,
+        out: &mut [OutRow<'_>; 1],
+        b_out: &mut [OutRow<'_>; 1],
+        c_out: &mut [OutRow<'_>; 1],
     ) {
-        let cols = out.len();
-        let (chunks, tail) = (cols / L, cols % L);
-        for ch in 0..chunks {
-            let y = ch * L;
+        finish_rows(rows, taps, finish, out, b_out, c_out);
+    }
+}
+
+vesta_linalg::simd_fn! {
+    /// [`tensor_finish_row`] for [`BLOCK`] consecutive output rows: [`finish_rows`].
+    fn tensor_finish_block(
+        rows: RowsView<'_>,
+        taps: &[f32],
+        finish: Finish,
+        out: &mut [OutRow<'_>; BLOCK],
+        b_out: &mut [OutRow<'_>; BLOCK],
+        c_out: &mut [OutRow<'_>; BLOCK],
+    ) {
+        finish_rows(rows, taps, finish, out, b_out, c_out);
+    }
+}
+
+/// Output rows finished together, chunk by chunk: the `taps + BLOCK − 1` product rows
+/// they read are loaded from L2 once per chunk and then from L1, where one row at a time
+/// loaded each of its `taps` rows from L2.
+const BLOCK: usize = 4;
+
+#[cfg(test)]
+thread_local! {
+    /// Tests set it to finish one row at a time, so that blocks of [`BLOCK`] rows can be
+    /// compared with it bit for bit.
+    pub(crate) static FORCE_ONE_ROW: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// The vertical window pass over the product ring and the response, fused, for `N`
+/// consecutive output rows, row `i` over the window's rows `i .. i + taps.len()`: for
+/// each pixel `A = Σ_a w[a]·∇h²[a]` (fused multiply-adds from 0, taps in order),
+/// likewise `B` and `C`, then the response; the tensor never leaves registers unless
+/// asked for (`b_out` and `c_out` are written for [`Finish::Tensor`] only, and may be
+/// empty rows otherwise).
+#[inline(always)]
+fn finish_rows<const N: usize>(
+    rows: RowsView<'_>,
+    taps: &[f32],
+    finish: Finish,
+    out: &mut [OutRow<'_>; N],
+    b_out: &mut [OutRow<'_>; N],
+    c_out: &mut [OutRow<'_>; N],
+) {
+    let cols = out[0].len();
+    let (chunks, tail) = (cols / L, cols % L);
+    for ch in 0..chunks {
+        let y = ch * L;
+        for i in 0..N {
             let (mut a, mut b, mut c) = ([0.0f32; L], [0.0f32; L], [0.0f32; L]);
             for (t, &w) in taps.iter().enumerate() {
-                let row = rows.row(t);
+                let row = rows.row(i + t);
                 let (pa, pb, pc) =
                     (&row[y..y + L], &row[cols + y..cols + y + L], &row[2 * cols + y..2 * cols + y + L]);
                 for l in 0..L {
@@ -197,38 +241,90 @@ vesta_linalg::simd_fn! {
                     c[l] = w.mul_add(pc[l], c[l]);
                 }
             }
+            if finish == Finish::Tensor {
+                out[i].put(y, &a);
+                b_out[i].put(y, &b);
+                c_out[i].put(y, &c);
+                continue;
+            }
             let mut r = [0.0f32; L];
             match finish {
-                Finish::Tensor => {
-                    out.put(y, &a);
-                    b_out.put(y, &b);
-                    c_out.put(y, &c);
-                    continue;
-                }
                 Finish::Harris(_) => (0..L).for_each(|l| r[l] = finish_px(a[l], b[l], c[l], finish)),
-                Finish::ShiTomasi => (0..L).for_each(|l| r[l] = finish_px(a[l], b[l], c[l], Finish::ShiTomasi)),
+                _ => (0..L).for_each(|l| r[l] = finish_px(a[l], b[l], c[l], Finish::ShiTomasi)),
             }
-            out.put(y, &r);
+            out[i].put(y, &r);
         }
-        for y in cols - tail..cols {
+    }
+    for y in cols - tail..cols {
+        for i in 0..N {
             let (mut a, mut b, mut c) = (0.0f32, 0.0f32, 0.0f32);
             for (t, &w) in taps.iter().enumerate() {
-                let row = rows.row(t);
+                let row = rows.row(i + t);
                 a = w.mul_add(row[y], a);
                 b = w.mul_add(row[cols + y], b);
                 c = w.mul_add(row[2 * cols + y], c);
             }
-            out.set(y, finish_px(a, b, c, finish));
+            out[i].set(y, finish_px(a, b, c, finish));
             if finish == Finish::Tensor {
-                b_out.set(y, b);
-                c_out.set(y, c);
+                b_out[i].set(y, b);
+                c_out[i].set(y, c);
             }
         }
     }
 }
 
+/// A block of output rows to finish: `n` rows ([`BLOCK`], or 1 for the last rows of a
+/// band) over a window of `taps + n − 1` product rows.
+struct Rows<'w> {
+    window: RowsView<'w>,
+    n: usize,
+}
+
+impl Rows<'_> {
+    /// Finishes the block's rows into `N` rows of each output (`N` = `self.n`).
+    #[inline]
+    fn finish<const N: usize>(
+        &self,
+        taps: &[f32],
+        finish: Finish,
+        out: &mut [OutRow<'_>; N],
+        b_out: &mut [OutRow<'_>; N],
+        c_out: &mut [OutRow<'_>; N],
+    ) {
+        debug_assert_eq!(N, self.n, "one output row per row of the block");
+        let window = self.window.rows(0, taps.len() + N - 1);
+        // N is BLOCK or 1: a cast between equal array types
+        if let (Ok(o), Ok(b), Ok(c)) = (
+            <&mut [OutRow<'_>; BLOCK]>::try_from(&mut out[..]),
+            <&mut [OutRow<'_>; BLOCK]>::try_from(&mut b_out[..]),
+            <&mut [OutRow<'_>; BLOCK]>::try_from(&mut c_out[..]),
+        ) {
+            tensor_finish_block(window, taps, finish, o, b, c);
+        } else {
+            for i in 0..N {
+                tensor_finish_row(
+                    self.window.rows(i, taps.len()),
+                    taps,
+                    finish,
+                    std::array::from_mut(&mut out[i]),
+                    std::array::from_mut(&mut b_out[i]),
+                    std::array::from_mut(&mut c_out[i]),
+                );
+            }
+        }
+    }
+
+    /// The block's rows of a one-channel response, stored into `N` rows.
+    #[inline]
+    fn respond<const N: usize>(&self, taps: &[f32], finish: Finish, out: &mut [OutRow<'_>; N]) {
+        let empty = || std::array::from_fn(|_| OutRow::new(&mut []));
+        self.finish(taps, finish, out, &mut empty(), &mut empty());
+    }
+}
+
 /// Streams the structure tensor of `image` over the output rows `band` in order, handing
-/// `emit` the window of product rows of each (to finish with [`tensor_finish_row`]).
+/// `emit` blocks of rows with their window of product rows (to finish with
+/// [`Rows::finish`]).
 /// Each output row is computed from the product rows of its window alone, and each
 /// product row from the three input rows around it, so bands streamed apart (on threads)
 /// give the bits of one pass.
@@ -237,7 +333,7 @@ fn tensor_rows<P: Pixel>(
     taps: &[f32],
     border: Border,
     band: std::ops::Range<usize>,
-    mut emit: impl FnMut(RowsView<'_>),
+    mut emit: impl FnMut(Rows<'_>),
 ) -> Result<()> {
     let cols = image.cols();
     let r = taps.len() / 2;
@@ -252,8 +348,14 @@ fn tensor_rows<P: Pixel>(
         requested: cols,
         max: usize::MAX / 3,
     })?;
-    let mut ring = RowRing::new(taps.len(), width)?;
-    for x in band {
+    let mut ring = RowRing::new(taps.len() + BLOCK - 1, width)?;
+    let mut x = band.start;
+    while x < band.end {
+        #[cfg(test)]
+        let one = FORCE_ONE_ROW.with(std::cell::Cell::get);
+        #[cfg(not(test))]
+        let one = false;
+        let n = if band.end - x >= BLOCK && !one { BLOCK } else { 1 };
         let window = ring.advance(x as isize - r as isize, |p, slot| {
             let w = input.window(p - 1);
             sobel_products_row(w.row(0), w.row(1), w.row(2), &mut prod);
@@ -262,15 +364,40 @@ fn tensor_rows<P: Pixel>(
                     .expect("taps validated, lengths by construction");
             }
         });
-        emit(window);
+        emit(Rows { window, n });
+        x += n;
     }
     Ok(())
 }
 
-/// One finished one-channel row (Harris, Shi–Tomasi) into `out`.
+/// The next `N` rows of a caller's image, to store into.
+fn next_rows<'o, const N: usize>(rows: &mut std::slice::ChunksExactMut<'o, f32>) -> [OutRow<'o>; N] {
+    std::array::from_fn(|_| OutRow::new(rows.next().expect("a row of `out` per row of the image")))
+}
+
+/// A block of one-channel response rows (Harris, Shi–Tomasi) pushed into `out`.
 #[inline]
-fn response_row(window: RowsView<'_>, taps: &[f32], finish: Finish, out: &mut OutRow<'_>) {
-    tensor_finish_row(window, taps, finish, out, &mut OutRow::new(&mut []), &mut OutRow::new(&mut []));
+fn push_response(out: &mut impl PushRow, rows: &Rows<'_>, taps: &[f32], finish: Finish) {
+    if rows.n == BLOCK {
+        out.push_rows::<BLOCK>(|o| rows.respond(taps, finish, o));
+    } else {
+        out.push_row(|o| rows.respond(taps, finish, std::array::from_mut(o)));
+    }
+}
+
+/// A block of one-channel response rows stored into the next rows of a caller's image.
+#[inline]
+fn store_response(
+    out: &mut std::slice::ChunksExactMut<'_, f32>,
+    rows: &Rows<'_>,
+    taps: &[f32],
+    finish: Finish,
+) {
+    if rows.n == BLOCK {
+        rows.respond(taps, finish, &mut next_rows::<BLOCK>(out));
+    } else {
+        rows.respond(taps, finish, &mut next_rows::<1>(out));
+    }
 }
 
 /// The structure tensor `M` at every pixel (its three distinct entries), with the
@@ -294,9 +421,15 @@ pub fn structure_tensor<'a, P: Pixel>(
     let (mut a, mut b, mut c) =
         (ImageBuilder::new(rows, cols)?, ImageBuilder::new(rows, cols)?, ImageBuilder::new(rows, cols)?);
     tensor_rows(image, &taps, border, 0..rows, |w| {
-        a.push_row(|ra| {
-            b.push_row(|rb| c.push_row(|rc| tensor_finish_row(w, &taps, Finish::Tensor, ra, rb, rc)));
-        });
+        if w.n == BLOCK {
+            a.push_rows::<BLOCK>(|ra| {
+                b.push_rows(|rb| c.push_rows(|rc| w.finish(&taps, Finish::Tensor, ra, rb, rc)));
+            });
+        } else {
+            a.push_rows::<1>(|ra| {
+                b.push_rows(|rb| c.push_rows(|rc| w.finish(&taps, Finish::Tensor, ra, rb, rc)));
+            });
+        }
     })?;
     Ok(StructureTensor { a: a.finish(), b: b.finish(), c: c.finish() })
 }
@@ -335,13 +468,13 @@ pub fn structure_tensor_into<'a, P: Pixel>(
         out.c.data_mut().chunks_exact_mut(n),
     );
     tensor_rows(image, &taps, border, 0..rows, |w| {
-        let each = "a row of each image per row of the input";
-        let (mut a, mut b, mut c) = (
-            OutRow::new(ra.next().expect(each)),
-            OutRow::new(rb.next().expect(each)),
-            OutRow::new(rc.next().expect(each)),
-        );
-        tensor_finish_row(w, &taps, Finish::Tensor, &mut a, &mut b, &mut c);
+        if w.n == BLOCK {
+            let (mut a, mut b, mut c) = (next_rows(&mut ra), next_rows(&mut rb), next_rows(&mut rc));
+            w.finish::<BLOCK>(&taps, Finish::Tensor, &mut a, &mut b, &mut c);
+        } else {
+            let (mut a, mut b, mut c) = (next_rows(&mut ra), next_rows(&mut rb), next_rows(&mut rc));
+            w.finish::<1>(&taps, Finish::Tensor, &mut a, &mut b, &mut c);
+        }
     })
 }
 
@@ -354,9 +487,7 @@ fn response<P: Pixel>(
     finish: Finish,
 ) -> Result<Image> {
     let mut out = ImageBuilder::new(image.rows(), image.cols())?;
-    tensor_rows(image, taps, border, 0..image.rows(), |w| {
-        out.push_row(|o| response_row(w, taps, finish, o));
-    })?;
+    tensor_rows(image, taps, border, 0..image.rows(), |w| push_response(&mut out, &w, taps, finish))?;
     Ok(out.finish())
 }
 
@@ -371,17 +502,15 @@ fn response_into<P: Pixel>(
     out.check_shape(image.rows(), image.cols())?;
     let cols = image.cols();
     let mut rows = out.data_mut().chunks_exact_mut(cols.max(1));
-    tensor_rows(image, taps, border, 0..image.rows(), |w| {
-        let row = rows.next().expect("a row of `out` per row of the image");
-        response_row(w, taps, finish, &mut OutRow::new(row));
-    })
+    tensor_rows(image, taps, border, 0..image.rows(), |w| store_response(&mut rows, &w, taps, finish))
 }
 
 /// Rows per band of the threaded responses: a band's ring re-computes the window's reach
 /// of product rows above it, and bands of at least 8 windows keep that below an eighth.
 #[cfg(feature = "rayon")]
 fn par_band_rows(rows: usize, taps: &[f32]) -> usize {
-    rows.div_ceil(4 * rayon::current_num_threads().max(1)).max(8 * taps.len()).max(16)
+    // whole blocks, so that only the last band ends in rows finished one by one
+    rows.div_ceil(4 * rayon::current_num_threads().max(1)).max(8 * taps.len()).max(16).next_multiple_of(BLOCK)
 }
 
 /// [`response`] over bands of rows on rayon's threads: the same bits, each band stored
@@ -397,12 +526,10 @@ fn response_par<P: Pixel>(
         // the single-threaded path reports it
         return response(image, taps, border, finish);
     }
-    ImageBuilder::new(image.rows(), image.cols())?.par_bands(
-        par_band_rows(image.rows(), taps),
-        |range, band| {
-            tensor_rows(image, taps, border, range, |w| band.push_row(|o| response_row(w, taps, finish, o)))
-        },
-    )
+    ImageBuilder::new(image.rows(), image.cols())?
+        .par_bands(par_band_rows(image.rows(), taps), |range, band| {
+            tensor_rows(image, taps, border, range, |w| push_response(band, &w, taps, finish))
+        })
 }
 
 /// [`response_into`] over bands of rows on rayon's threads: the same bits.
@@ -424,10 +551,7 @@ fn response_par_into<P: Pixel>(
     out.data_mut().par_chunks_mut(band * cols).enumerate().try_for_each(|(b, chunk)| {
         let range = b * band..b * band + chunk.len() / cols;
         let mut rows = chunk.chunks_exact_mut(cols);
-        tensor_rows(image, taps, border, range, |w| {
-            let row = rows.next().expect("a row of the band per row streamed");
-            response_row(w, taps, finish, &mut OutRow::new(row));
-        })
+        tensor_rows(image, taps, border, range, |w| store_response(&mut rows, &w, taps, finish))
     })
 }
 

@@ -339,6 +339,43 @@ fn bad_input_is_typed() {
     ));
 }
 
+/// Rows of the tensor finished in blocks (the default) and one at a time (forced with
+/// `FORCE_ONE_ROW`) give the same bits: for heights that leave every remainder of a
+/// block, widths below, at and beyond a vector chunk, every window kind and output.
+#[test]
+fn blocks_of_rows_give_the_row_by_row_bits() {
+    let windows = [Window::Box { side: 1 }, Window::Box { side: 3 }, Window::Gaussian { sigma: 1.0 }];
+    for (rows, cols) in (1..=11).map(|r| (r, 37)).chain([(5, 1), (12, 32), (20, 70)]) {
+        let img = Image::from_fn(rows, cols, |x, y| (((x * 7919 + y * 104729) % 1000) as f32 / 1000.0) - 0.3);
+        for w in windows {
+            for b in [Border::Zero, Border::Reflect101, Border::Wrap] {
+                let p = HarrisParams::default().with_window(w);
+                let run = || {
+                    let m = structure_tensor(&img, w, b).unwrap();
+                    let mut into = m.clone();
+                    structure_tensor_into(&img, w, b, &mut into).unwrap();
+                    let h = harris_response(&img, &p, b).unwrap();
+                    let mut h_into = Image::zeros(rows, cols);
+                    harris_response_into(&img, &p, b, &mut h_into).unwrap();
+                    let s = shi_tomasi_response(&img, w, b).unwrap();
+                    [m.a, m.b, m.c, into.a, into.b, into.c, h, h_into, s]
+                };
+                crate::harris::FORCE_ONE_ROW.with(|f| f.set(true));
+                let one = run();
+                crate::harris::FORCE_ONE_ROW.with(|f| f.set(false));
+                let blocks = run();
+                for (k, (o, g)) in one.iter().zip(&blocks).enumerate() {
+                    let same = o.data().iter().zip(g.data()).all(|(p, q)| p.to_bits() == q.to_bits());
+                    assert!(
+                        same && o.data().len() == g.data().len(),
+                        "output {k}, {w:?} on {rows}x{cols}, {b:?}"
+                    );
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn flat_images_of_any_finite_level_have_no_gradient() {
     // found in review: ∇h summed 2b + a + c before subtracting, inf − inf = NaN near f32::MAX
