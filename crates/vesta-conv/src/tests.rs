@@ -232,24 +232,35 @@ fn allocating_and_into_calls_give_the_same_bits() {
     }
 }
 
-/// `f32` rows read in place by the unrolled 3x3 and 5x5 kernels and the same rows
-/// streamed through the ring of border-extended copies (forced here with `FORCE_RING`;
+/// `f32` rows read in place (by the unrolled 3x3 and 5x5 kernels, and by the horizontal
+/// pass of separable filters) and the same rows streamed through border-extended copies
+/// (forced here with `FORCE_RING`;
 /// 8-bit input always takes it) give the same bits: on images narrower than a vector
 /// chunk, as wide as one and wider, for every border, against both rules' edges.
 #[test]
 fn rows_read_in_place_give_the_ring_bits() {
     let borders = BORDERS.iter().copied().chain([Border::Constant(0.7)]);
-    for (r, c) in [(3, 3), (5, 5)] {
-        let k = Kernel::new(r, c, (0..r * c).map(|v| ((v * 37 % 11) as f32 - 5.0) / 9.0).collect()).unwrap();
+    let asym = |n: usize| (0..n).map(|v| ((v * 37 % 11) as f32 - 5.0) / 9.0).collect::<Vec<_>>();
+    let separable = [
+        SeparableKernel::new(asym(3), asym(3)).unwrap(),
+        SeparableKernel::new(asym(1), asym(7)).unwrap(),
+        kernels::gaussian(2.0).unwrap(),
+        kernels::gaussian(4.0).unwrap(),
+    ];
+    let full = [(3, 3), (5, 5)].map(|(r, c)| Kernel::new(r, c, asym(r * c)).unwrap());
+    let filters =
+        full.iter().map(|k| k as &dyn crate::Filter).chain(separable.iter().map(|k| k as &dyn crate::Filter));
+    for k in filters {
+        let (r, c) = k.shape();
         for b in borders.clone() {
             for (rows, cols) in [(1, 1), (2, 3), (4, 33), (9, 36), (17, 70), (6, 1000)] {
                 let img = Image::from_fn(rows, cols, |x, y| {
                     (((x * 7919 + y * 104729) % 1000) as f32 / 1000.0) - 0.3
                 });
                 crate::engine::FORCE_RING.with(|s| s.set(true));
-                let ring = convolve(&img, &k, b).unwrap();
+                let ring = convolve(&img, k, b).unwrap();
                 crate::engine::FORCE_RING.with(|s| s.set(false));
-                let direct = convolve(&img, &k, b).unwrap();
+                let direct = convolve(&img, k, b).unwrap();
                 assert_eq!(direct.data().len(), ring.data().len());
                 for (i, (d, g)) in direct.data().iter().zip(ring.data()).enumerate() {
                     assert_eq!(d.to_bits(), g.to_bits(), "{r}x{c} on {rows}x{cols}, {b:?}, pixel {i}");
