@@ -335,33 +335,15 @@ fn direct_row<const KH: usize, const KW: usize>(
     let w: [[f32; KW]; KH] = std::array::from_fn(|a| std::array::from_fn(|b| w[a * KW + b]));
     let n = out.len();
     let rx = KW / 2;
-    let scalar = |y: usize, out: &mut OutRow<'_>| {
-        let mut acc = [0.0f32; KH];
-        for a in 0..KH {
-            for b in 0..KW {
-                let c = y as isize + b as isize - rx as isize;
-                let v = if (0..n as isize).contains(&c) {
-                    tap[a][c as usize]
-                } else {
-                    match border.map_index(c, n) {
-                        Some(m) => tap[a][m],
-                        None => border.constant(),
-                    }
-                };
-                acc[a] = w[a][b].mul_add(v, acc[a]);
-            }
-        }
-        out.set(y, acc[1..].iter().fold(acc[0], |t, s| t + s));
-    };
     let inner = n.saturating_sub(2 * rx);
     if inner < LANES_2D {
         for y in 0..n {
-            scalar(y, out);
+            out.set(y, edge_pixel(&tap, &w, border, n, y));
         }
         return;
     }
     for y in 0..rx {
-        scalar(y, out);
+        out.set(y, edge_pixel(&tap, &w, border, n, y));
     }
     let (chunks, _) = chunk_plan::<LANES_2D>(inner);
     for c in chunks {
@@ -376,8 +358,39 @@ fn direct_row<const KH: usize, const KW: usize>(
         out.put(rx + c, &total);
     }
     for y in n - rx..n {
-        scalar(y, out);
+        out.set(y, edge_pixel(&tap, &w, border, n, y));
     }
+}
+
+/// Output pixel `y` of a row of [`direct_row`] (`n` pixels) through the border rule, in the order of
+/// [`fixed`]. A function, inlined into each SIMD version, where `mul_add` is one
+/// instruction: as a closure it stayed out of line and called the C library's `fmaf`
+/// (6 % of the 3x3 kernel's time, for the two edge pixels of each row).
+#[inline(always)]
+fn edge_pixel<const KH: usize, const KW: usize>(
+    tap: &[&[f32]; KH],
+    w: &[[f32; KW]; KH],
+    border: Border,
+    n: usize,
+    y: usize,
+) -> f32 {
+    let rx = KW / 2;
+    let mut acc = [0.0f32; KH];
+    for a in 0..KH {
+        for b in 0..KW {
+            let c = y as isize + b as isize - rx as isize;
+            let v = if (0..n as isize).contains(&c) {
+                tap[a][c as usize]
+            } else {
+                match border.map_index(c, n) {
+                    Some(m) => tap[a][m],
+                    None => border.constant(),
+                }
+            };
+            acc[a] = w[a][b].mul_add(v, acc[a]);
+        }
+    }
+    acc[1..].iter().fold(acc[0], |t, s| t + s)
 }
 
 /// The separable form: `out(x, y) = Σ_a c[a] · h(x + a − kh/2, y)` with the horizontal
