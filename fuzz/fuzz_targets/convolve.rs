@@ -1,11 +1,13 @@
-//! Convolution and correlation of arbitrary small images with arbitrary kernels under
-//! every border rule: never a panic; for finite input the output is finite and matches a
-//! naive `f64` sum of the homework's equation 3 within the rounding bound.
+//! Convolution and correlation of arbitrary small images with arbitrary kernels, 2-D or
+//! separable, under every border rule: never a panic; for finite input the output is
+//! finite and matches a naive `f64` sum of the homework's equation 3 within the rounding
+//! bound. Images up to 20 rows, so that the separable filters' blocks of 8 output rows
+//! and their remainders are reached.
 #![no_main]
 
 use arbitrary::{Result, Unstructured};
 use libfuzzer_sys::fuzz_target;
-use vesta_conv::{Border, Image, Kernel, convolve, correlate};
+use vesta_conv::{Border, Image, Kernel, SeparableKernel, convolve, correlate};
 
 fn border(u: &mut Unstructured<'_>) -> Result<Border> {
     Ok(match u.int_in_range(0..=5)? {
@@ -52,7 +54,7 @@ fn read(img: &Image, p: isize, q: isize, border: Border) -> f64 {
 }
 
 fn run(u: &mut Unstructured<'_>) -> Result<()> {
-    let (rows, cols) = (u.int_in_range(0..=9usize)?, u.int_in_range(0..=40usize)?);
+    let (rows, cols) = (u.int_in_range(0..=20usize)?, u.int_in_range(0..=40usize)?);
     let (kh, kw) = (u.int_in_range(0..=7usize)?, u.int_in_range(0..=7usize)?);
     let mut pixels = Vec::with_capacity(rows * cols);
     for _ in 0..rows * cols {
@@ -64,13 +66,24 @@ fn run(u: &mut Unstructured<'_>) -> Result<()> {
     }
     let border = border(u)?;
     let Ok(img) = Image::new(rows, cols, pixels) else { return Ok(()) };
-    let Ok(kernel) = Kernel::new(kh, kw, taps) else { return Ok(()) };
     let flip = bool::arbitrary(u)?;
-    let out = if flip { convolve(&img, &kernel, border) } else { correlate(&img, &kernel, border) };
+    let (kernel, out, sep_tol) = if bool::arbitrary(u)? {
+        // a separable filter: a column and a row of taps (the 2-D taps' first kh and kw)
+        let (col, row) = (taps.iter().take(kh).copied().collect(), taps.iter().rev().take(kw).copied().collect());
+        let Ok(sk) = SeparableKernel::new(col, row) else { return Ok(()) };
+        let out = if flip { convolve(&img, &sk, border) } else { correlate(&img, &sk, border) };
+        let abs: f64 = sk.col().iter().chain(sk.row()).map(|v| f64::from(v.abs())).sum();
+        // two passes, each rounded, and the outer product rounded to f32 for the reference
+        (sk.to_kernel(), out, (kh + kw + 4) as f64 * f64::from(f32::EPSILON) * abs * abs * 2.0)
+    } else {
+        let Ok(kernel) = Kernel::new(kh, kw, taps) else { return Ok(()) };
+        let out = if flip { convolve(&img, &kernel, border) } else { correlate(&img, &kernel, border) };
+        (kernel, out, 0.0)
+    };
     let Ok(out) = out else { return Ok(()) };
     let (m, n) = ((kh / 2) as isize, (kw / 2) as isize);
     let abs: f64 = kernel.data().iter().map(|v| f64::from(v.abs())).sum();
-    let tol = (kh * kw + 2) as f64 * f64::from(f32::EPSILON) * abs * 2.0 + 1e-6;
+    let tol = (kh * kw + 2) as f64 * f64::from(f32::EPSILON) * abs * 2.0 + 1e-6 + sep_tol;
     for x in 0..rows as isize {
         for y in 0..cols as isize {
             let mut want = 0.0;
