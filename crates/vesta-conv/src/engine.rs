@@ -108,7 +108,13 @@ impl<B: PushRow> RowSink for AppendRows<'_, B> {
 
 /// Whether a ring of `ring_rows` whole rows of `cols + extra` values stays within
 /// [`WHOLE_ROW_RING_VALUES`]: then the engine streams whole rows (one strip per row).
+/// Tests can force strips (`FORCE_STRIPS`) for every caller at once: the strips, the
+/// allocating calls' choice of sink, the separable blocks.
 fn whole_rows_fit_ring(cols: usize, ring_rows: usize, extra: usize) -> bool {
+    #[cfg(test)]
+    if FORCE_STRIPS.with(std::cell::Cell::get) {
+        return false;
+    }
     ring_rows.checked_mul(cols.saturating_add(extra)).is_some_and(|v| v <= WHOLE_ROW_RING_VALUES)
 }
 
@@ -243,11 +249,7 @@ const RING_BYTES: usize = 32 * 1024;
 /// 256).
 fn strips(cols: usize, ring_rows: usize, extra: usize) -> impl Iterator<Item = Range<usize>> {
     let fit = (RING_BYTES / 4 / ring_rows).saturating_sub(extra) / LANES * LANES;
-    #[cfg(test)]
-    let forced = FORCE_STRIPS.with(std::cell::Cell::get);
-    #[cfg(not(test))]
-    let forced = false;
-    let whole = whole_rows_fit_ring(cols, ring_rows, extra) && !forced;
+    let whole = whole_rows_fit_ring(cols, ring_rows, extra);
     let width = if whole { cols.max(1) } else { fit.max(256) };
     (0..cols.div_ceil(width)).map(move |s| s * width..((s + 1) * width).min(cols))
 }

@@ -375,7 +375,7 @@ fn fill_rows<const N: usize>(
         // each row must still be the one handed out: `fill` may have put another `OutRow`
         // (over memory of its own, all covered) in its place
         assert!(
-            std::ptr::eq(row.px.as_ptr(), at.wrapping_add(i * cols)) && row.px.len() == cols,
+            row.px.len() == cols && (cols == 0 || std::ptr::eq(row.px.as_ptr(), at.wrapping_add(i * cols))),
             "the row handed out was replaced"
         );
         assert_eq!(row.covered, cols, "a pixel of the row was left unwritten");

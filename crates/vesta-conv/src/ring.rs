@@ -132,7 +132,7 @@ impl<'r> RowsView<'r> {
         self.starts.len()
     }
 
-    /// `false`: a window always holds at least one row.
+    /// `true` for a window of no rows (`rows(first, 0)`; a ring's window always holds one).
     pub fn is_empty(&self) -> bool {
         self.starts.is_empty()
     }

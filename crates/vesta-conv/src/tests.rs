@@ -272,9 +272,9 @@ fn rows_read_in_place_give_the_ring_bits() {
 
 /// The vertical pass of a separable filter in blocks of rows (the default) and one row
 /// at a time (forced here with `FORCE_ONE_ROW`) gives the same bits: for heights that
-/// leave every remainder of a block, widths below, at and beyond a vector chunk, every
-/// border, symmetric taps (the blocked kernel), asymmetric ones and taps longer than
-/// the unrolled kernels.
+/// leave every remainder of a block, widths below, at and beyond a vector chunk and in
+/// column strips, `f32` and 8-bit input, every border, symmetric taps (the blocked
+/// kernel), asymmetric ones and taps longer than the unrolled kernels.
 #[test]
 fn vertical_blocks_give_the_row_by_row_bits() {
     let asym = |n: usize| (0..n).map(|v| ((v * 37 % 11) as f32 - 5.0) / 9.0).collect::<Vec<_>>();
@@ -291,20 +291,34 @@ fn vertical_blocks_give_the_row_by_row_bits() {
     let borders = BORDERS.iter().copied().chain([Border::Constant(0.7)]);
     for k in &kernels {
         for b in borders.clone() {
-            for (rows, cols) in (1..=19).map(|r| (r, 33)).chain([(8, 1), (9, 31), (16, 32), (25, 100)]) {
-                let img = Image::from_fn(rows, cols, |x, y| {
-                    (((x * 7919 + y * 104729) % 1000) as f32 / 1000.0) - 0.3
-                });
+            // (rows, cols, column strips forced): 3,000 columns in strips of 256 or more
+            let sizes =
+                (1..=19).map(|r| (r, 33, false)).chain([(8, 1, false), (9, 31, false), (16, 32, false)]);
+            for (rows, cols, strips) in sizes.chain([(25, 100, false), (11, 3000, true)]) {
+                let bytes: Vec<u8> = (0..rows * cols).map(|i| (i * 7919 % 251) as u8).collect();
+                let (img, bytes) = (
+                    Image::from_fn(rows, cols, |x, y| {
+                        (((x * 7919 + y * 104729) % 1000) as f32 / 1000.0) - 0.3
+                    }),
+                    crate::ImageView::new(rows, cols, &bytes[..]).unwrap(),
+                );
+                crate::engine::FORCE_STRIPS.with(|s| s.set(strips));
                 crate::engine::FORCE_ONE_ROW.with(|s| s.set(true));
-                let one = convolve(&img, k, b).unwrap();
+                let one = [convolve(&img, k, b).unwrap(), convolve(bytes, k, b).unwrap()];
                 crate::engine::FORCE_ONE_ROW.with(|s| s.set(false));
-                let blocks = convolve(&img, k, b).unwrap();
+                let blocks = [convolve(&img, k, b).unwrap(), convolve(bytes, k, b).unwrap()];
                 let mut into = Image::zeros(rows, cols);
                 convolve_into(&img, k, b, &mut into).unwrap();
-                for (i, ((o, g), t)) in one.data().iter().zip(blocks.data()).zip(into.data()).enumerate() {
-                    let what = format!("{} taps on {rows}x{cols}, {b:?}, pixel {i}", k.col().len());
-                    assert_eq!(o.to_bits(), g.to_bits(), "{what}");
-                    assert_eq!(o.to_bits(), t.to_bits(), "{what}, into");
+                crate::engine::FORCE_STRIPS.with(|s| s.set(false));
+                for (input, (one, blocks)) in ["f32", "u8"].iter().zip(one.iter().zip(&blocks)) {
+                    let into = if *input == "f32" { &into } else { blocks };
+                    for (i, ((o, g), t)) in one.data().iter().zip(blocks.data()).zip(into.data()).enumerate()
+                    {
+                        let what =
+                            format!("{} taps on {rows}x{cols} {input}, {b:?}, pixel {i}", k.col().len());
+                        assert_eq!(o.to_bits(), g.to_bits(), "{what}");
+                        assert_eq!(o.to_bits(), t.to_bits(), "{what}, into");
+                    }
                 }
             }
         }

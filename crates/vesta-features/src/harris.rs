@@ -201,7 +201,7 @@ vesta_linalg::simd_fn! {
 /// Output rows finished together, chunk by chunk: the `taps + BLOCK − 1` product rows
 /// they read are loaded from L2 once per chunk and then from L1, where one row at a time
 /// loaded each of its `taps` rows from L2.
-const BLOCK: usize = 4;
+pub(crate) const BLOCK: usize = 4;
 
 #[cfg(test)]
 thread_local! {
@@ -348,14 +348,19 @@ fn tensor_rows<P: Pixel>(
         requested: cols,
         max: usize::MAX / 3,
     })?;
-    let mut ring = RowRing::new(taps.len() + BLOCK - 1, width)?;
+    // blocks of BLOCK rows need BLOCK − 1 more product rows; on images so wide that the
+    // ring would then exceed its bound, rows one at a time (as before blocks)
+    #[cfg(test)]
+    let one = FORCE_ONE_ROW.with(std::cell::Cell::get);
+    #[cfg(not(test))]
+    let one = false;
+    let (mut ring, most) = match RowRing::new(taps.len() + BLOCK - 1, width) {
+        Ok(ring) if !one => (ring, BLOCK),
+        _ => (RowRing::new(taps.len(), width)?, 1),
+    };
     let mut x = band.start;
     while x < band.end {
-        #[cfg(test)]
-        let one = FORCE_ONE_ROW.with(std::cell::Cell::get);
-        #[cfg(not(test))]
-        let one = false;
-        let n = if band.end - x >= BLOCK && !one { BLOCK } else { 1 };
+        let n = if band.end - x >= most { most } else { 1 };
         let window = ring.advance(x as isize - r as isize, |p, slot| {
             let w = input.window(p - 1);
             sobel_products_row(w.row(0), w.row(1), w.row(2), &mut prod);

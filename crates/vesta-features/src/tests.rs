@@ -341,14 +341,21 @@ fn bad_input_is_typed() {
 
 /// Rows of the tensor finished in blocks (the default) and one at a time (forced with
 /// `FORCE_ONE_ROW`) give the same bits: for heights that leave every remainder of a
-/// block, widths below, at and beyond a vector chunk, every window kind and output.
+/// block, widths below, at and beyond a vector chunk, every window kind, output and border.
 #[test]
 fn blocks_of_rows_give_the_row_by_row_bits() {
     let windows = [Window::Box { side: 1 }, Window::Box { side: 3 }, Window::Gaussian { sigma: 1.0 }];
     for (rows, cols) in (1..=11).map(|r| (r, 37)).chain([(5, 1), (12, 32), (20, 70)]) {
         let img = Image::from_fn(rows, cols, |x, y| (((x * 7919 + y * 104729) % 1000) as f32 / 1000.0) - 0.3);
         for w in windows {
-            for b in [Border::Zero, Border::Reflect101, Border::Wrap] {
+            for b in [
+                Border::Zero,
+                Border::Constant(0.7),
+                Border::Replicate,
+                Border::Reflect,
+                Border::Reflect101,
+                Border::Wrap,
+            ] {
                 let p = HarrisParams::default().with_window(w);
                 let run = || {
                     let m = structure_tensor(&img, w, b).unwrap();
@@ -374,6 +381,22 @@ fn blocks_of_rows_give_the_row_by_row_bits() {
             }
         }
     }
+}
+
+/// An image so wide that the ring for blocks of rows would exceed `MAX_RING_VALUES`, but
+/// the ring for rows one at a time would not, is filtered one row at a time (found in
+/// review: blocks made such images an error they were not before).
+#[test]
+fn rows_too_wide_for_blocks_go_one_by_one() {
+    // (1 + BLOCK − 1) · 3 · cols + 16 > 2²⁸ ≥ 1 · 3 · cols + 16
+    let cols = (vesta_conv::MAX_RING_VALUES - 16) / (3 * crate::harris::BLOCK) + 1;
+    let img = Image::from_fn(1, cols, |_, c| if c == cols / 2 { 1.0 } else { 0.0 });
+    let p = HarrisParams::default().with_window(Window::Box { side: 1 });
+    let r = harris_response(&img, &p, Border::Replicate).unwrap();
+    // a lone bright pixel: its own gradient is 0 (Sobel skips the centre), its
+    // neighbours' is not; for one row ∇v = 0, so the response is −k·(∇h²)²
+    assert_eq!(r[(0, cols / 2)], 0.0);
+    assert!(r[(0, cols / 2 + 1)] < 0.0 && r[(0, 0)] == 0.0);
 }
 
 #[test]
