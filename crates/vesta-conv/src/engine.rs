@@ -432,9 +432,10 @@ pub(crate) fn separable_band<P: Pixel>(
             let x = rows.start + k;
             // blocks of `most` output rows; the last rows of the band one by one
             let block = if rows.len() - k >= most { most } else { 1 };
+            // the window below holds rows up to x + kh/2 + most − 1; the next step adds the
+            // `block` rows after it (without blocks, the row after that, as it always did)
             for ahead in 0..block {
-                // the rows the next block adds to the window (one row ahead without blocks)
-                prefetch_segment(src, x + kh / 2 + block + ahead + usize::from(block == 1), strip.clone());
+                prefetch_segment(src, x + kh / 2 + most + ahead + usize::from(most == 1), strip.clone());
             }
             let window = ring.advance(x as isize - (kh / 2) as isize, |v, buf| {
                 let row = match border.source(v, src.rows()) {
