@@ -193,12 +193,12 @@ impl ImageBuilder {
             requested: usize::MAX,
             max: usize::MAX,
         })?;
-        Ok(Self { rows, cols, written: 0, data: Vec::with_capacity(n) })
+        Ok(Self { rows, cols, written: 0, data: crate::pool::take(n) })
     }
 
     /// For sizes the caller already holds an image of.
     pub(crate) fn of_shape(rows: usize, cols: usize) -> Self {
-        Self { rows, cols, written: 0, data: Vec::with_capacity(pixel_count(rows, cols)) }
+        Self { rows, cols, written: 0, data: crate::pool::take(pixel_count(rows, cols)) }
     }
 
     /// The number of rows written so far.

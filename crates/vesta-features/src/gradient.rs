@@ -329,11 +329,11 @@ pub(crate) mod par {
 /// assert_eq!((g.h[(2, 2)], g.v[(2, 2)]), (-8.0, 0.0));
 /// ```
 ///
-/// In a loop over frames, prefer [`gradients_into`]: the two new images are each written
-/// once, but freeing two large images together lets glibc's allocator hand their memory
-/// back to the system and fault it in again on the next call (measured: 7–8x the time of
-/// `gradients_into` at 1080p and 4K by default, 0.92–0.97x with `MALLOC_MMAP_THRESHOLD_`
-/// and `MALLOC_TRIM_THRESHOLD_` raised so that it keeps it; `benches/README.md`).
+/// The two new images are each written once. In a loop over frames, dropping them leaves
+/// their buffers to the next call on the same thread (`vesta_conv::Image`, "Memory"), so
+/// that it costs about what [`gradients_into`] does (0.99x at 1080p and 1.07x at 4K,
+/// against 5.8–6.4x when the freed memory went back to the system;
+/// `benches/README.md`, session 17).
 ///
 /// # Errors
 /// Empty image or non-finite border constant ([`crate::FeaturesError::Conv`]).

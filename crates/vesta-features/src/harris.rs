@@ -408,10 +408,10 @@ fn store_response(
 /// The structure tensor `M` at every pixel (its three distinct entries), with the
 /// window and border described in the module docs.
 ///
-/// In a loop over frames, prefer [`structure_tensor_into`]: freeing three large images
-/// together lets glibc hand their memory back to the system and fault it in again on the
-/// next call (measured 5.1x the time of the `_into` call at 1080p and 4K, 1.00–1.02x
-/// with `MALLOC_MMAP_THRESHOLD_` and `MALLOC_TRIM_THRESHOLD_` raised; `benches/README.md`).
+/// In a loop over frames, dropping the three images leaves their buffers to the next call
+/// on the same thread (`vesta_conv::Image`, "Memory"), so that it costs about what
+/// [`structure_tensor_into`] does (0.96–0.99x, against 4.2–5.1x when the freed memory
+/// went back to the system; `benches/README.md`, session 17).
 ///
 /// # Errors
 /// The errors of [`Window::taps`]; empty image or non-finite border constant.
