@@ -80,14 +80,21 @@ pub(crate) fn pixel_count(rows: usize, cols: usize) -> usize {
 /// allowed: gradients are signed and filters may overshoot.
 ///
 /// # Memory
-/// A dropped image of at least 1 MiB leaves its buffer to the thread that drops it, for
-/// that thread's next allocating call of the same size (`convolve`, the gradients,
-/// Harris: whatever an [`ImageBuilder`](crate::ImageBuilder) writes). Each thread keeps at
-/// most 4 buffers and 128 MiB, the oldest freed first. Without it, glibc hands the
-/// memory of two or three large images freed together back to the kernel, and the next
-/// call faults it in again: `gradients` in a loop took 5.8x the time of `gradients_into`
-/// at 1080p, and `structure_tensor` 4.2–4.7x its twin's. [`Image::release_cache`] frees what a thread keeps. A reused buffer
-/// is written whole before it is read, as fresh memory is.
+/// A dropped image whose buffer holds at least 1 MiB leaves it to the thread that drops
+/// it. That thread's next [`ImageBuilder`](crate::ImageBuilder) needing 80–100 % of it
+/// takes it: the allocating filters wherever rows stream whole, the gradients, Harris,
+/// Shi–Tomasi and the structure tensor. (Constructors such as [`Image::zeros`] and
+/// [`Image::from_fn`] still allocate.) Each thread keeps at most 8 buffers and 128 MiB,
+/// the oldest freed first.
+///
+/// Without it, glibc handed the memory of two or three large images freed together back
+/// to the kernel, and the next call faulted it in again. `gradients` in a loop took 6.8x
+/// the time of `gradients_into` at 1080p, and `structure_tensor` 4.7x its twin's.
+///
+/// [`Image::release_cache`] frees what the calling thread keeps, `vesta_conv::par::release_cache`
+/// also what rayon's threads keep. Each thread keeps its own, so images made on one thread
+/// and dropped on another (a pipeline, a parallel loop) stay with the thread that dropped
+/// them. A reused buffer is written whole before the image exists, as fresh memory is.
 ///
 /// ```
 /// use vesta_conv::Image;
@@ -106,7 +113,7 @@ pub struct Image {
 impl Drop for Image {
     /// Leaves the buffer to this thread's cache if it is large enough ([`Image`], "Memory").
     fn drop(&mut self) {
-        crate::pool::give(std::mem::take(&mut self.data));
+        crate::cache::give(std::mem::take(&mut self.data));
     }
 }
 
@@ -181,8 +188,9 @@ impl Image {
         std::mem::take(&mut self.data)
     }
 
-    /// Frees the buffers of dropped images that this thread keeps for its next
+    /// Frees the buffers of dropped images that the calling thread keeps for its next
     /// allocating calls (see [`Image`], "Memory"), and returns how many bytes they held.
+    /// Other threads' are left (`vesta_conv::par::release_cache` frees rayon's).
     ///
     /// ```
     /// use vesta_conv::Image;
@@ -191,7 +199,7 @@ impl Image {
     /// assert_eq!(Image::release_cache(), 0);
     /// ```
     pub fn release_cache() -> usize {
-        crate::pool::release()
+        crate::cache::release()
     }
 
     /// Pixel `(row, col)`, or `None` outside the image.

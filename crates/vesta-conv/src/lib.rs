@@ -17,9 +17,9 @@
 //! each pixel as `v / 255` as its row streams in ([`Pixel`]), with the bits of converting
 //! first with [`Image::from_luma8`]. Allocating calls store each output pixel once, into
 //! memory never zero-filled first ([`ImageBuilder`]), and cost about what their `_into`
-//! twins cost: a dropped image leaves its buffer to the next allocating call on its
-//! thread ([`Image`], "Memory"), so that a loop over frames does not fault fresh memory
-//! in each time round.
+//! twins cost in a loop on one thread: a dropped image leaves its buffer to the next
+//! allocating call on its thread ([`Image`], "Memory"), so that the loop does not fault
+//! fresh memory in each time round.
 //! - [`convolve`] is a true convolution, the homework's equation (3) (with `x` the row
 //!   and `y` the column):
 //!   $$ (F * I)(x, y) = \sum_{i=-M}^{M} \sum_{j=-N}^{N} F(i, j)\, I(x - i,\, y - j), $$
@@ -75,6 +75,7 @@
 //! ```
 
 mod border;
+mod cache;
 mod engine;
 mod error;
 mod filter;
@@ -84,7 +85,6 @@ pub mod kernels;
 mod out;
 #[cfg(feature = "rayon")]
 pub mod par;
-mod pool;
 mod pyramid;
 mod ring;
 mod rows;

@@ -193,12 +193,12 @@ impl ImageBuilder {
             requested: usize::MAX,
             max: usize::MAX,
         })?;
-        Ok(Self { rows, cols, written: 0, data: crate::pool::take(n) })
+        Ok(Self { rows, cols, written: 0, data: crate::cache::take(n) })
     }
 
     /// For sizes the caller already holds an image of.
     pub(crate) fn of_shape(rows: usize, cols: usize) -> Self {
-        Self { rows, cols, written: 0, data: crate::pool::take(pixel_count(rows, cols)) }
+        Self { rows, cols, written: 0, data: crate::cache::take(pixel_count(rows, cols)) }
     }
 
     /// The number of rows written so far.
@@ -341,7 +341,7 @@ impl ImageBuilder {
     ///
     /// # Panics
     /// If fewer than all rows were written.
-    pub fn finish(self) -> Image {
+    pub fn finish(mut self) -> Image {
         assert_eq!(
             self.rows_written(),
             self.rows,
@@ -349,7 +349,16 @@ impl ImageBuilder {
             self.rows_written(),
             self.rows
         );
-        Image::new(self.rows, self.cols, self.data).expect("rows · cols values by construction")
+        let data = std::mem::take(&mut self.data);
+        Image::new(self.rows, self.cols, data).expect("rows · cols values by construction")
+    }
+}
+
+impl Drop for ImageBuilder {
+    /// An unfinished builder (an error or a panic on the way) leaves its buffer to the
+    /// thread's cache, as a dropped image does ([`Image`], "Memory").
+    fn drop(&mut self) {
+        crate::cache::give(std::mem::take(&mut self.data));
     }
 }
 

@@ -9,6 +9,21 @@ use crate::engine::Mode;
 use crate::filter::{Exec, filter_alloc, filter_into};
 use crate::{Border, Filter, Image, ImageView, ImageViewMut, Pixel, Result};
 
+/// Frees the buffers of dropped images that rayon's threads and the calling thread keep
+/// for their next allocating calls ([`Image`], "Memory"), and returns how many bytes
+/// they held. Each thread keeps its own (images dropped inside a parallel loop stay with
+/// the worker that dropped them), and [`Image::release_cache`] reaches only the calling
+/// thread.
+///
+/// ```
+/// vesta_conv::par::release_cache();
+/// rayon::broadcast(|_| drop(vesta_conv::Image::zeros(512, 1024))); // 2 MiB on each thread
+/// assert!(vesta_conv::par::release_cache() >= rayon::current_num_threads() * (2 << 20));
+/// ```
+pub fn release_cache() -> usize {
+    rayon::broadcast(|_| crate::cache::release()).into_iter().sum::<usize>() + crate::cache::release()
+}
+
 /// [`crate::convolve`] on all of rayon's threads; bitwise identical results.
 ///
 /// # Errors

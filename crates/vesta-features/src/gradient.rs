@@ -331,8 +331,8 @@ pub(crate) mod par {
 ///
 /// The two new images are each written once. In a loop over frames, dropping them leaves
 /// their buffers to the next call on the same thread (`vesta_conv::Image`, "Memory"), so
-/// that it costs about what [`gradients_into`] does (0.99x at 1080p and 1.07x at 4K,
-/// against 5.8–6.4x when the freed memory went back to the system;
+/// that it costs about what [`gradients_into`] does (0.98x at 1080p and 1.04x at 4K,
+/// against 6.8x and 7.7x when the freed memory went back to the system;
 /// `benches/README.md`, session 17).
 ///
 /// # Errors

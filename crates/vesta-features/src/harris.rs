@@ -410,8 +410,8 @@ fn store_response(
 ///
 /// In a loop over frames, dropping the three images leaves their buffers to the next call
 /// on the same thread (`vesta_conv::Image`, "Memory"), so that it costs about what
-/// [`structure_tensor_into`] does (0.96–0.99x, against 4.2–5.1x when the freed memory
-/// went back to the system; `benches/README.md`, session 17).
+/// [`structure_tensor_into`] does (1.01x at 1080p and 0.97x at 4K, against 4.7x and 4.2x
+/// when the freed memory went back to the system; `benches/README.md`, session 17).
 ///
 /// # Errors
 /// The errors of [`Window::taps`]; empty image or non-finite border constant.
