@@ -189,9 +189,17 @@ pub(crate) fn run(ctx: &mut Ctx) -> Result<Vec<Block>> {
                 .zip(&states)
                 .map(|(e, x)| wrap_angle(e.mean[2] - x[2]).abs())
                 .fold(0.0f64, f64::max);
-            (format!("ran, largest heading error {worst:.2} rad"), worst)
+            let text = if worst > 1.0 {
+                format!(
+                    "diverges (its heading error reaches {worst:.2} rad; π, half a turn, is the most a wrapped \
+                     angle can be off)"
+                )
+            } else {
+                format!("keeps its heading here, largest error {worst:.2} rad")
+            };
+            (text, worst)
         }
-        Err(e) => (format!("stopped: {e}"), f64::INFINITY),
+        Err(e) => (format!("stops with an error ({e})"), f64::INFINITY),
     };
 
     // the paths with 2σ ellipses

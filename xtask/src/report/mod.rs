@@ -282,7 +282,8 @@ fn build(ctx: &mut Ctx, main: &p1::Photo, second: &p1::Photo, camera: &Image, op
         doc::para(format!(
             "Every figure, table and number below was computed by the vesta crates when this report was built \
              (`cargo xtask report --seed {}`); the same seed gives the same files. Equation numbers are the homework's. \
-             Each answer is followed by the checks that back it; the table at the end lists them all.",
+             Each answer carries the numbers that back it; the checks, each a computed quantity against its bound, \
+             are listed in the table at the end.",
             opts.seed
         )),
     ];

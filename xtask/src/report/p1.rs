@@ -166,8 +166,9 @@ fn q2(ctx: &mut Ctx, b: &mut Vec<Block>, photo: &Photo) -> Result<()> {
     b.push(para(
         "**Sum 1.** A smoothing kernel computes a weighted average of a neighbourhood. If the weights sum to $s$, a \
          region of constant intensity $c$ comes out as $s\\,c$: with $s > 1$ the image is brightened (and can saturate), \
-         with $s < 1$ darkened. Weights summing to 1 keep every flat region, and the overall brightness, as it was, so that \
-         the filter only removes the fluctuations around the local mean (the noise) and nothing else.",
+         with $s < 1$ darkened. Weights summing to 1 keep every flat region, and the overall brightness, as it was: \
+         what the filter changes is the fluctuation around the local mean, the noise and, unavoidably, some \
+         fine detail (measured below).",
     ));
     b.push(para(
         "**Centre weighted.** Neighbouring pixels are most likely to show the same surface, and the nearer the more likely. \
@@ -216,7 +217,8 @@ fn q2(ctx: &mut Ctx, b: &mut Vec<Block>, photo: &Photo) -> Result<()> {
         "Smoothing alters the clean photograph less with the Gaussian than with the average: an RMS change of \
          {detail_g:.4} against {detail_a:.4}, so the average's change is {:.2} times the Gaussian's (the Gaussian's is \
          {:.0} % smaller). The Gaussian removes a little less noise in exchange ({sg:.3} of it is left against {sa:.3}), \
-         as argued above; the mean intensity after Gaussian smoothing is {mean_ratio:.5} of the original's.",
+         as argued above. On the clean photograph (border `Reflect101`, frame left out), the mean intensity after \
+         Gaussian smoothing is {mean_ratio:.5} of the original's.",
         detail_a / detail_g,
         100.0 * (1.0 - detail_g / detail_a)
     )));
@@ -279,8 +281,9 @@ fn q3(ctx: &mut Ctx, b: &mut Vec<Block>, main: &Photo, second: &Photo) -> Result
          (negative: with the kernel flipped, $G_h * I$ measures $I(x, y - 1) - I(x, y + 1)$) and the magnitude 8. \
          The photographs' gradient and corner figures read outside pixels by the `Reflect101` border (the image \
          mirrored about its edge pixels) rather than the homework's zero padding: zero padding makes the frame itself \
-         a step from the image to black, the strongest edge and a row of false corners in the picture, and changes \
-         nothing one pixel or more inside it.",
+         a step from the image to black, the strongest edge and a row of false corners in the picture. The border \
+         rule changes nothing farther inside than a kernel reaches: one pixel for the 3x3 gradient, five for Harris \
+         with its σ = 1 window, whose corners that close to the frame are left out anyway.",
     ));
     let ramp = Image::from_fn(16, 16, |_, y| y as f32);
     let gm = gradient_magnitude(&ramp, Border::Zero)?;
@@ -392,7 +395,7 @@ fn q4(ctx: &mut Ctx, b: &mut Vec<Block>, main: &Photo, second: &Photo) -> Result
             format!(
                 "{} Harris corners of the {} (red rings; border `Reflect101`, the image mirrored about its edge pixels)",
                 if corners.len() < 150 {
-                    format!("All {} the", corners.len())
+                    format!("All {} of the", corners.len())
                 } else {
                     format!("The {} strongest", corners.len())
                 },

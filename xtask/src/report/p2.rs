@@ -192,7 +192,7 @@ fn q3(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     b.push(para(format!(
         "Thirty points: 17 near the line $y = 0.6 x + 1.5$ (noise σ = 0.15 in $y$) and 13 outliers uniform in the box, \
          threshold $d = {d}$. How many iterations $K$ make at least {target} inliers likely? An iteration succeeds when \
-         the line through its two points has at least {target} inliers; each of the {pairs} pairs is drawn equally often, and \
+         the line through its two points has at least {target} inliers; each of the {pairs} pairs is equally likely to be drawn, and \
          {good} of them succeed here (counted), so one iteration succeeds with probability $q = {good}/{pairs} = {q:.4}$ \
          and $K$ iterations with $1 - (1 - q)^K$. The smallest $K$ for which that reaches 0.99 is $K = {k_exact}$. The \
          textbook rule $K = \\lceil \\log(1 - 0.99) / \\log(1 - w^2) \\rceil$ with the inlier share $w = 17/30$ gives \
@@ -311,9 +311,10 @@ fn success_curve(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         "A sample of two points gives the right line when both are inliers, which happens with probability $w^2$; \
          after $K$ independent samples the chance that at least one was all inliers is $1 - (1 - w^2)^K$. Measured \
          here on {n} points with {:.0} % outliers ($w = {w}$, threshold 0.15, refit on), over {trials} seeds per $K$, \
-         counting a success when the fitted line is within 1° and 0.1 of the truth. The formula is an upper bound: \
-         it counts every all-inlier sample as a success, but two inliers close together define a line whose noise \
-         can tilt it past the tolerance, and a poor line's refit need not recover. The dots sit at or slightly below \
+         counting a success when the fitted line is within 1° of the truth's direction and its height at $x = 5$ \
+         within 0.1 of the truth's. The formula is close to an upper bound: it counts every all-inlier sample as a \
+         success, but two inliers close together define a line whose noise can tilt it past the tolerance, and a poor \
+         line's refit need not recover (while a sample holding an outlier only rarely refits to the right line). The dots sit at or slightly below \
          the curve at every $K$, as they should; the check below asks only that they never sit clearly above it.",
         100.0 * (1.0 - w)
     )));
@@ -399,7 +400,8 @@ fn edge_lines(ctx: &mut Ctx, b: &mut Vec<Block>, photo: &Photo) -> Result<()> {
         let near = fits[..i].iter().enumerate().find_map(|(j, g)| {
             let parallel = g.model.normal().dot(n).abs() > 2f64.to_radians().cos();
             let gap = g.model.distance(f.model.project(centre));
-            (parallel && gap < 8.0).then(|| format!("parallel to line {}, {gap:.1} px away", j + 1))
+            (parallel && gap < 8.0)
+                .then(|| format!("parallel to line {}, {gap:.1} px away near the image centre", j + 1))
         });
         rows.push(vec![
             format!("{} ({colour})", i + 1),

@@ -47,8 +47,9 @@ fn proofs(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     b.push(math("\\mu_{1|0} = \\mathbb{E}[X_1 \\mid y_0] = A\\,\\mathbb{E}[X_0 \\mid y_0] + B u_0 + \\mathbb{E}[w_0 \\mid y_0] = A \\mu_{0|0} + B u_0"));
     b.push(heading(3, "Q2. The predicted covariance (equation 25)"));
     b.push(para(
-        "Write $e = X_0 - \\mu_{0|0}$ for the error of the estimate at step 0 (the expectations below are all given \
-         $y_0$, as in equations 23 and 24). Subtracting equation 22 from $X_1 = A X_0 + B u_0 + w_0$, the known input \
+        "Write $e = X_0 - \\mu_{0|0}$ for the error of the estimate at step 0 (the expectations below are unconditional, as the homework \
+         writes equations 23 and 24 and its hypothesis; for jointly Gaussian variables they equal the conditional ones \
+         given $y_0$, whose covariance does not depend on the value of $y_0$). Subtracting equation 22 from $X_1 = A X_0 + B u_0 + w_0$, the known input \
          cancels:",
     ));
     b.push(math("X_1 - \\mu_{1|0} = A X_0 + B u_0 + w_0 - (A \\mu_{0|0} + B u_0) = A e + w_0"));
