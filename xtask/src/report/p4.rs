@@ -317,8 +317,31 @@ fn moving(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
          of spectral density $q = {q}$ (so $\\Sigma_w = q\\,[[dt^3/3, dt^2/2], [dt^2/2, dt]]$ per axis), and the position measured with noise σ = {r}. Every 25th reading is missing (predict only), and \
          for 1 s only the $x$ coordinate is read (the update uses the rows of $C$ and the block of $\\Sigma_v$ that are \
          present). The filter starts from $\\mathcal N((0, 0, 1, 0), I)$, updates with $y_0$, then predicts and updates; \
-         the Rauch–Tung–Striebel smoother then runs back over the result."
+         the Rauch–Tung–Striebel smoother then runs back over the result. The model, with $I$ the 2x2 identity:"
     )));
+    b.push(math(format!(
+        "A = \\begin{{bmatrix}} I & {dt}\\, I \\\\ 0 & I \\end{{bmatrix}}, \\qquad \
+         B = \\begin{{bmatrix}} {half:.3}\\, I \\\\ {dt}\\, I \\end{{bmatrix}}, \\qquad \
+         C = \\begin{{bmatrix}} I & 0 \\end{{bmatrix}}, \\qquad \\Sigma_v = {rr:.2}\\, I",
+        half = dt * dt / 2.0,
+        rr = r * r
+    )));
+    // the system vesta built against the matrices written above, entry by entry
+    let h = dt * dt / 2.0;
+    let want_a = mat![[1.0, 0.0, dt, 0.0], [0.0, 1.0, 0.0, dt], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
+    let want_b = mat![[h, 0.0], [0.0, h], [dt, 0.0], [0.0, dt]];
+    let want_c = mat![[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]];
+    let gap = |got: vesta_linalg::faer::MatRef<'_, f64>, want: &Mat<f64>| {
+        if (got.nrows(), got.ncols()) != (want.nrows(), want.ncols()) {
+            return f64::INFINITY;
+        }
+        (0..want.nrows())
+            .flat_map(|i| (0..want.ncols()).map(move |j| (i, j)))
+            .map(|(i, j)| (got[(i, j)] - want[(i, j)]).abs())
+            .fold(0.0f64, f64::max)
+    };
+    let model_gap = gap(sys.a(), &want_a).max(gap(sys.b(), &want_b)).max(gap(sys.c(), &want_c));
+    ctx.at_most("P4 Q3: the model's A, B, C are the matrices written (max abs difference)", model_gap, 1e-15);
     b.push(Block::Table(
         vec![
             format!("position RMSE against the truth ({} fully measured steps)", full.len()),
