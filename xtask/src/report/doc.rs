@@ -139,7 +139,7 @@ pub(crate) fn html(title: &str, blocks: &[Block], dir: &Path) -> anyhow::Result<
                     let _ = writeln!(
                         out,
                         "<figure><img alt=\"{}\" src=\"data:image/png;base64,{}\"><figcaption>{}{link}<br><code>{file}</code></figcaption></figure>",
-                        escape(&strip_math(cap)),
+                        escape(&strip_math(cap).replace('`', "")),
                         base64(&bytes),
                         inline(cap)
                     );

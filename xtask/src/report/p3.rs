@@ -204,6 +204,7 @@ fn car(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
     ctx.at_most("P3 Q3: covariance after k measurements vs (Σ₀⁻¹ + k R⁻¹)⁻¹", cov_gap, 1e-12);
     ctx.at_most("P3 Q3: information route vs dense conditioning (equation 16), k = 1 to 60", route_gap, 1e-9);
     let mut worst_z = 0.0f64;
+    let mut figures = Vec::new();
     for (c, coord) in ["x", "y"].iter().enumerate() {
         let est: Vec<(f64, f64)> =
             posts.iter().enumerate().map(|(i, p)| ((i + 1) as f64, p.mean()[c])).collect();
@@ -231,7 +232,8 @@ fn car(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         .with(Series::new("E[X | y₁, …, yₖ]", colors::ESTIMATE, Kind::Line(est)));
         let stem = if c == 0 { "p3q3_car_estimate".to_string() } else { "p3q3_car_estimate_y".to_string() };
         let name = ctx.chart(&chart, &stem)?;
-        b.push(figure(
+        // shown after the paragraph that says what they show
+        figures.push(figure(
             &name,
             format!("The {coord} coordinate: estimate, ±2σ band, measurements and the truth"),
         ));
@@ -252,6 +254,7 @@ fn car(ctx: &mut Ctx, b: &mut Vec<Block>) -> Result<()> {
         last.mean()[1],
         2 * k
     )));
+    b.append(&mut figures);
     b.push(para(
         "The two routes side by side, on the first $k$ readings: equation 16 by `JointGaussian::condition` on the \
          stacked vector, and the information form (`stationary_car`, one reading at a time); covariance entries \

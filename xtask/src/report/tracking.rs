@@ -593,23 +593,22 @@ pub(crate) fn run(ctx: &mut Ctx, scene: &Image) -> Result<Vec<Block>> {
     let hidden_band = |top: f64| {
         Series::new(
             "corner hidden",
-            RGBColor(230, 230, 230),
+            RGBColor(110, 110, 110),
             Kind::Band(vec![(*HIDDEN.start() as f64, 0.0, top), (*HIDDEN.end() as f64, 0.0, top)]),
         )
     };
+    // the band spans the plotted values' full height
+    let top =
+        |series: &[&[(f64, f64)]]| series.iter().flat_map(|s| s.iter().map(|p| p.1)).fold(0.0f64, f64::max);
+    let chained = per_k(&|k| chosen_path.found.get(k).map(|&f| off(f, k)), 0..FRAMES);
+    let window = per_k(&|k| measured[k].found().map(|z| off(z, k)), 0..FRAMES);
+    let filtered_off = per_k(&|k| Some(off(est(k), k)), 0..FRAMES);
+    let pos_top = top(&[&chained, &window, &filtered_off]).max(coast).max(0.3);
     let chart =
         Chart::new("The filtered track: position error", "frame", "distance to the true position (px)")
-            .with(hidden_band(coast.max(0.3)))
-            .with(Series::new(
-                "chained track",
-                colors::BOUND,
-                Kind::Dashed(per_k(&|k| chosen_path.found.get(k).map(|&f| off(f, k)), 0..FRAMES)),
-            ))
-            .with(Series::new(
-                "first frame's window (used)",
-                colors::MEASURED,
-                Kind::Points(per_k(&|k| measured[k].found().map(|z| off(z, k)), 0..FRAMES), 3),
-            ))
+            .with(hidden_band(pos_top))
+            .with(Series::new("chained track", colors::BOUND, Kind::Dashed(chained)))
+            .with(Series::new("first frame's window (used)", colors::MEASURED, Kind::Points(window, 3)))
             .with(Series::new(
                 "unlike the corner (not used)",
                 colors::OUTLIER,
@@ -624,11 +623,7 @@ pub(crate) fn run(ctx: &mut Ctx, scene: &Image) -> Result<Vec<Block>> {
                     3,
                 ),
             ))
-            .with(Series::new(
-                "Kalman filter",
-                colors::ESTIMATE,
-                Kind::Line(per_k(&|k| Some(off(est(k), k)), 0..FRAMES)),
-            ));
+            .with(Series::new("Kalman filter", colors::ESTIMATE, Kind::Line(filtered_off)));
     let pos_png = ctx.chart(&chart, "appendix_track_position")?;
     b.push(figure(
         &pos_png,
@@ -636,19 +631,18 @@ pub(crate) fn run(ctx: &mut Ctx, scene: &Image) -> Result<Vec<Block>> {
          first frame's window, and filtered; the red marks on the axis are the frames whose window was unlike the \
          corner's and not used; frame 0 is the detected corner itself",
     ));
+    let diffs = per_k(&|k| meas_diff(k).map(|d| vel_off(d, k)), 1..FRAMES - 1);
+    let filtered_vel = per_k(&|k| Some(vel_off((filtered[k].0[2], filtered[k].0[3]), k)), 1..FRAMES - 1);
+    let vel_top = top(&[&diffs, &filtered_vel]).max(0.15);
     let chart =
         Chart::new("The filtered track: velocity error", "frame", "distance to the true velocity (px/frame)")
-            .with(hidden_band(0.15))
+            .with(hidden_band(vel_top))
             .with(Series::new(
                 "measurements' successive differences",
                 colors::MEASURED,
-                Kind::Points(per_k(&|k| meas_diff(k).map(|d| vel_off(d, k)), 1..FRAMES - 1), 3),
+                Kind::Points(diffs, 3),
             ))
-            .with(Series::new(
-                "Kalman filter",
-                colors::ESTIMATE,
-                Kind::Line(per_k(&|k| Some(vel_off((filtered[k].0[2], filtered[k].0[3]), k)), 1..FRAMES - 1)),
-            ));
+            .with(Series::new("Kalman filter", colors::ESTIMATE, Kind::Line(filtered_vel)));
     let vel_png = ctx.chart(&chart, "appendix_track_velocity")?;
     b.push(figure(
         &vel_png,
