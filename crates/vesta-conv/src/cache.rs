@@ -12,7 +12,7 @@
 //! when dropped (and so does an [`ImageBuilder`](crate::ImageBuilder) dropped unfinished,
 //! on an error path), and a new [`ImageBuilder`](crate::ImageBuilder), the allocating
 //! calls' output, takes a buffer of the right size from here before it asks the
-//! allocator. The cache is per thread, so it takes no lock, and bounded: at most
+//! allocator (as does [`pyr_down`](crate::pyr_down), which fills its level row by row). The cache is per thread, so it takes no lock, and bounded: at most
 //! [`MAX_BUFFERS`] buffers and [`MAX_BYTES`] bytes, the oldest freed first.
 //! [`Image::release_cache`](crate::Image::release_cache) empties the calling thread's,
 //! `vesta_conv::par::release_cache` those of rayon's threads. A reused buffer is handed
@@ -232,6 +232,22 @@ mod tests {
         let buf = img.into_buffer();
         assert!(std::ptr::eq(buf.as_raw().as_ptr(), ptr));
         assert_eq!(held(), (0, 0));
+    }
+
+    #[test]
+    fn pyr_down_reuses_a_dropped_level() {
+        release();
+        let img = ramp(1200, 1280); // a level of 600 x 640, 1.46 MiB
+        let reference = crate::pyr_down(img.view(), Border::Reflect101).unwrap();
+        let mut first = crate::pyr_down(img.view(), Border::Reflect101).unwrap();
+        let ptr = first.data().as_ptr();
+        first.data_mut().fill(f32::NAN);
+        drop(first);
+        let second = crate::pyr_down(img.view(), Border::Reflect101).unwrap();
+        assert!(std::ptr::eq(second.data().as_ptr(), ptr), "the dropped level was not reused");
+        let same = second.data().iter().zip(reference.data()).all(|(a, b)| a.to_bits() == b.to_bits());
+        assert!(same, "a reused buffer changed the level");
+        release();
     }
 
     #[test]

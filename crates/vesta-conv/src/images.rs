@@ -81,9 +81,10 @@ pub(crate) fn pixel_count(rows: usize, cols: usize) -> usize {
 ///
 /// # Memory
 /// A dropped image whose buffer holds at least 1 MiB leaves it to the thread that drops
-/// it. That thread's next [`ImageBuilder`](crate::ImageBuilder) needing 80–100 % of it
-/// takes it: the allocating filters wherever rows stream whole, the gradients, Harris,
-/// Shi–Tomasi and the structure tensor. (Constructors such as [`Image::zeros`] and
+/// it. That thread's next allocating call whose output needs 80–100 % of it takes it:
+/// whatever an [`ImageBuilder`](crate::ImageBuilder) writes (the allocating filters
+/// wherever rows stream whole, the gradients, Harris, Shi–Tomasi and the structure
+/// tensor), and [`pyr_down`](crate::pyr_down). (Constructors such as [`Image::zeros`] and
 /// [`Image::from_fn`] still allocate.) Each thread keeps at most 8 buffers and 128 MiB,
 /// the oldest freed first.
 ///

@@ -56,7 +56,7 @@ pub fn pyr_down(image: ImageView<'_>, border: Border) -> Result<Image> {
     let mut tags = [isize::MIN; 5];
     let (mut ext, mut even, mut odd) = ([0.0f32; 4], vec![0.0f32; out_cols + 2], vec![0.0f32; out_cols + 2]);
     let outside = border.constant() * 16.0;
-    let mut data = Vec::with_capacity(out_rows * out_cols);
+    let mut data = crate::cache::take(out_rows * out_cols);
     for i in 0..out_rows {
         let c = 2 * i as isize;
         for q in c - 2..=c + 2 {
